@@ -1,4 +1,11 @@
 //! lumiere: a physically based renderer that traces rays with Intel Embree and measures how the
 //! choice of integration method trades run time against error.
 
+pub mod accel;
 pub mod embree;
+pub mod film;
+pub mod geometry;
+pub mod integrator;
+pub mod metrics;
+pub mod sampling;
+pub mod scene;
