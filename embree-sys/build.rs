@@ -108,8 +108,8 @@ fn from_system() -> Option<Embree> {
 /// Reads `RTC_VERSION_STRING` from `rtcore_config.h`.
 fn header_version(e: &Embree) -> Result<String, String> {
     let path = e.include.join(format!("embree{}/rtcore_config.h", e.major));
-    let text =
-        fs::read_to_string(&path).map_err(|err| format!("cannot read {}: {err}", path.display()))?;
+    let text = fs::read_to_string(&path)
+        .map_err(|err| format!("cannot read {}: {err}", path.display()))?;
     text.lines()
         .find_map(|l| {
             let rest = l.trim().strip_prefix("#define RTC_VERSION_STRING")?;
@@ -136,9 +136,9 @@ fn main() {
 
     let embree = match env_var("EMBREE_DIR") {
         Some(dir) => from_embree_dir(Path::new(&dir)).unwrap_or_else(|e| fail(&e)),
-        None => from_pkg_config()
-            .or_else(from_system)
-            .unwrap_or_else(|| fail("no embree4 or embree3 headers on pkg-config or the system paths")),
+        None => from_pkg_config().or_else(from_system).unwrap_or_else(|| {
+            fail("no embree4 or embree3 headers on pkg-config or the system paths")
+        }),
     };
     let version = header_version(&embree).unwrap_or_else(|e| fail(&e));
     println!(
@@ -148,7 +148,9 @@ fn main() {
         embree
             .lib
             .as_deref()
-            .map_or("the linker's default path".into(), |p| p.display().to_string())
+            .map_or("the linker's default path".into(), |p| p
+                .display()
+                .to_string())
     );
 
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
@@ -175,6 +177,7 @@ fn main() {
         .allowlist_function("lumiere_rtc.*")
         .allowlist_type("RTC.*")
         .allowlist_var("RTC_.*")
+        .allowlist_var("LUMIERE_.*")
         .default_enum_style(bindgen::EnumVariation::NewType {
             is_bitfield: false,
             is_global: false,
@@ -190,7 +193,11 @@ fn main() {
         .generate_comments(false)
         .parse_callbacks(Box::new(bindgen::CargoCallbacks::new()))
         .generate()
-        .unwrap_or_else(|e| fail(&format!("bindgen failed on the Embree {version} headers: {e}")));
+        .unwrap_or_else(|e| {
+            fail(&format!(
+                "bindgen failed on the Embree {version} headers: {e}"
+            ))
+        });
     bindings
         .write_to_file(out.join("bindings.rs"))
         .unwrap_or_else(|e| fail(&format!("cannot write bindings: {e}")));

@@ -17,4 +17,7 @@ void lumiere_rtcInitIntersectContext(struct RTCIntersectContext* context);
  * where this Embree keeps one (4.3 and later); NULL otherwise. */
 const char* lumiere_rtcLastErrorMessage(RTCDevice device);
 
+/* RTC_INVALID_GEOMETRY_ID is a cast expression bindgen cannot evaluate; this constant carries it. */
+static const unsigned int LUMIERE_RTC_INVALID_GEOMETRY_ID = RTC_INVALID_GEOMETRY_ID;
+
 #endif

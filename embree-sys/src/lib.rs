@@ -2,7 +2,12 @@
 //! `build.rs` found (Embree 3 or Embree 4), plus a tiny C shim for Embree's `RTC_FORCEINLINE`
 //! helpers. Nothing here is safe to call without reading Embree's documentation: the safe
 //! wrapper lives in the `lumiere` crate (`src/embree/`).
-#![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code)]
+#![allow(
+    non_upper_case_globals,
+    non_camel_case_types,
+    non_snake_case,
+    dead_code
+)]
 #![allow(clippy::all)]
 
 include!(concat!(env!("OUT_DIR"), "/bindings.rs"));

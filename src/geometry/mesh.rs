@@ -8,9 +8,17 @@ use glam::Vec3;
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum MeshError {
     #[error("triangle {tri} refers to vertex {index}, but the mesh has {count} vertices")]
-    IndexOutOfRange { tri: usize, index: u32, count: usize },
+    IndexOutOfRange {
+        tri: usize,
+        index: u32,
+        count: usize,
+    },
     #[error("{what} has {got} entries, expected {expected}")]
-    LengthMismatch { what: &'static str, got: usize, expected: usize },
+    LengthMismatch {
+        what: &'static str,
+        got: usize,
+        expected: usize,
+    },
     #[error("the mesh has {0} vertices; at most {max} are supported", max = u32::MAX - 1)]
     TooManyVertices(usize),
 }
@@ -40,7 +48,11 @@ impl TriangleMesh {
         }
         if let Some(n) = &normals {
             if n.len() != count {
-                return Err(MeshError::LengthMismatch { what: "normals", got: n.len(), expected: count });
+                return Err(MeshError::LengthMismatch {
+                    what: "normals",
+                    got: n.len(),
+                    expected: count,
+                });
             }
         }
         if materials.len() != indices.len() {
@@ -56,7 +68,12 @@ impl TriangleMesh {
             }
         }
         positions.push(Vec3::ZERO);
-        Ok(Self { positions, indices, normals, materials })
+        Ok(Self {
+            positions,
+            indices,
+            normals,
+            materials,
+        })
     }
 
     /// Number of vertices (without the padding vertex).
@@ -96,7 +113,11 @@ impl TriangleMesh {
     #[inline]
     pub fn triangle(&self, prim: u32) -> [Vec3; 3] {
         let [a, b, c] = self.indices[prim as usize];
-        [self.positions[a as usize], self.positions[b as usize], self.positions[c as usize]]
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
     }
 
     /// Bytes held by the mesh arrays (capacity, not length).
@@ -114,8 +135,16 @@ mod tests {
 
     #[test]
     fn rejects_out_of_range_indices() {
-        let err = TriangleMesh::new(vec![Vec3::ZERO; 3], vec![[0, 1, 3]], None, vec![0]).unwrap_err();
-        assert_eq!(err, MeshError::IndexOutOfRange { tri: 0, index: 3, count: 3 });
+        let err =
+            TriangleMesh::new(vec![Vec3::ZERO; 3], vec![[0, 1, 3]], None, vec![0]).unwrap_err();
+        assert_eq!(
+            err,
+            MeshError::IndexOutOfRange {
+                tri: 0,
+                index: 3,
+                count: 3
+            }
+        );
     }
 
     #[test]

@@ -14,7 +14,12 @@ pub struct Ray {
 impl Ray {
     /// A ray from `o` along `d` over `[0, ∞)`.
     pub fn new(o: Vec3, d: Vec3) -> Self {
-        Self { o, d, tnear: 0.0, tfar: f32::INFINITY }
+        Self {
+            o,
+            d,
+            tnear: 0.0,
+            tfar: f32::INFINITY,
+        }
     }
 
     /// A ray over `[tnear, tfar]`.

@@ -1,0 +1,66 @@
+//! The Embree backend: one shared-buffer triangle geometry over the renderer's own mesh arrays.
+
+use super::Tracer;
+use crate::embree::{self as rtc, BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
+use crate::geometry::{Hit, Ray, TriangleMesh};
+use std::sync::Arc;
+
+/// How to build the Embree scene.
+#[derive(Clone, Debug, Default)]
+pub struct EmbreeOptions {
+    /// Embree device config string (e.g. `"threads=2"`); empty for Embree's defaults.
+    pub config: String,
+    pub quality: BuildQuality,
+    pub flags: SceneFlags,
+    /// Refuse builds that need more than this many bytes (Embree's memory monitor).
+    pub max_memory: Option<usize>,
+}
+
+/// Embree behind the [`Tracer`] interface.
+pub struct EmbreeTracer {
+    scene: Scene,
+}
+
+impl EmbreeTracer {
+    /// Builds the BVH over `mesh` (read in place; the tracer keeps the `Arc` alive).
+    pub fn build(mesh: Arc<TriangleMesh>, options: &EmbreeOptions) -> Result<Self, rtc::Error> {
+        let device = match options.max_memory {
+            Some(limit) => Device::with_memory_limit(&options.config, limit)?,
+            None => Device::with_config(&options.config)?,
+        };
+        let mut builder = SceneBuilder::with_options(&device, options.quality, options.flags)?;
+        builder.attach_triangles(mesh)?;
+        Ok(Self {
+            scene: builder.commit()?,
+        })
+    }
+
+    /// Bytes Embree reports for the built scene (BVH and internal buffers).
+    pub fn memory_bytes(&self) -> usize {
+        self.scene.device().memory_in_use()
+    }
+}
+
+impl Tracer for EmbreeTracer {
+    #[inline]
+    fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        self.scene.intersect(ray)
+    }
+
+    #[inline]
+    fn occluded(&self, ray: &Ray) -> bool {
+        self.scene.occluded(ray)
+    }
+
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
+        self.scene.intersect_batch(rays, hits, coherent)
+    }
+
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
+        self.scene.occluded_batch(rays, occluded, coherent)
+    }
+
+    fn name(&self) -> String {
+        format!("embree {}", rtc::version())
+    }
+}

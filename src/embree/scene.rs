@@ -1,0 +1,514 @@
+//! Scenes: a builder that attaches triangle meshes Embree reads in place (shared buffers), and
+//! the committed, query-only [`Scene`] that answers closest-hit and occlusion queries, one ray at
+//! a time or in packets of [`PACKET_WIDTH`].
+
+use super::device::Device;
+use super::error::Error;
+use crate::geometry::{Hit, Ray, TriangleMesh};
+use embree_sys as sys;
+use glam::Vec3;
+use std::sync::Arc;
+
+/// Rays per packet in the batched queries (`rtcIntersect8` / `rtcOccluded8`): the AVX width.
+pub const PACKET_WIDTH: usize = 8;
+
+/// Embree's BVH build quality.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum BuildQuality {
+    Low,
+    #[default]
+    Medium,
+    High,
+}
+
+impl std::str::FromStr for BuildQuality {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "low" => Ok(Self::Low),
+            "medium" => Ok(Self::Medium),
+            "high" => Ok(Self::High),
+            _ => Err(format!(
+                "unknown build quality {s:?} (expected low, medium or high)"
+            )),
+        }
+    }
+}
+
+/// Embree's scene flags that matter for a static scene.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SceneFlags {
+    /// `RTC_SCENE_FLAG_COMPACT`: smaller BVH, a little slower to trace.
+    pub compact: bool,
+    /// `RTC_SCENE_FLAG_ROBUST`: avoid optimizations that reduce arithmetic accuracy.
+    pub robust: bool,
+}
+
+/// Triangle data Embree can read in place: positions padded so a 16-byte load at the last vertex
+/// stays inside the allocation, and index triples. The owner is kept alive by the scene.
+pub trait TriangleSource: Send + Sync + 'static {
+    /// `vertex_count() + 1` positions or more; the extra ones are padding only.
+    fn vertices_padded(&self) -> &[Vec3];
+    fn vertex_count(&self) -> usize;
+    fn triangles(&self) -> &[[u32; 3]];
+}
+
+impl TriangleSource for TriangleMesh {
+    fn vertices_padded(&self) -> &[Vec3] {
+        self.positions_padded()
+    }
+    fn vertex_count(&self) -> usize {
+        TriangleMesh::vertex_count(self)
+    }
+    fn triangles(&self) -> &[[u32; 3]] {
+        self.indices()
+    }
+}
+
+/// Releases an Embree handle on early error paths and on drop.
+struct SceneHandle(sys::RTCScene);
+
+impl Drop for SceneHandle {
+    fn drop(&mut self) {
+        // SAFETY: the handle came from rtcNewScene and is owned only by this guard.
+        unsafe { sys::rtcReleaseScene(self.0) };
+    }
+}
+
+struct GeometryHandle(sys::RTCGeometry);
+
+impl Drop for GeometryHandle {
+    fn drop(&mut self) {
+        // SAFETY: the handle came from rtcNewGeometry and is owned only by this guard (a scene
+        // that attached it holds its own reference).
+        unsafe { sys::rtcReleaseGeometry(self.0) };
+    }
+}
+
+/// Collects meshes, then commits them into a [`Scene`]. Embree's rule: building and committing
+/// are sequential, so the builder is neither `Clone` nor shared.
+pub struct SceneBuilder {
+    device: Device,
+    handle: SceneHandle,
+    sources: Vec<Arc<dyn TriangleSource>>,
+}
+
+impl SceneBuilder {
+    pub fn new(device: &Device) -> Result<Self, Error> {
+        Self::with_options(device, BuildQuality::default(), SceneFlags::default())
+    }
+
+    pub fn with_options(
+        device: &Device,
+        quality: BuildQuality,
+        flags: SceneFlags,
+    ) -> Result<Self, Error> {
+        // SAFETY: the device is alive (we hold a clone for the scene's lifetime).
+        let raw = unsafe { sys::rtcNewScene(device.raw()) };
+        device.check("rtcNewScene")?;
+        if raw.is_null() {
+            return Err(Error::InvalidMesh("rtcNewScene returned no scene".into()));
+        }
+        let handle = SceneHandle(raw);
+        let quality = match quality {
+            BuildQuality::Low => sys::RTCBuildQuality::RTC_BUILD_QUALITY_LOW,
+            BuildQuality::Medium => sys::RTCBuildQuality::RTC_BUILD_QUALITY_MEDIUM,
+            BuildQuality::High => sys::RTCBuildQuality::RTC_BUILD_QUALITY_HIGH,
+        };
+        let mut raw_flags = sys::RTCSceneFlags::RTC_SCENE_FLAG_NONE;
+        if flags.compact {
+            raw_flags |= sys::RTCSceneFlags::RTC_SCENE_FLAG_COMPACT;
+        }
+        if flags.robust {
+            raw_flags |= sys::RTCSceneFlags::RTC_SCENE_FLAG_ROBUST;
+        }
+        // SAFETY: `raw` is a live scene not yet committed.
+        unsafe {
+            sys::rtcSetSceneBuildQuality(raw, quality);
+            sys::rtcSetSceneFlags(raw, raw_flags);
+        }
+        device.check("scene options")?;
+        Ok(Self {
+            device: device.clone(),
+            handle,
+            sources: Vec::new(),
+        })
+    }
+
+    /// Attaches a triangle mesh that Embree reads in place (no copy); returns its geometry id.
+    pub fn attach_triangles<T: TriangleSource>(&mut self, mesh: Arc<T>) -> Result<u32, Error> {
+        let vertices = mesh.vertices_padded();
+        let count = mesh.vertex_count();
+        let triangles = mesh.triangles();
+        if vertices.len() <= count {
+            return Err(Error::InvalidMesh(format!(
+                "{count} vertices need at least one padding vertex, got {} positions",
+                vertices.len()
+            )));
+        }
+        if let Some(bad) = triangles.iter().flatten().find(|&&i| i as usize >= count) {
+            return Err(Error::InvalidMesh(format!(
+                "index {bad} out of range for {count} vertices"
+            )));
+        }
+        let device = &self.device;
+        // SAFETY: the device is alive.
+        let raw = unsafe {
+            sys::rtcNewGeometry(
+                device.raw(),
+                sys::RTCGeometryType::RTC_GEOMETRY_TYPE_TRIANGLE,
+            )
+        };
+        device.check("rtcNewGeometry")?;
+        if raw.is_null() {
+            return Err(Error::InvalidMesh(
+                "rtcNewGeometry returned no geometry".into(),
+            ));
+        }
+        let geometry = GeometryHandle(raw);
+        // SAFETY: both buffers live in `mesh`, which `self.sources` (then the Scene) keeps alive
+        // for as long as Embree may read them; the vertex array holds a padding vertex past the
+        // last one Embree is told about, so its 16-byte loads stay in bounds; strides and
+        // offsets are 4-byte aligned as Embree requires.
+        unsafe {
+            sys::rtcSetSharedGeometryBuffer(
+                raw,
+                sys::RTCBufferType::RTC_BUFFER_TYPE_VERTEX,
+                0,
+                sys::RTCFormat::RTC_FORMAT_FLOAT3,
+                vertices.as_ptr().cast(),
+                0,
+                std::mem::size_of::<Vec3>(),
+                count,
+            );
+            sys::rtcSetSharedGeometryBuffer(
+                raw,
+                sys::RTCBufferType::RTC_BUFFER_TYPE_INDEX,
+                0,
+                sys::RTCFormat::RTC_FORMAT_UINT3,
+                triangles.as_ptr().cast(),
+                0,
+                std::mem::size_of::<[u32; 3]>(),
+                triangles.len(),
+            );
+            sys::rtcCommitGeometry(raw);
+        }
+        device.check("triangle geometry")?;
+        // SAFETY: scene and geometry are alive; the scene takes its own reference.
+        let id = unsafe { sys::rtcAttachGeometry(self.handle.0, geometry.0) };
+        device.check("rtcAttachGeometry")?;
+        self.sources.push(mesh);
+        Ok(id)
+    }
+
+    /// Builds the BVH. The returned scene can only be queried.
+    pub fn commit(self) -> Result<Scene, Error> {
+        // SAFETY: the scene is alive and all attached buffers are kept alive by `sources`.
+        unsafe { sys::rtcCommitScene(self.handle.0) };
+        self.device.check("rtcCommitScene")?;
+        let mut bounds = sys::RTCBounds::default();
+        // SAFETY: committed scene; `bounds` is a valid out pointer.
+        unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut bounds) };
+        Ok(Scene {
+            device: self.device,
+            handle: self.handle,
+            _sources: self.sources,
+            bounds: (
+                Vec3::new(bounds.lower_x, bounds.lower_y, bounds.lower_z),
+                Vec3::new(bounds.upper_x, bounds.upper_y, bounds.upper_z),
+            ),
+        })
+    }
+}
+
+/// A committed Embree scene: query-only, `Send + Sync`.
+pub struct Scene {
+    device: Device,
+    handle: SceneHandle,
+    _sources: Vec<Arc<dyn TriangleSource>>,
+    bounds: (Vec3, Vec3),
+}
+
+// SAFETY: a committed Embree scene may be queried from any number of threads at once (Embree's
+// documented contract); this type exposes no mutation after commit.
+unsafe impl Send for Scene {}
+// SAFETY: as above.
+unsafe impl Sync for Scene {}
+
+fn to_hit(hit: &sys::RTCHit, t: f32) -> Option<Hit> {
+    (hit.geomID != sys::LUMIERE_RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+        t,
+        u: hit.u,
+        v: hit.v,
+        geom_id: hit.geomID,
+        prim_id: hit.primID,
+        ng: Vec3::new(hit.Ng_x, hit.Ng_y, hit.Ng_z),
+    })
+}
+
+fn to_rtc_ray(ray: &Ray) -> sys::RTCRay {
+    sys::RTCRay {
+        org_x: ray.o.x,
+        org_y: ray.o.y,
+        org_z: ray.o.z,
+        tnear: ray.tnear,
+        dir_x: ray.d.x,
+        dir_y: ray.d.y,
+        dir_z: ray.d.z,
+        time: 0.0,
+        tfar: ray.tfar,
+        mask: u32::MAX,
+        id: 0,
+        flags: 0,
+    }
+}
+
+fn empty_hit() -> sys::RTCHit {
+    sys::RTCHit {
+        geomID: sys::LUMIERE_RTC_INVALID_GEOMETRY_ID,
+        primID: sys::LUMIERE_RTC_INVALID_GEOMETRY_ID,
+        instID: [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; 1],
+        ..Default::default()
+    }
+}
+
+/// Lane masks for a packet: -1 for active lanes, 0 for inactive (Embree's `valid` array).
+#[repr(C, align(32))]
+struct Valid([i32; PACKET_WIDTH]);
+
+impl Valid {
+    fn first(n: usize) -> Self {
+        let mut v = [0; PACKET_WIDTH];
+        v[..n].fill(-1);
+        Self(v)
+    }
+}
+
+macro_rules! fill_packet {
+    ($p:expr, $lane:expr, $ray:expr) => {{
+        let (p, i, r) = (&mut $p, $lane, $ray);
+        p.org_x[i] = r.o.x;
+        p.org_y[i] = r.o.y;
+        p.org_z[i] = r.o.z;
+        p.tnear[i] = r.tnear;
+        p.dir_x[i] = r.d.x;
+        p.dir_y[i] = r.d.y;
+        p.dir_z[i] = r.d.z;
+        p.time[i] = 0.0;
+        p.tfar[i] = r.tfar;
+        p.mask[i] = u32::MAX;
+        p.id[i] = i as u32;
+        p.flags[i] = 0;
+    }};
+}
+
+/// The Embree 3 call forms: every query takes an `RTCIntersectContext`.
+#[cfg(not(embree4))]
+mod call {
+    use super::sys;
+
+    fn context(coherent: bool) -> sys::RTCIntersectContext {
+        let mut ctx = sys::RTCIntersectContext {
+            flags: sys::RTCIntersectContextFlags::RTC_INTERSECT_CONTEXT_FLAG_NONE,
+            filter: None,
+            instID: [0; 1],
+        };
+        // SAFETY: the shim initializes every field of the context as the header's inline does.
+        unsafe { sys::lumiere_rtcInitIntersectContext(&mut ctx) };
+        if coherent {
+            ctx.flags = sys::RTCIntersectContextFlags::RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+        }
+        ctx
+    }
+
+    /// # Safety
+    /// `scene` must be a committed scene.
+    pub unsafe fn intersect1(scene: sys::RTCScene, rh: &mut sys::RTCRayHit) {
+        let mut ctx = context(false);
+        // SAFETY: caller guarantees a committed scene; ctx and rh are valid for the call.
+        unsafe { sys::rtcIntersect1(scene, &mut ctx, rh) }
+    }
+
+    /// # Safety
+    /// `scene` must be a committed scene.
+    pub unsafe fn occluded1(scene: sys::RTCScene, r: &mut sys::RTCRay) {
+        let mut ctx = context(false);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded1(scene, &mut ctx, r) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 32-byte aligned.
+    pub unsafe fn intersect8(
+        valid: &[i32; 8],
+        scene: sys::RTCScene,
+        rh: &mut sys::RTCRayHit8,
+        coherent: bool,
+    ) {
+        let mut ctx = context(coherent);
+        // SAFETY: as above; RTCRayHit8 is 32-byte aligned by its bindgen repr.
+        unsafe { sys::rtcIntersect8(valid.as_ptr(), scene, &mut ctx, rh) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 32-byte aligned.
+    pub unsafe fn occluded8(
+        valid: &[i32; 8],
+        scene: sys::RTCScene,
+        r: &mut sys::RTCRay8,
+        coherent: bool,
+    ) {
+        let mut ctx = context(coherent);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded8(valid.as_ptr(), scene, &mut ctx, r) }
+    }
+}
+
+/// The Embree 4 call forms: optional `RTCIntersectArguments` / `RTCOccludedArguments`.
+#[cfg(embree4)]
+mod call {
+    use super::sys;
+
+    fn intersect_args(coherent: bool) -> sys::RTCIntersectArguments {
+        let mut args = sys::RTCIntersectArguments::default();
+        // SAFETY: the shim initializes every field as the header's inline does.
+        unsafe { sys::lumiere_rtcInitIntersectArguments(&mut args) };
+        if coherent {
+            args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        }
+        args
+    }
+
+    fn occluded_args(coherent: bool) -> sys::RTCOccludedArguments {
+        let mut args = sys::RTCOccludedArguments::default();
+        // SAFETY: as above.
+        unsafe { sys::lumiere_rtcInitOccludedArguments(&mut args) };
+        if coherent {
+            args.flags = sys::RTCRayQueryFlags::RTC_RAY_QUERY_FLAG_COHERENT;
+        }
+        args
+    }
+
+    /// # Safety
+    /// `scene` must be a committed scene.
+    pub unsafe fn intersect1(scene: sys::RTCScene, rh: &mut sys::RTCRayHit) {
+        let mut args = intersect_args(false);
+        // SAFETY: caller guarantees a committed scene; args and rh are valid for the call.
+        unsafe { sys::rtcIntersect1(scene, rh, &mut args) }
+    }
+
+    /// # Safety
+    /// `scene` must be a committed scene.
+    pub unsafe fn occluded1(scene: sys::RTCScene, r: &mut sys::RTCRay) {
+        let mut args = occluded_args(false);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded1(scene, r, &mut args) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 32-byte aligned.
+    pub unsafe fn intersect8(
+        valid: &[i32; 8],
+        scene: sys::RTCScene,
+        rh: &mut sys::RTCRayHit8,
+        coherent: bool,
+    ) {
+        let mut args = intersect_args(coherent);
+        // SAFETY: as above; RTCRayHit8 is 32-byte aligned by its bindgen repr.
+        unsafe { sys::rtcIntersect8(valid.as_ptr(), scene, rh, &mut args) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 32-byte aligned.
+    pub unsafe fn occluded8(
+        valid: &[i32; 8],
+        scene: sys::RTCScene,
+        r: &mut sys::RTCRay8,
+        coherent: bool,
+    ) {
+        let mut args = occluded_args(coherent);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded8(valid.as_ptr(), scene, r, &mut args) }
+    }
+}
+
+impl Scene {
+    /// The device this scene was built on.
+    pub fn device(&self) -> &Device {
+        &self.device
+    }
+
+    /// Axis-aligned bounds of everything attached.
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.bounds
+    }
+
+    /// The closest hit along `ray` within `[tnear, tfar]`, if any.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let mut rh = sys::RTCRayHit {
+            ray: to_rtc_ray(ray),
+            hit: empty_hit(),
+        };
+        // SAFETY: the scene is committed (Scene exists only after commit); rh is a valid local.
+        unsafe { call::intersect1(self.handle.0, &mut rh) };
+        to_hit(&rh.hit, rh.ray.tfar)
+    }
+
+    /// Whether anything blocks `ray` within `[tnear, tfar]`: the visibility V(p, s) = 1 − occluded.
+    #[inline]
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let mut r = to_rtc_ray(ray);
+        // SAFETY: committed scene; r is a valid local.
+        unsafe { call::occluded1(self.handle.0, &mut r) };
+        // Embree sets tfar to -inf when the ray is occluded.
+        r.tfar == f32::NEG_INFINITY
+    }
+
+    /// Closest hits for many rays, traced in packets of [`PACKET_WIDTH`]. `coherent` tells
+    /// Embree the rays of a packet are similar (camera rays of a tile).
+    pub fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
+        assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+        for (rays, hits) in rays.chunks(PACKET_WIDTH).zip(hits.chunks_mut(PACKET_WIDTH)) {
+            let mut p = sys::RTCRayHit8::default();
+            for (i, r) in rays.iter().enumerate() {
+                fill_packet!(p.ray, i, r);
+            }
+            p.hit.geomID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; PACKET_WIDTH];
+            p.hit.primID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; PACKET_WIDTH];
+            let valid = Valid::first(rays.len());
+            // SAFETY: committed scene; `valid` is 32-byte aligned; inactive lanes are ignored.
+            unsafe { call::intersect8(&valid.0, self.handle.0, &mut p, coherent) };
+            for (i, h) in hits.iter_mut().enumerate() {
+                *h = (p.hit.geomID[i] != sys::LUMIERE_RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+                    t: p.ray.tfar[i],
+                    u: p.hit.u[i],
+                    v: p.hit.v[i],
+                    geom_id: p.hit.geomID[i],
+                    prim_id: p.hit.primID[i],
+                    ng: Vec3::new(p.hit.Ng_x[i], p.hit.Ng_y[i], p.hit.Ng_z[i]),
+                });
+            }
+        }
+    }
+
+    /// Occlusion for many rays, traced in packets of [`PACKET_WIDTH`].
+    pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
+        assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
+        for (rays, out) in rays
+            .chunks(PACKET_WIDTH)
+            .zip(occluded.chunks_mut(PACKET_WIDTH))
+        {
+            let mut p = sys::RTCRay8::default();
+            for (i, r) in rays.iter().enumerate() {
+                fill_packet!(p, i, r);
+            }
+            let valid = Valid::first(rays.len());
+            // SAFETY: committed scene; `valid` is 32-byte aligned; inactive lanes are ignored.
+            unsafe { call::occluded8(&valid.0, self.handle.0, &mut p, coherent) };
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = p.tfar[i] == f32::NEG_INFINITY;
+            }
+        }
+    }
+}

@@ -1,0 +1,253 @@
+//! The safe Embree wrapper against known answers: exact hits, occlusion, ray intervals,
+//! watertightness, errors, threads and packets.
+
+use glam::Vec3;
+use lumiere::embree::{BuildQuality, Device, Error, Scene, SceneBuilder, SceneFlags};
+use lumiere::geometry::{Ray, TriangleMesh};
+use rayon::prelude::*;
+use std::sync::Arc;
+
+/// One triangle in the plane z = 0: (0,0,0), (1,0,0), (0,1,0).
+fn unit_triangle() -> Scene {
+    let mesh = TriangleMesh::new(
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        vec![[0, 1, 2]],
+        None,
+        vec![0],
+    )
+    .unwrap();
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    b.attach_triangles(Arc::new(mesh)).unwrap();
+    b.commit().unwrap()
+}
+
+/// An n×n grid of quads (2 triangles each) on [0,1]² at z = 0, sharing every edge.
+fn grid_mesh(n: u32) -> TriangleMesh {
+    let mut p = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            p.push(Vec3::new(i as f32 / n as f32, j as f32 / n as f32, 0.0));
+        }
+    }
+    let mut idx = Vec::new();
+    let w = n + 1;
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * w + i;
+            idx.push([a, a + 1, a + w + 1]);
+            idx.push([a, a + w + 1, a + w]);
+        }
+    }
+    let m = vec![0; idx.len()];
+    TriangleMesh::new(p, idx, None, m).unwrap()
+}
+
+fn commit(mesh: TriangleMesh, q: BuildQuality) -> Scene {
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::with_options(&device, q, SceneFlags::default()).unwrap();
+    b.attach_triangles(Arc::new(mesh)).unwrap();
+    b.commit().unwrap()
+}
+
+#[test]
+fn hit_has_exact_t_barycentrics_ids_and_normal() {
+    let s = unit_triangle();
+    let ray = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
+    let h = s.intersect(&ray).expect("the ray hits the triangle");
+    assert_eq!(h.t, 2.0);
+    assert!((h.u - 0.25).abs() < 1e-6, "u = {}", h.u);
+    assert!((h.v - 0.5).abs() < 1e-6, "v = {}", h.v);
+    assert_eq!((h.geom_id, h.prim_id), (0, 0));
+    // Embree's Ng is (p1 - p0) × (p2 - p0) for this winding: +z.
+    let n = h.ng.normalize();
+    assert!((n - Vec3::Z).length() < 1e-6, "ng = {:?}", h.ng);
+}
+
+#[test]
+fn miss_returns_none() {
+    let s = unit_triangle();
+    assert!(s
+        .intersect(&Ray::new(Vec3::new(0.8, 0.8, 1.0), -Vec3::Z))
+        .is_none());
+    assert!(s
+        .intersect(&Ray::new(Vec3::new(0.2, 0.2, 1.0), Vec3::Z))
+        .is_none());
+}
+
+#[test]
+fn occlusion_true_and_false() {
+    let s = unit_triangle();
+    assert!(s.occluded(&Ray::new(Vec3::new(0.2, 0.2, 1.0), -Vec3::Z)));
+    assert!(!s.occluded(&Ray::new(Vec3::new(0.9, 0.9, 1.0), -Vec3::Z)));
+}
+
+#[test]
+fn tnear_and_tfar_are_respected() {
+    let s = unit_triangle();
+    let o = Vec3::new(0.2, 0.2, 1.0);
+    assert!(s
+        .intersect(&Ray::segment(o, -Vec3::Z, 0.0, 0.999))
+        .is_none());
+    assert!(s
+        .intersect(&Ray::segment(o, -Vec3::Z, 1.001, 5.0))
+        .is_none());
+    assert!(s
+        .intersect(&Ray::segment(o, -Vec3::Z, 0.5, 1.001))
+        .is_some());
+    assert!(!s.occluded(&Ray::segment(o, -Vec3::Z, 0.0, 0.999)));
+    assert!(!s.occluded(&Ray::segment(o, -Vec3::Z, 1.001, 5.0)));
+    assert!(s.occluded(&Ray::segment(o, -Vec3::Z, 0.5, 1.5)));
+}
+
+#[test]
+fn rays_through_shared_edges_and_vertices_are_never_missed() {
+    // Every ray aimed exactly at a grid line or vertex (shared by 2 to 6 triangles) must hit.
+    let n = 16;
+    let s = commit(grid_mesh(n), BuildQuality::High);
+    let mut misses = 0;
+    let mut total = 0;
+    for j in 1..n {
+        for i in 1..n {
+            for (dx, dy) in [(0.0, 0.0), (0.5, 0.0), (0.0, 0.5), (0.5, 0.5)] {
+                let x = (i as f32 + dx) / n as f32;
+                let y = (j as f32 + dy) / n as f32;
+                // Slanted rays so the hit point lands exactly on the edge in the plane z = 0.
+                for d in [Vec3::new(0.0, 0.0, -1.0), Vec3::new(0.3, -0.2, -1.0)] {
+                    let o = Vec3::new(x, y, 0.0) - d;
+                    total += 1;
+                    if s.intersect(&Ray::new(o, d)).is_none() {
+                        misses += 1;
+                    }
+                }
+            }
+        }
+    }
+    assert_eq!(misses, 0, "{misses} of {total} edge rays missed");
+}
+
+#[test]
+fn invalid_device_config_is_an_error_with_the_config() {
+    let err = Device::with_config("threads=abc").unwrap_err();
+    assert!(matches!(err, Error::DeviceCreation { .. }), "{err:?}");
+    let text = err.to_string();
+    assert!(
+        text.contains("threads=abc") && text.contains("RTC_ERROR"),
+        "{text}"
+    );
+}
+
+#[test]
+fn embree_errors_after_attach_are_reported() {
+    // An index past the vertex count is refused before Embree sees it.
+    struct Bad;
+    impl lumiere::embree::TriangleSource for Bad {
+        fn vertices_padded(&self) -> &[Vec3] {
+            &[Vec3::ZERO; 4]
+        }
+        fn vertex_count(&self) -> usize {
+            3
+        }
+        fn triangles(&self) -> &[[u32; 3]] {
+            &[[0, 1, 7]]
+        }
+    }
+    let device = Device::new().unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    assert!(matches!(
+        b.attach_triangles(Arc::new(Bad)),
+        Err(Error::InvalidMesh(_))
+    ));
+}
+
+#[test]
+fn memory_limit_turns_a_large_build_into_an_error() {
+    let device = Device::with_memory_limit("", 64 * 1024).unwrap();
+    let mut b = SceneBuilder::new(&device).unwrap();
+    let result = b
+        .attach_triangles(Arc::new(grid_mesh(200)))
+        .and_then(|_| b.commit().map(|_| ()));
+    assert!(
+        matches!(result, Err(Error::MemoryLimit { limit: 65536 })),
+        "{:?}",
+        result.err()
+    );
+}
+
+fn random_rays(n: usize, seed: u64) -> Vec<Ray> {
+    // A tiny LCG: the test needs reproducible rays, not good randomness.
+    let mut s = seed;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 40) as f32 / (1u64 << 24) as f32
+    };
+    (0..n)
+        .map(|_| {
+            let o = Vec3::new(next() * 1.4 - 0.2, next() * 1.4 - 0.2, 1.0 + next());
+            let target = Vec3::new(next(), next(), 0.0);
+            Ray::new(o, (target - o).normalize())
+        })
+        .collect()
+}
+
+#[test]
+fn many_threads_agree_with_one() {
+    let s = commit(grid_mesh(32), BuildQuality::Medium);
+    let rays = random_rays(20_000, 7);
+    let serial: Vec<_> = rays
+        .iter()
+        .map(|r| (s.intersect(r), s.occluded(r)))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(4)
+        .build()
+        .unwrap();
+    let parallel: Vec<_> = pool.install(|| {
+        rays.par_iter()
+            .map(|r| (s.intersect(r), s.occluded(r)))
+            .collect()
+    });
+    assert_eq!(serial, parallel);
+}
+
+#[test]
+fn batched_queries_agree_with_single_rays() {
+    let s = commit(grid_mesh(32), BuildQuality::Medium);
+    // 1003 rays: the last packet is partial. Some rays start below the plane and miss.
+    let mut rays = random_rays(1003, 11);
+    for r in rays.iter_mut().step_by(5) {
+        r.d = -r.d;
+    }
+    for coherent in [false, true] {
+        let mut hits = vec![None; rays.len()];
+        s.intersect_batch(&rays, &mut hits, coherent);
+        let mut occ = vec![false; rays.len()];
+        s.occluded_batch(&rays, &mut occ, coherent);
+        for (i, r) in rays.iter().enumerate() {
+            let single = s.intersect(r);
+            match (single, hits[i]) {
+                (None, None) => {}
+                (Some(a), Some(b)) => {
+                    assert_eq!(a.prim_id, b.prim_id, "ray {i}");
+                    assert!(
+                        (a.t - b.t).abs() <= 1e-6 * a.t.abs(),
+                        "ray {i}: {} vs {}",
+                        a.t,
+                        b.t
+                    );
+                }
+                (a, b) => panic!("ray {i}: single {a:?} vs batch {b:?}"),
+            }
+            assert_eq!(occ[i], s.occluded(r), "ray {i}");
+        }
+    }
+}
+
+#[test]
+fn scene_is_send_and_sync() {
+    fn assert_send_sync<T: Send + Sync>() {}
+    assert_send_sync::<Scene>();
+    assert_send_sync::<Device>();
+}
