@@ -1,1 +1,75 @@
-//! (being written)
+//! Scenes: OBJ/MTL loading (through `tobj`), materials, emitters, point lights, the pinhole camera
+//! and `.toml` scene files.
+//!
+//! Everything read from a file is checked here, so the renderer can trust a [`Scene`]: one
+//! [`TriangleMesh`](crate::geometry::TriangleMesh) for the whole file with finite vertices and no
+//! exactly degenerate triangle, a material for every triangle (energy conserving), one [`Emitter`]
+//! per emissive triangle and a list of warnings for the command line to print. Bad input is a
+//! [`SceneError`] naming the file and, where there is one, the line; this module never panics on
+//! input data and never prints.
+
+#![forbid(unsafe_code)]
+
+mod assemble;
+mod camera;
+mod file;
+mod light;
+mod material;
+mod mtl;
+mod obj;
+
+#[cfg(test)]
+mod test_util;
+
+use std::path::PathBuf;
+
+pub use assemble::{Scene, NO_EMITTER};
+pub use camera::Camera;
+pub use file::{CameraSpec, EmitSpec, PointLightSpec, RenderSpec, SceneFile};
+pub use light::{Emitter, PointLight};
+pub use material::Material;
+pub use obj::{load_obj, load_obj_str, LoadOptions};
+
+use crate::geometry::MeshError;
+
+/// Why a scene could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// A file could not be opened or read.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// An OBJ or MTL file is malformed; `line` is 1-based.
+    #[error("{}{}: {message}", path.display(), line.map(|l| format!(":{l}")).unwrap_or_default())]
+    Obj {
+        path: PathBuf,
+        line: Option<usize>,
+        message: String,
+    },
+    /// A `.toml` scene file is malformed; the message (from `toml`) names the line and the key.
+    #[error("{}: {message}", path.display())]
+    Toml { path: PathBuf, message: String },
+    /// The camera cannot be built from the given parameters.
+    #[error("camera: {0}")]
+    Camera(String),
+    /// A light given on the command line or in a scene file is invalid.
+    #[error("light: {0}")]
+    Light(String),
+    /// The file holds no usable triangle.
+    #[error("{}: the scene has no triangles", .0.display())]
+    NoTriangles(PathBuf),
+    /// `--emit` (or `[[emit]]`) names a material that the scene does not have.
+    #[error("no material named {name:?}; the scene has: {}", available.join(", "))]
+    UnknownMaterial {
+        name: String,
+        available: Vec<String>,
+    },
+    /// A scene built in code (or a material) breaks an invariant the renderer relies on.
+    #[error("invalid scene: {0}")]
+    Invalid(String),
+    /// The mesh arrays are inconsistent (an internal error if it comes from `load_obj`).
+    #[error("mesh: {0}")]
+    Mesh(#[from] MeshError),
+}

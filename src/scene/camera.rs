@@ -1,0 +1,262 @@
+//! The pinhole camera.
+//!
+//! Convention: `forward` points from the eye to the look-at point, `right = forward × up`
+//! (normalized) and the image's up is `right × forward`. Pixel coordinates are continuous: `x` to
+//! the right, `y` down, `(0, 0)` the top-left corner of the image, and pixel `(i, j)` covers
+//! `[i, i+1) × [j, j+1)`, so its centre is `(i + 0.5, j + 0.5)`. Image row 0 is at the top. With
+//! the eye at `(278, 273, −800)` looking towards `+z` and `up = +y`, `right` is `−x`: the Cornell
+//! box's red wall (`x ≈ 550`) appears on the left, as in the published photographs.
+
+use glam::Vec3;
+
+use super::SceneError;
+use crate::geometry::Ray;
+
+/// `|forward × up|` below this (for unit vectors) means `up` is parallel to the view direction.
+const PARALLEL_TOLERANCE: f32 = 1e-6;
+
+/// A pinhole camera with a vertical field of view.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    eye: Vec3,
+    forward: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// `tan(vfov / 2)`: half the image height at distance 1.
+    tan_half_fov: f32,
+    vfov_degrees: f32,
+    width: u32,
+    height: u32,
+}
+
+impl Camera {
+    /// A camera at `eye` looking at `look_at`, with `up` the approximate up direction, vertical field
+    /// of view `vfov_degrees` in (0, 180) and an image of `width × height` pixels.
+    pub fn look_at(
+        eye: Vec3,
+        look_at: Vec3,
+        up: Vec3,
+        vfov_degrees: f32,
+        width: u32,
+        height: u32,
+    ) -> Result<Camera, SceneError> {
+        let bad = |m: String| Err(SceneError::Camera(m));
+        if !eye.is_finite() || !look_at.is_finite() || !up.is_finite() || !vfov_degrees.is_finite()
+        {
+            return bad(format!(
+                "eye {eye}, look-at {look_at}, up {up} and fov {vfov_degrees} must be finite"
+            ));
+        }
+        if !(vfov_degrees > 0.0 && vfov_degrees < 180.0) {
+            return bad(format!(
+                "vertical fov {vfov_degrees} degrees is outside (0, 180)"
+            ));
+        }
+        if width == 0 || height == 0 {
+            return bad(format!("image size {width}x{height} has no pixels"));
+        }
+        let view = look_at - eye;
+        let dist = view.length();
+        if !(dist > 0.0 && dist.is_finite()) {
+            return bad(format!("eye and look-at are the same point {eye}"));
+        }
+        let forward = view / dist;
+        let up_len = up.length();
+        if !(up_len > 0.0 && up_len.is_finite()) {
+            return bad(format!("up vector {up} has no direction"));
+        }
+        let side = forward.cross(up / up_len);
+        let side_len = side.length();
+        if side_len < PARALLEL_TOLERANCE {
+            return bad(format!(
+                "up vector {up} is parallel to the view direction {forward}"
+            ));
+        }
+        let right = side / side_len;
+        let up = right.cross(forward);
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_half_fov: (0.5 * vfov_degrees.to_radians()).tan(),
+            vfov_degrees,
+            width,
+            height,
+        })
+    }
+
+    /// The primary ray through continuous pixel coordinates `(x, y)` (see the module doc), from the
+    /// eye, with a unit direction.
+    pub fn generate_ray(&self, x: f32, y: f32) -> Ray {
+        let (w, h) = (self.width as f32, self.height as f32);
+        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov;
+        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * (w / h);
+        let d = (self.forward + sx * self.right + sy * self.up).normalize();
+        Ray::new(self.eye, d)
+    }
+
+    pub fn eye(&self) -> Vec3 {
+        self.eye
+    }
+
+    /// Unit view direction.
+    pub fn forward(&self) -> Vec3 {
+        self.forward
+    }
+
+    /// Unit image right direction.
+    pub fn right(&self) -> Vec3 {
+        self.right
+    }
+
+    /// Unit image up direction (orthogonal to `forward` and `right`).
+    pub fn up(&self) -> Vec3 {
+        self.up
+    }
+
+    pub fn vfov_degrees(&self) -> f32 {
+        self.vfov_degrees
+    }
+
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const CORNELL_FOV: f32 = 39.3077;
+
+    fn cornell(width: u32, height: u32) -> Camera {
+        Camera::look_at(
+            Vec3::new(278.0, 273.0, -800.0),
+            Vec3::new(278.0, 273.0, 0.0),
+            Vec3::Y,
+            CORNELL_FOV,
+            width,
+            height,
+        )
+        .unwrap()
+    }
+
+    /// Where the ray through `(x, y)` crosses the plane z = 0.
+    fn on_plane_z0(cam: &Camera, x: f32, y: f32) -> Vec3 {
+        let r = cam.generate_ray(x, y);
+        r.at(-r.o.z / r.d.z)
+    }
+
+    #[test]
+    fn red_wall_is_on_the_left_and_row_zero_at_the_top() {
+        let cam = cornell(512, 512);
+        let left = on_plane_z0(&cam, 0.0, 256.0);
+        let right = on_plane_z0(&cam, 512.0, 256.0);
+        assert!(left.x > 278.0 + 100.0, "left edge sees x = {}", left.x);
+        assert!(right.x < 278.0 - 100.0, "right edge sees x = {}", right.x);
+        // The point (550, 273, 0) projects into the left half of the image.
+        let p = Vec3::new(550.0, 273.0, 0.0);
+        let dir = (p - cam.eye()).normalize();
+        assert!(dir.dot(cam.right()) < 0.0);
+        let top = on_plane_z0(&cam, 256.0, 0.0);
+        let bottom = on_plane_z0(&cam, 256.0, 512.0);
+        assert!(top.y > bottom.y);
+    }
+
+    #[test]
+    fn centre_ray_and_field_of_view() {
+        let cam = cornell(512, 256);
+        let c = cam.generate_ray(256.0, 128.0);
+        assert!((c.d - Vec3::Z).length() < 1e-6);
+        assert!((c.d.length() - 1.0).abs() < 1e-6);
+        // Top edge: angle to the axis is half the vertical fov.
+        let t = cam.generate_ray(256.0, 0.0);
+        let half = t.d.dot(Vec3::Z).acos().to_degrees();
+        assert!((half - CORNELL_FOV / 2.0).abs() < 1e-3, "{half}");
+        // Aspect 2: the horizontal half-extent is twice the vertical one at distance 1.
+        let r = cam.generate_ray(512.0, 128.0);
+        let tan_h = (r.d.x / r.d.z).abs();
+        let tan_v = (t.d.y / t.d.z).abs();
+        assert!((tan_h / tan_v - 2.0).abs() < 1e-4);
+        // The centre of pixel (0, 0) is inside the top-left quadrant.
+        let p = on_plane_z0(&cam, 0.5, 0.5);
+        assert!(p.x > 278.0 && p.y > 273.0);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let e = Vec3::new(1.0, 2.0, 3.0);
+        let err = |r: Result<Camera, SceneError>| matches!(r, Err(SceneError::Camera(_)));
+        assert!(err(Camera::look_at(e, e, Vec3::Y, 40.0, 8, 8)));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Y,
+            Vec3::Y * 3.0,
+            40.0,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::ZERO,
+            40.0,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Y,
+            0.0,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Y,
+            180.0,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Y,
+            f32::NAN,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::new(f32::INFINITY, 0.0, 0.0),
+            Vec3::Z,
+            Vec3::Y,
+            40.0,
+            8,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Y,
+            40.0,
+            0,
+            8
+        )));
+        assert!(err(Camera::look_at(
+            Vec3::ZERO,
+            Vec3::Z,
+            Vec3::Y,
+            40.0,
+            8,
+            0
+        )));
+        assert!(Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0, 8, 8).is_ok());
+    }
+}
