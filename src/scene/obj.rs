@@ -11,7 +11,8 @@
 //! - a triangle of zero area (its corners collinear or coincident; the cross product is computed in
 //!   double precision) is dropped: no ray can hit it, it has no normal and, as a light, its pdf
 //!   would be infinite;
-//! - unreferenced vertices are not kept;
+//! - unreferenced vertices are not kept; vertices shared by two objects or material groups are
+//!   stored once per group (tobj indexes every group separately);
 //! - vertex normals are used only when every vertex of every face has one (else geometric normals
 //!   everywhere); normals are normalized, and one zero or non-finite normal drops them all;
 //! - `l` (line) elements and vertex colours are ignored.
@@ -548,4 +549,393 @@ fn rewrite_for_tobj(text: &str) -> String {
         out.push('\n');
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::assemble::NO_EMITTER;
+    use crate::scene::test_util::TempDir;
+
+    const QUAD_MTL: &str = "newmtl grey\nKd 0.4 0.4 0.4\n\nnewmtl lamp\nKd 0.78\nKe 10 5 2\n";
+
+    fn cornell() -> Scene {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+        load_obj(&path, &LoadOptions::default()).unwrap()
+    }
+
+    /// Writes `obj` (and `mtl` as `m.mtl`, if given) and loads it.
+    fn load(
+        dir: &TempDir,
+        obj: &str,
+        mtl: Option<&str>,
+        opts: &LoadOptions,
+    ) -> Result<Scene, SceneError> {
+        if let Some(mtl) = mtl {
+            dir.write("m.mtl", mtl);
+        }
+        load_obj(&dir.write("t.obj", obj), opts)
+    }
+
+    fn obj_error_line(r: Result<Scene, SceneError>) -> (Option<usize>, String) {
+        match r {
+            Err(SceneError::Obj { line, message, .. }) => (line, message),
+            other => panic!("expected an OBJ error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn cornell_box_geometry_and_lights() {
+        let s = cornell();
+        // 5 walls + 5 faces per block × 2 blocks + the light: 16 quads.
+        assert_eq!(s.triangle_count(), 32);
+        assert_eq!(s.emitters.len(), 2);
+        let area: f32 = s.emitters.iter().map(|e| e.area).sum();
+        assert!((area - 130.0 * 105.0).abs() < 1e-2, "{area}");
+        for e in &s.emitters {
+            assert!((e.n - Vec3::NEG_Y).length() < 1e-6, "{}", e.n);
+            assert_eq!(e.le, Vec3::new(17.0, 12.0, 4.0));
+            assert_eq!(
+                s.emitter_of_prim[e.prim as usize] as usize,
+                s.emitters.iter().position(|x| x == e).unwrap()
+            );
+            assert!(e.p.iter().all(|p| (p.y - 548.7).abs() < 1e-3));
+        }
+        assert_eq!(
+            s.emitter_of_prim
+                .iter()
+                .filter(|&&i| i != NO_EMITTER)
+                .count(),
+            2
+        );
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        let red = s.materials.iter().find(|m| m.name == "red").unwrap();
+        assert_eq!(red.kd, Vec3::new(0.63, 0.065, 0.05));
+        assert_eq!(s.materials.len(), 4, "no default material needed");
+        assert_eq!(s.bounds_min, Vec3::new(0.0, 0.0, 0.0));
+        assert_eq!(s.bounds_max, Vec3::new(556.0, 548.8, 559.2));
+        assert!(s.mesh.normals().is_none());
+    }
+
+    #[test]
+    fn cornell_box_faces_point_into_the_room() {
+        let s = cornell();
+        let room_centre = Vec3::new(278.0, 274.4, 279.6);
+        for prim in 0..s.triangle_count() as u32 {
+            let p = s.mesh.triangle(prim);
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let n = s.geometric_normal(prim);
+            let top = p.iter().map(|v| v.y).fold(f32::MIN, f32::max);
+            let on_block = c.y > 0.0 && top <= 330.0;
+            if on_block {
+                // Block faces point away from the block's vertical axis, or up for the top.
+                let axis = if top <= 165.0 {
+                    Vec3::new(185.5, 0.0, 169.0)
+                } else {
+                    Vec3::new(368.5, 0.0, 351.25)
+                };
+                let out = if p.iter().all(|v| v.y == top) {
+                    Vec3::Y
+                } else {
+                    (c - axis) * Vec3::new(1.0, 0.0, 1.0)
+                };
+                assert!(
+                    n.dot(out) > 0.5,
+                    "block triangle {prim}: normal {n}, outwards {out}"
+                );
+            } else {
+                assert!(
+                    n.dot(room_centre - c) > 0.0,
+                    "triangle {prim} at {c} faces out ({n})"
+                );
+            }
+            let m = &s.material_of(prim).name;
+            if m == "red" {
+                assert!(c.x > 500.0 && n.x < -0.99);
+            }
+            if m == "green" {
+                assert!(c.x == 0.0 && n.x > 0.99);
+            }
+        }
+    }
+
+    #[test]
+    fn ke_single_value_and_emit_option() {
+        let dir = TempDir::new("emit");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl grey\nf 1 2 3\nusemtl lamp\nf 1 3 4\n";
+        let mtl = QUAD_MTL.replace("Ke 10 5 2", "Ke 3");
+        let s = load(&dir, obj, Some(&mtl), &LoadOptions::default()).unwrap();
+        assert_eq!(s.emitters.len(), 1);
+        assert_eq!(s.emitters[0].le, Vec3::splat(3.0));
+        assert_eq!(s.emitters[0].prim, 1);
+        assert_eq!(s.material_of(1).kd, Vec3::splat(0.78));
+
+        let opts = LoadOptions {
+            emit: vec![("grey".into(), Vec3::new(1.0, 2.0, 3.0))],
+            ..Default::default()
+        };
+        let s = load(&dir, obj, Some(&mtl), &opts).unwrap();
+        assert_eq!(s.emitters.len(), 2);
+        assert_eq!(
+            s.emitter_of(0).map(|e| e.le),
+            Some(Vec3::new(1.0, 2.0, 3.0))
+        );
+        assert_eq!(s.material_of(0).ke, Vec3::new(1.0, 2.0, 3.0));
+
+        let opts = LoadOptions {
+            emit: vec![("glass".into(), Vec3::ONE)],
+            ..Default::default()
+        };
+        match load(&dir, obj, Some(&mtl), &opts) {
+            Err(SceneError::UnknownMaterial { name, available }) => {
+                assert_eq!(name, "glass");
+                assert_eq!(available, vec!["grey".to_string(), "lamp".to_string()]);
+            }
+            other => panic!("expected UnknownMaterial, got {other:?}"),
+        }
+        let opts = LoadOptions {
+            emit: vec![("grey".into(), Vec3::NAN)],
+            ..Default::default()
+        };
+        assert!(matches!(
+            load(&dir, obj, Some(&mtl), &opts),
+            Err(SceneError::Light(_))
+        ));
+    }
+
+    #[test]
+    fn missing_mtl_is_a_warning_with_default_grey() {
+        let dir = TempDir::new("nomtl");
+        let obj = "mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        let s = load(&dir, obj, None, &LoadOptions::default()).unwrap();
+        assert_eq!(s.materials.len(), 1);
+        assert_eq!(s.material_of(0).kd, Vec3::splat(0.5));
+        assert!(
+            s.warnings.iter().any(|w| w.contains("nothere.mtl")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("\"grey\"")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("black")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn faces_without_material_get_the_default_and_all_groups_are_kept() {
+        let dir = TempDir::new("groups");
+        let obj = "mtllib m.mtl\no a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\ng b\nv 0 0 1\nv 1 0 1\nv 0 1 1\n\
+                   usemtl lamp\nf 4 5 6\no c\nf -3 -2 -1\n";
+        let s = load(&dir, obj, Some(QUAD_MTL), &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 3);
+        assert_eq!(s.material_of(0).name, "(default)");
+        assert_eq!(s.material_of(1).name, "lamp");
+        assert_eq!(s.emitters.len(), 2);
+        // tobj indexes each object and material group separately: vertices shared across them repeat.
+        assert_eq!(s.mesh.vertex_count(), 9);
+    }
+
+    #[test]
+    fn nan_and_zero_area_triangles_are_dropped_with_warnings() {
+        let dir = TempDir::new("nan");
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nv 2 0 0\nv 0 0 inf\nf 1 2 3\nf 1 2 4\nf 1 2 5\nf 1 4 6\n";
+        let s = load(&dir, obj, None, &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 1);
+        assert_eq!(
+            s.mesh.vertex_count(),
+            3,
+            "unreferenced and NaN vertices are not kept"
+        );
+        assert!(s.mesh.positions().iter().all(|p| p.is_finite()));
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("2 triangle(s) with a non-finite")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("1 zero-area")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn malformed_faces_name_their_line() {
+        let dir = TempDir::new("faces");
+        let head = "# t\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let cases = [
+            ("f 1 2 4\n", "vertex 4"),
+            ("f 1 2 0\n", "index 0"),
+            ("f 1 2 -4\n", "relative"),
+            ("f 1 2\n", "three vertices"),
+            ("f 1 2 x\n", "not an index"),
+            ("f 1 2 3/1/1/1\n", "v/vt/vn"),
+            ("f 1 2 /3\n", "no vertex index"),
+            ("v 1 2\n", "three coordinates"),
+            ("v 1 2 z\n", "not a number"),
+            ("v 1 2 3 0\n", "w is 0"),
+            ("vn 1 0\n", "normal"),
+            ("usemtl\n", "usemtl"),
+        ];
+        for (bad, what) in cases {
+            let (line, message) = obj_error_line(load(
+                &dir,
+                &format!("{head}{bad}"),
+                None,
+                &LoadOptions::default(),
+            ));
+            assert_eq!(line, Some(5), "{bad:?}: {message}");
+            assert!(message.contains(what), "{bad:?}: {message}");
+        }
+        // Relative texture-coordinate indices beyond the start would overflow inside tobj.
+        let (line, _) = obj_error_line(load(
+            &dir,
+            &format!("{head}vt 0 0\nf 1/-5 2/1 3/1\n"),
+            None,
+            &LoadOptions::default(),
+        ));
+        assert_eq!(line, Some(6));
+        let (line, _) = obj_error_line(load(
+            &dir,
+            &format!("{head}vn 0 0 1\nf 1//1 2//1 3//9\n"),
+            None,
+            &LoadOptions::default(),
+        ));
+        assert_eq!(line, Some(6));
+    }
+
+    #[test]
+    fn empty_file_and_missing_file() {
+        let dir = TempDir::new("empty");
+        assert!(matches!(
+            load(&dir, "", None, &LoadOptions::default()),
+            Err(SceneError::NoTriangles(_))
+        ));
+        assert!(matches!(
+            load(
+                &dir,
+                "# only vertices\nv 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+                None,
+                &LoadOptions::default()
+            ),
+            Err(SceneError::NoTriangles(_))
+        ));
+        let e = load_obj(&dir.path().join("absent.obj"), &LoadOptions::default()).unwrap_err();
+        assert!(matches!(e, SceneError::Io { .. }));
+        assert!(e.to_string().contains("absent.obj"), "{e}");
+    }
+
+    #[test]
+    fn malformed_mtl_is_an_error_with_its_line() {
+        let dir = TempDir::new("badmtl");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        match load(
+            &dir,
+            obj,
+            Some("newmtl grey\nKd 0.5 0.5\n"),
+            &LoadOptions::default(),
+        ) {
+            Err(SceneError::Obj { path, line, .. }) => {
+                assert!(path.ends_with("m.mtl"));
+                assert_eq!(line, Some(2));
+            }
+            other => panic!("expected an MTL error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn energy_conservation_warns() {
+        let dir = TempDir::new("energy");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl hot\nf 1 2 3\n";
+        let s = load(
+            &dir,
+            obj,
+            Some("newmtl hot\nKd 0.9 0.5 0.5\nKs 0.3\n"),
+            &LoadOptions::default(),
+        )
+        .unwrap();
+        let m = s.material_of(0);
+        assert!(((m.kd + m.ks).max_element() - 1.0).abs() < 1e-6);
+        assert!(
+            s.warnings.iter().any(|w| w.contains("\"hot\"")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn vertex_normals_only_when_complete() {
+        let dir = TempDir::new("normals");
+        let full = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 2\nvn 1 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n";
+        let s = load(&dir, full, None, &LoadOptions::default()).unwrap();
+        let n = s.mesh.normals().unwrap();
+        assert!((n[0] - Vec3::Z).length() < 1e-6, "normalized");
+        let got = s.shading_normal(0, 1.0, 0.0);
+        assert!((got - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6);
+        let partial = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2 4 3\n";
+        let s = load(&dir, partial, None, &LoadOptions::default()).unwrap();
+        assert!(s.mesh.normals().is_none());
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("some vertices have normals")),
+            "{:?}",
+            s.warnings
+        );
+        assert_eq!(s.shading_normal(1, 0.2, 0.2), Vec3::Z);
+    }
+
+    #[test]
+    fn lines_colours_and_point_lights() {
+        let dir = TempDir::new("misc");
+        let obj = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nl 1 2 3\nf 1 2 3\n";
+        let light = PointLight {
+            position: Vec3::new(0.0, 0.0, 1.0),
+            intensity: Vec3::ONE,
+        };
+        let opts = LoadOptions {
+            point_lights: vec![light],
+            ..Default::default()
+        };
+        let s = load(&dir, obj, None, &opts).unwrap();
+        assert_eq!(s.triangle_count(), 1, "the l element is not a triangle");
+        assert_eq!(s.point_lights, vec![light]);
+        assert!(
+            s.warnings.iter().any(|w| w.contains("line element")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            !s.warnings.iter().any(|w| w.contains("black")),
+            "{:?}",
+            s.warnings
+        );
+        let bad = LoadOptions {
+            point_lights: vec![PointLight {
+                intensity: Vec3::NAN,
+                ..light
+            }],
+            ..Default::default()
+        };
+        assert!(matches!(
+            load(&dir, obj, None, &bad),
+            Err(SceneError::Light(_))
+        ));
+    }
+
+    #[test]
+    fn from_str_matches_from_file() {
+        let text = "v 0 0 0\nv 2 0 0\nv 0 2 0\nf 1 2 3\n";
+        let s = load_obj_str(text, Path::new("mem.obj"), &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 1);
+        assert_eq!(s.bounds_max, Vec3::new(2.0, 2.0, 0.0));
+    }
 }
