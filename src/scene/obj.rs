@@ -119,6 +119,8 @@ fn load_obj_text(
     let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
     let mtl_state = RefCell::new(MtlState::default());
     let loader = |p: &Path| load_mtl_for_tobj(&base.join(p), &mtl_state);
+    // tobj has more option fields when its `merging` or `reordering` features are on.
+    #[allow(clippy::needless_update)]
     let tobj_opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
