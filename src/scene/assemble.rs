@@ -240,6 +240,32 @@ mod tests {
     }
 
     #[test]
+    fn emitters_of_zero_area_in_single_precision_are_dropped() {
+        // Area 0.5e-60: not zero in double precision, so the loader keeps the triangle, but it
+        // underflows in f32.
+        let p = vec![
+            Vec3::ZERO,
+            Vec3::X * 1e-30,
+            Vec3::Y * 1e-30,
+            Vec3::X,
+            Vec3::Y,
+        ];
+        let mesh = TriangleMesh::new(p, vec![[0, 1, 2], [0, 3, 4]], None, vec![0, 0]).unwrap();
+        let mut light = Material::new("light");
+        light.ke = Vec3::ONE;
+        let s = Scene::new(mesh, vec![light], vec![], vec![]).unwrap();
+        assert_eq!(s.emitters.len(), 1);
+        assert_eq!(s.emitter_of_prim, vec![NO_EMITTER, 0]);
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("1 emissive triangle(s) of zero area")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
     fn rejects_bad_material_index_and_colours() {
         let r = Scene::new(
             quad(None, vec![0, 1]),
