@@ -1,0 +1,943 @@
+//! Loading a Wavefront OBJ file (with its MTL libraries) into one [`Scene`].
+//!
+//! The file is read once and checked line by line before `tobj` parses it, because `tobj` reports
+//! malformed input without line numbers, and a few malformed indices would make it overflow
+//! (a panic in debug builds). Every object and group is kept: the models `tobj` returns are merged
+//! into one mesh with a material index per triangle. Polygons are triangulated as fans (exact for
+//! convex polygons only).
+//!
+//! Decisions, each reported with a count in a warning:
+//! - a triangle with a non-finite (NaN or infinite) vertex coordinate is dropped;
+//! - a triangle of zero area (its corners collinear or coincident; the cross product is computed in
+//!   double precision) is dropped: no ray can hit it, it has no normal and, as a light, its pdf
+//!   would be infinite;
+//! - unreferenced vertices are not kept; vertices shared by two objects or material groups are
+//!   stored once per group (tobj indexes every group separately);
+//! - vertex normals are used only when every vertex of every face has one (else geometric normals
+//!   everywhere); normals are normalized, and one zero or non-finite normal drops them all;
+//! - `l` (line) elements and vertex colours are ignored.
+
+use std::cell::RefCell;
+use std::fs;
+use std::io::Cursor;
+use std::path::Path;
+
+use glam::Vec3;
+
+use super::assemble::Scene;
+use super::light::PointLight;
+use super::material::Material;
+use super::mtl::parse_mtl;
+use super::SceneError;
+use crate::geometry::TriangleMesh;
+
+/// What the command line (or a scene file) adds to an OBJ file.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoadOptions {
+    /// `--emit MATERIAL=R,G,B`: sets the emitted radiance `ke` of every material of that name.
+    pub emit: Vec<(String, Vec3)>,
+    /// `--point-light X,Y,Z,R,G,B`.
+    pub point_lights: Vec<PointLight>,
+}
+
+/// Loads an OBJ file and the MTL libraries it names (relative to the OBJ file's directory).
+///
+/// A missing or unreadable MTL file is a warning (faces get the default grey material, `kd` 0.5);
+/// a malformed one is an error. See the module doc for what is dropped.
+pub fn load_obj(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let mut warnings = Vec::new();
+    let text = read_text(path, &mut warnings)?;
+    load_obj_text(&text, path, opts, warnings)
+}
+
+/// Loads OBJ text as if it had been read from `path` (used for messages and to find MTL files).
+pub fn load_obj_str(text: &str, path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    load_obj_text(text, path, opts, Vec::new())
+}
+
+/// Reads a text file; invalid UTF-8 is replaced (with a warning naming the first bad line) and a
+/// leading byte-order mark removed.
+pub(crate) fn read_text(path: &Path, warnings: &mut Vec<String>) -> Result<String, SceneError> {
+    let bytes = fs::read(path).map_err(|source| SceneError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let text = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let valid = e.utf8_error().valid_up_to();
+            let line = e.as_bytes()[..valid]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count()
+                + 1;
+            warnings.push(format!(
+                "{}:{line}: not valid UTF-8; invalid bytes replaced by U+FFFD",
+                path.display()
+            ));
+            String::from_utf8_lossy(e.as_bytes()).into_owned()
+        }
+    };
+    Ok(match text.strip_prefix('\u{feff}') {
+        Some(rest) => rest.to_string(),
+        None => text,
+    })
+}
+
+/// What the pre-scan learned.
+struct Prescan {
+    /// `l` lines or vertex colours were found: `tobj` gets a copy without them.
+    rewrite: bool,
+    line_elements: usize,
+    /// Material names used by `usemtl`, with the first line using each.
+    usemtl: Vec<(String, usize)>,
+}
+
+fn load_obj_text(
+    text: &str,
+    path: &Path,
+    opts: &LoadOptions,
+    mut warnings: Vec<String>,
+) -> Result<Scene, SceneError> {
+    let scan = prescan(text, path)?;
+    let rewritten;
+    let tobj_text = if scan.rewrite {
+        rewritten = rewrite_for_tobj(text);
+        rewritten.as_str()
+    } else {
+        text
+    };
+    if scan.line_elements > 0 {
+        warnings.push(format!(
+            "{}: {} line element(s) (l) ignored",
+            path.display(),
+            scan.line_elements
+        ));
+    }
+
+    // MTL files are parsed by `parse_mtl`; tobj only gets the names, to assign material ids.
+    let base = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let mtl_state = RefCell::new(MtlState::default());
+    let loader = |p: &Path| load_mtl_for_tobj(&base.join(p), &mtl_state);
+    // tobj has more option fields when its `merging` or `reordering` features are on.
+    #[allow(clippy::needless_update)]
+    let tobj_opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+        ..Default::default()
+    };
+    let result = tobj::load_obj_buf(&mut Cursor::new(tobj_text.as_bytes()), &tobj_opts, loader);
+    let mtl_state = mtl_state.into_inner();
+    if let Some(e) = mtl_state.error {
+        return Err(e);
+    }
+    let (models, _) = result.map_err(|e| SceneError::Obj {
+        path: path.to_path_buf(),
+        line: None,
+        message: format!("{e} (reported by the OBJ parser)"),
+    })?;
+    warnings.extend(mtl_state.warnings);
+    let mut materials = mtl_state.materials;
+
+    let mut unknown: Vec<String> = Vec::new();
+    for (name, line) in &scan.usemtl {
+        if !materials.iter().any(|m| &m.name == name) {
+            unknown.push(format!("{name:?} (line {line})"));
+        }
+    }
+    if !unknown.is_empty() {
+        warnings.push(format!(
+            "{}: usemtl names unknown material(s) {}; their faces use the default grey material",
+            path.display(),
+            unknown.join(", ")
+        ));
+    }
+
+    let merged = merge_models(&models, &mut materials, path, &mut warnings)?;
+    if merged.indices.is_empty() {
+        return Err(SceneError::NoTriangles(path.to_path_buf()));
+    }
+    apply_emit(&mut materials, &opts.emit)?;
+    let mesh = TriangleMesh::new(
+        merged.positions,
+        merged.indices,
+        merged.normals,
+        merged.materials,
+    )?;
+    Scene::new(mesh, materials, opts.point_lights.clone(), warnings)
+}
+
+/// Materials gathered by the MTL loader that `tobj` calls, in the order `tobj` merges them.
+#[derive(Default)]
+struct MtlState {
+    materials: Vec<Material>,
+    warnings: Vec<String>,
+    error: Option<SceneError>,
+}
+
+fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadResult {
+    let mut st = state.borrow_mut();
+    let mut warnings = Vec::new();
+    let parsed = match read_text(full, &mut warnings) {
+        Ok(text) => parse_mtl(&text, full),
+        Err(SceneError::Io { source, .. }) => {
+            st.warnings.push(format!(
+                "{}: cannot read material library ({source}); its materials are replaced by the \
+                 default grey",
+                full.display()
+            ));
+            return Err(tobj::LoadError::OpenFileFailed);
+        }
+        Err(e) => Err(e),
+    };
+    st.warnings.extend(warnings);
+    match parsed {
+        Ok(file) => {
+            st.warnings.extend(file.warnings);
+            // Later definitions of a name win, as in tobj.
+            let map = file
+                .materials
+                .iter()
+                .enumerate()
+                .map(|(i, m)| (m.name.clone(), i))
+                .collect();
+            let names = file
+                .materials
+                .iter()
+                .map(|m| tobj::Material {
+                    name: m.name.clone(),
+                    ..Default::default()
+                })
+                .collect();
+            st.materials.extend(file.materials);
+            Ok((names, map))
+        }
+        Err(e) => {
+            if st.error.is_none() {
+                st.error = Some(e);
+            }
+            Err(tobj::LoadError::MaterialParseError)
+        }
+    }
+}
+
+/// Sets `ke` of the materials named by `--emit`.
+fn apply_emit(materials: &mut [Material], emit: &[(String, Vec3)]) -> Result<(), SceneError> {
+    for (name, radiance) in emit {
+        if !radiance.is_finite() || radiance.min_element() < 0.0 {
+            return Err(SceneError::Light(format!(
+                "--emit {name}: radiance {radiance} must be finite and not negative"
+            )));
+        }
+        let mut found = false;
+        for m in materials.iter_mut().filter(|m| &m.name == name) {
+            m.ke = *radiance;
+            found = true;
+        }
+        if !found {
+            return Err(SceneError::UnknownMaterial {
+                name: name.clone(),
+                available: materials.iter().map(|m| m.name.clone()).collect(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// The merged mesh arrays.
+struct Merged {
+    positions: Vec<Vec3>,
+    indices: Vec<[u32; 3]>,
+    normals: Option<Vec<Vec3>>,
+    materials: Vec<u32>,
+}
+
+fn merge_models(
+    models: &[tobj::Model],
+    materials: &mut Vec<Material>,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<Merged, SceneError> {
+    let internal = |message: String| SceneError::Obj {
+        path: path.to_path_buf(),
+        line: None,
+        message,
+    };
+    let mut positions: Vec<Vec3> = Vec::new();
+    let mut normals: Vec<Vec3> = Vec::new();
+    let mut indices: Vec<[u32; 3]> = Vec::new();
+    let mut tri_materials: Vec<u32> = Vec::new();
+    let mut all_normals = true;
+    let mut some_normals = false;
+    let mut default_material: Option<u32> = None;
+    let (mut non_finite, mut zero_area) = (0usize, 0usize);
+
+    for model in models {
+        let mesh = &model.mesh;
+        if mesh.indices.is_empty() {
+            continue;
+        }
+        let vertex_count = mesh.positions.len() / 3;
+        let has_normals = mesh.normals.len() == mesh.positions.len();
+        if has_normals {
+            some_normals = true;
+        } else {
+            all_normals = false;
+            some_normals |= !mesh.normals.is_empty();
+        }
+        let material = match mesh.material_id {
+            Some(id) if id < materials.len() => id as u32,
+            _ => *default_material.get_or_insert_with(|| {
+                materials.push(Material::default_grey());
+                (materials.len() - 1) as u32
+            }),
+        };
+        let mut remap = vec![u32::MAX; vertex_count];
+        let vec3 =
+            |data: &[f32], i: usize| Vec3::new(data[3 * i], data[3 * i + 1], data[3 * i + 2]);
+        for tri in mesh.indices.chunks_exact(3) {
+            let idx = [tri[0] as usize, tri[1] as usize, tri[2] as usize];
+            if idx.iter().any(|&i| i >= vertex_count) {
+                return Err(internal(format!(
+                    "model {:?}: the OBJ parser returned index {} of {vertex_count} vertices",
+                    model.name,
+                    idx.iter().max().copied().unwrap_or(0)
+                )));
+            }
+            let p = idx.map(|i| vec3(&mesh.positions, i));
+            if p.iter().any(|v| !v.is_finite()) {
+                non_finite += 1;
+                continue;
+            }
+            let [a, b, c] = p.map(|v| v.as_dvec3());
+            if (b - a).cross(c - a) == glam::DVec3::ZERO {
+                zero_area += 1;
+                continue;
+            }
+            let mut out = [0u32; 3];
+            for (k, &i) in idx.iter().enumerate() {
+                if remap[i] == u32::MAX {
+                    let next = u32::try_from(positions.len())
+                        .ok()
+                        .filter(|&n| n < u32::MAX - 1)
+                        .ok_or_else(|| internal("more than 2^32 - 2 vertices".into()))?;
+                    remap[i] = next;
+                    positions.push(p[k]);
+                    normals.push(if has_normals {
+                        vec3(&mesh.normals, i)
+                    } else {
+                        Vec3::ZERO
+                    });
+                }
+                out[k] = remap[i];
+            }
+            indices.push(out);
+            tri_materials.push(material);
+        }
+    }
+
+    if non_finite > 0 {
+        warnings.push(format!(
+            "{}: {non_finite} triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped",
+            path.display()
+        ));
+    }
+    if zero_area > 0 {
+        warnings.push(format!(
+            "{}: {zero_area} zero-area triangle(s) dropped (collinear or coincident corners)",
+            path.display()
+        ));
+    }
+    let normals = if all_normals && !indices.is_empty() {
+        let bad = normals
+            .iter()
+            .filter(|n| !(n.is_finite() && n.length() > 0.0))
+            .count();
+        if bad > 0 {
+            warnings.push(format!(
+                "{}: {bad} vertex normal(s) are zero or not finite; using geometric normals",
+                path.display()
+            ));
+            None
+        } else {
+            Some(normals.into_iter().map(Vec3::normalize).collect())
+        }
+    } else {
+        if some_normals {
+            warnings.push(format!(
+                "{}: only some vertices have normals; using geometric normals everywhere",
+                path.display()
+            ));
+        }
+        None
+    };
+    Ok(Merged {
+        positions,
+        indices,
+        normals,
+        materials: tri_materials,
+    })
+}
+
+/// Checks every statement `tobj` would reject (or overflow on) and reports it with its line.
+fn prescan(text: &str, path: &Path) -> Result<Prescan, SceneError> {
+    // Texture coordinate and normal references are ignored by tobj when the file has none.
+    let (mut any_vt, mut any_vn) = (false, false);
+    for line in text.lines() {
+        match line.split_whitespace().next() {
+            Some("vt") => any_vt = true,
+            Some("vn") => any_vn = true,
+            _ => {}
+        }
+    }
+    let mut scan = Prescan {
+        rewrite: false,
+        line_elements: 0,
+        usemtl: Vec::new(),
+    };
+    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
+    for (i, line) in text.lines().enumerate() {
+        let line_no = i + 1;
+        let err = |message: String| SceneError::Obj {
+            path: path.to_path_buf(),
+            line: Some(line_no),
+            message,
+        };
+        let mut words = line.split_whitespace();
+        let Some(key) = words.next() else { continue };
+        let args: Vec<&str> = words.collect();
+        match key {
+            "v" => {
+                match args.len() {
+                    3 => {}
+                    4 => match args[3].parse::<f32>() {
+                        Ok(w) if w != 0.0 => {}
+                        Ok(_) => return Err(err("vertex weight w is 0".into())),
+                        Err(_) => {
+                            return Err(err(format!("vertex weight {:?} is not a number", args[3])))
+                        }
+                    },
+                    6 => scan.rewrite = true,
+                    n if n < 3 => {
+                        return Err(err(format!(
+                            "a vertex needs three coordinates x y z, found {n}"
+                        )))
+                    }
+                    n => {
+                        return Err(err(format!(
+                            "a vertex has x y z [w] or x y z r g b, found {n} values"
+                        )))
+                    }
+                }
+                check_numbers(&args[..3], "vertex coordinate").map_err(err)?;
+                nv += 1;
+            }
+            "vt" => {
+                if args.len() < 2 {
+                    return Err(err("a texture coordinate needs two values u v".into()));
+                }
+                check_numbers(&args[..2], "texture coordinate").map_err(err)?;
+                nvt += 1;
+            }
+            "vn" => {
+                if args.len() < 3 {
+                    return Err(err("a normal needs three values x y z".into()));
+                }
+                check_numbers(&args[..3], "normal coordinate").map_err(err)?;
+                nvn += 1;
+            }
+            "f" => {
+                if args.len() < 3 {
+                    return Err(err(format!(
+                        "a face needs at least three vertices, found {}",
+                        args.len()
+                    )));
+                }
+                for word in &args {
+                    let parts: Vec<&str> = word.split('/').collect();
+                    if parts.len() > 3 {
+                        return Err(err(format!("face vertex {word:?} has more than v/vt/vn")));
+                    }
+                    if parts[0].is_empty() {
+                        return Err(err(format!("face vertex {word:?} has no vertex index")));
+                    }
+                    check_index(parts[0], nv, "vertex", word).map_err(err)?;
+                    if let Some(vt) = parts.get(1).filter(|s| !s.is_empty()) {
+                        if any_vt {
+                            check_index(vt, nvt, "texture coordinate", word).map_err(err)?;
+                        }
+                    }
+                    if let Some(vn) = parts.get(2).filter(|s| !s.is_empty()) {
+                        if any_vn {
+                            check_index(vn, nvn, "normal", word).map_err(err)?;
+                        }
+                    }
+                }
+            }
+            "l" => {
+                scan.rewrite = true;
+                scan.line_elements += 1;
+            }
+            "usemtl" => {
+                // tobj takes the name after the first space.
+                let name = line
+                    .split_once(' ')
+                    .map(|(_, n)| n.trim())
+                    .unwrap_or_default();
+                if name.is_empty() {
+                    return Err(err("usemtl needs a material name (after a space)".into()));
+                }
+                if !scan.usemtl.iter().any(|(n, _)| n == name) {
+                    scan.usemtl.push((name.to_string(), line_no));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(scan)
+}
+
+fn check_numbers(words: &[&str], what: &str) -> Result<(), String> {
+    match words.iter().find(|w| w.parse::<f32>().is_err()) {
+        Some(w) => Err(format!("{what} {w:?} is not a number")),
+        None => Ok(()),
+    }
+}
+
+/// Checks an OBJ index (1-based, or negative relative to the `defined` elements so far).
+fn check_index(word: &str, defined: usize, what: &str, vertex: &str) -> Result<(), String> {
+    let index: i64 = word
+        .parse()
+        .map_err(|_| format!("face vertex {vertex:?}: {word:?} is not an index"))?;
+    if index == 0 {
+        return Err(format!(
+            "face vertex {vertex:?}: {what} index 0 (OBJ indices start at 1)"
+        ));
+    }
+    let reach = index.unsigned_abs();
+    if reach > defined as u64 {
+        return Err(if index > 0 {
+            format!(
+                "face refers to {what} {index}, but only {defined} are defined before this line"
+            )
+        } else {
+            format!("face refers to {what} {index} (relative), but only {defined} are defined before this line")
+        });
+    }
+    Ok(())
+}
+
+/// A copy of the text for tobj without `l` lines (they become comments, so line numbers stay) and
+/// without vertex colours.
+fn rewrite_for_tobj(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for line in text.lines() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("l") => out.push('#'),
+            Some("v") => {
+                let args: Vec<&str> = words.collect();
+                if args.len() == 6 {
+                    out.push_str("v ");
+                    out.push_str(&args[..3].join(" "));
+                } else {
+                    out.push_str(line);
+                }
+            }
+            _ => out.push_str(line),
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::assemble::NO_EMITTER;
+    use crate::scene::test_util::TempDir;
+
+    const QUAD_MTL: &str = "newmtl grey\nKd 0.4 0.4 0.4\n\nnewmtl lamp\nKd 0.78\nKe 10 5 2\n";
+
+    fn cornell() -> Scene {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+        load_obj(&path, &LoadOptions::default()).unwrap()
+    }
+
+    /// Writes `obj` (and `mtl` as `m.mtl`, if given) and loads it.
+    fn load(
+        dir: &TempDir,
+        obj: &str,
+        mtl: Option<&str>,
+        opts: &LoadOptions,
+    ) -> Result<Scene, SceneError> {
+        if let Some(mtl) = mtl {
+            dir.write("m.mtl", mtl);
+        }
+        load_obj(&dir.write("t.obj", obj), opts)
+    }
+
+    fn obj_error_line(r: Result<Scene, SceneError>) -> (Option<usize>, String) {
+        match r {
+            Err(SceneError::Obj { line, message, .. }) => (line, message),
+            other => panic!("expected an OBJ error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn cornell_box_geometry_and_lights() {
+        let s = cornell();
+        // 5 walls + 5 faces per block × 2 blocks + the light: 16 quads.
+        assert_eq!(s.triangle_count(), 32);
+        assert_eq!(s.emitters.len(), 2);
+        let area: f32 = s.emitters.iter().map(|e| e.area).sum();
+        assert!((area - 130.0 * 105.0).abs() < 1e-2, "{area}");
+        for e in &s.emitters {
+            assert!((e.n - Vec3::NEG_Y).length() < 1e-6, "{}", e.n);
+            assert_eq!(e.le, Vec3::new(17.0, 12.0, 4.0));
+            assert_eq!(
+                s.emitter_of_prim[e.prim as usize] as usize,
+                s.emitters.iter().position(|x| x == e).unwrap()
+            );
+            assert!(e.p.iter().all(|p| (p.y - 548.7).abs() < 1e-3));
+        }
+        assert_eq!(
+            s.emitter_of_prim
+                .iter()
+                .filter(|&&i| i != NO_EMITTER)
+                .count(),
+            2
+        );
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        let red = s.materials.iter().find(|m| m.name == "red").unwrap();
+        assert_eq!(red.kd, Vec3::new(0.63, 0.065, 0.05));
+        assert_eq!(s.materials.len(), 4, "no default material needed");
+        assert_eq!(s.bounds_min, Vec3::new(0.0, 0.0, 0.0));
+        assert_eq!(s.bounds_max, Vec3::new(556.0, 548.8, 559.2));
+        assert!(s.mesh.normals().is_none());
+    }
+
+    #[test]
+    fn cornell_box_faces_point_into_the_room() {
+        let s = cornell();
+        let room_centre = Vec3::new(278.0, 274.4, 279.6);
+        for prim in 0..s.triangle_count() as u32 {
+            let p = s.mesh.triangle(prim);
+            let c = (p[0] + p[1] + p[2]) / 3.0;
+            let n = s.geometric_normal(prim);
+            let top = p.iter().map(|v| v.y).fold(f32::MIN, f32::max);
+            let on_block = c.y > 0.0 && top <= 330.0;
+            if on_block {
+                // Block faces point away from the block's vertical axis, or up for the top.
+                let axis = if top <= 165.0 {
+                    Vec3::new(185.5, 0.0, 169.0)
+                } else {
+                    Vec3::new(368.5, 0.0, 351.25)
+                };
+                let out = if p.iter().all(|v| v.y == top) {
+                    Vec3::Y
+                } else {
+                    (c - axis) * Vec3::new(1.0, 0.0, 1.0)
+                };
+                assert!(
+                    n.dot(out) > 0.5,
+                    "block triangle {prim}: normal {n}, outwards {out}"
+                );
+            } else {
+                assert!(
+                    n.dot(room_centre - c) > 0.0,
+                    "triangle {prim} at {c} faces out ({n})"
+                );
+            }
+            let m = &s.material_of(prim).name;
+            if m == "red" {
+                assert!(c.x > 500.0 && n.x < -0.99);
+            }
+            if m == "green" {
+                assert!(c.x == 0.0 && n.x > 0.99);
+            }
+        }
+    }
+
+    #[test]
+    fn ke_single_value_and_emit_option() {
+        let dir = TempDir::new("emit");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nusemtl grey\nf 1 2 3\nusemtl lamp\nf 1 3 4\n";
+        let mtl = QUAD_MTL.replace("Ke 10 5 2", "Ke 3");
+        let s = load(&dir, obj, Some(&mtl), &LoadOptions::default()).unwrap();
+        assert_eq!(s.emitters.len(), 1);
+        assert_eq!(s.emitters[0].le, Vec3::splat(3.0));
+        assert_eq!(s.emitters[0].prim, 1);
+        assert_eq!(s.material_of(1).kd, Vec3::splat(0.78));
+
+        let opts = LoadOptions {
+            emit: vec![("grey".into(), Vec3::new(1.0, 2.0, 3.0))],
+            ..Default::default()
+        };
+        let s = load(&dir, obj, Some(&mtl), &opts).unwrap();
+        assert_eq!(s.emitters.len(), 2);
+        assert_eq!(
+            s.emitter_of(0).map(|e| e.le),
+            Some(Vec3::new(1.0, 2.0, 3.0))
+        );
+        assert_eq!(s.material_of(0).ke, Vec3::new(1.0, 2.0, 3.0));
+
+        let opts = LoadOptions {
+            emit: vec![("glass".into(), Vec3::ONE)],
+            ..Default::default()
+        };
+        match load(&dir, obj, Some(&mtl), &opts) {
+            Err(SceneError::UnknownMaterial { name, available }) => {
+                assert_eq!(name, "glass");
+                assert_eq!(available, vec!["grey".to_string(), "lamp".to_string()]);
+            }
+            other => panic!("expected UnknownMaterial, got {other:?}"),
+        }
+        let opts = LoadOptions {
+            emit: vec![("grey".into(), Vec3::NAN)],
+            ..Default::default()
+        };
+        assert!(matches!(
+            load(&dir, obj, Some(&mtl), &opts),
+            Err(SceneError::Light(_))
+        ));
+    }
+
+    #[test]
+    fn missing_mtl_is_a_warning_with_default_grey() {
+        let dir = TempDir::new("nomtl");
+        let obj = "mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        let s = load(&dir, obj, None, &LoadOptions::default()).unwrap();
+        assert_eq!(s.materials.len(), 1);
+        assert_eq!(s.material_of(0).kd, Vec3::splat(0.5));
+        assert!(
+            s.warnings.iter().any(|w| w.contains("nothere.mtl")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("\"grey\"")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("black")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn faces_without_material_get_the_default_and_all_groups_are_kept() {
+        let dir = TempDir::new("groups");
+        let obj = "mtllib m.mtl\no a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\ng b\nv 0 0 1\nv 1 0 1\nv 0 1 1\n\
+                   usemtl lamp\nf 4 5 6\no c\nf -3 -2 -1\n";
+        let s = load(&dir, obj, Some(QUAD_MTL), &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 3);
+        assert_eq!(s.material_of(0).name, "(default)");
+        assert_eq!(s.material_of(1).name, "lamp");
+        assert_eq!(s.emitters.len(), 2);
+        // tobj indexes each object and material group separately: vertices shared across them repeat.
+        assert_eq!(s.mesh.vertex_count(), 9);
+    }
+
+    #[test]
+    fn nan_and_zero_area_triangles_are_dropped_with_warnings() {
+        let dir = TempDir::new("nan");
+        let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv nan 0 0\nv 2 0 0\nv 0 0 inf\nf 1 2 3\nf 1 2 4\nf 1 2 5\nf 1 4 6\n";
+        let s = load(&dir, obj, None, &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 1);
+        assert_eq!(
+            s.mesh.vertex_count(),
+            3,
+            "unreferenced and NaN vertices are not kept"
+        );
+        assert!(s.mesh.positions().iter().all(|p| p.is_finite()));
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("2 triangle(s) with a non-finite")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            s.warnings.iter().any(|w| w.contains("1 zero-area")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn malformed_faces_name_their_line() {
+        let dir = TempDir::new("faces");
+        let head = "# t\nv 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let cases = [
+            ("f 1 2 4\n", "vertex 4"),
+            ("f 1 2 0\n", "index 0"),
+            ("f 1 2 -4\n", "relative"),
+            ("f 1 2\n", "three vertices"),
+            ("f 1 2 x\n", "not an index"),
+            ("f 1 2 3/1/1/1\n", "v/vt/vn"),
+            ("f 1 2 /3\n", "no vertex index"),
+            ("v 1 2\n", "three coordinates"),
+            ("v 1 2 z\n", "not a number"),
+            ("v 1 2 3 0\n", "w is 0"),
+            ("vn 1 0\n", "normal"),
+            ("usemtl\n", "usemtl"),
+        ];
+        for (bad, what) in cases {
+            let (line, message) = obj_error_line(load(
+                &dir,
+                &format!("{head}{bad}"),
+                None,
+                &LoadOptions::default(),
+            ));
+            assert_eq!(line, Some(5), "{bad:?}: {message}");
+            assert!(message.contains(what), "{bad:?}: {message}");
+        }
+        // Relative texture-coordinate indices beyond the start would overflow inside tobj.
+        let (line, _) = obj_error_line(load(
+            &dir,
+            &format!("{head}vt 0 0\nf 1/-5 2/1 3/1\n"),
+            None,
+            &LoadOptions::default(),
+        ));
+        assert_eq!(line, Some(6));
+        let (line, _) = obj_error_line(load(
+            &dir,
+            &format!("{head}vn 0 0 1\nf 1//1 2//1 3//9\n"),
+            None,
+            &LoadOptions::default(),
+        ));
+        assert_eq!(line, Some(6));
+    }
+
+    #[test]
+    fn empty_file_and_missing_file() {
+        let dir = TempDir::new("empty");
+        assert!(matches!(
+            load(&dir, "", None, &LoadOptions::default()),
+            Err(SceneError::NoTriangles(_))
+        ));
+        assert!(matches!(
+            load(
+                &dir,
+                "# only vertices\nv 0 0 0\nv 1 0 0\nv 2 0 0\nf 1 2 3\n",
+                None,
+                &LoadOptions::default()
+            ),
+            Err(SceneError::NoTriangles(_))
+        ));
+        let e = load_obj(&dir.path().join("absent.obj"), &LoadOptions::default()).unwrap_err();
+        assert!(matches!(e, SceneError::Io { .. }));
+        assert!(e.to_string().contains("absent.obj"), "{e}");
+    }
+
+    #[test]
+    fn malformed_mtl_is_an_error_with_its_line() {
+        let dir = TempDir::new("badmtl");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        match load(
+            &dir,
+            obj,
+            Some("newmtl grey\nKd 0.5 0.5\n"),
+            &LoadOptions::default(),
+        ) {
+            Err(SceneError::Obj { path, line, .. }) => {
+                assert!(path.ends_with("m.mtl"));
+                assert_eq!(line, Some(2));
+            }
+            other => panic!("expected an MTL error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn energy_conservation_warns() {
+        let dir = TempDir::new("energy");
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl hot\nf 1 2 3\n";
+        let s = load(
+            &dir,
+            obj,
+            Some("newmtl hot\nKd 0.9 0.5 0.5\nKs 0.3\n"),
+            &LoadOptions::default(),
+        )
+        .unwrap();
+        let m = s.material_of(0);
+        assert!(((m.kd + m.ks).max_element() - 1.0).abs() < 1e-6);
+        assert!(
+            s.warnings.iter().any(|w| w.contains("\"hot\"")),
+            "{:?}",
+            s.warnings
+        );
+    }
+
+    #[test]
+    fn vertex_normals_only_when_complete() {
+        let dir = TempDir::new("normals");
+        let full = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 2\nvn 1 0 1\nvn 0 0 1\nf 1//1 2//2 3//3\n";
+        let s = load(&dir, full, None, &LoadOptions::default()).unwrap();
+        let n = s.mesh.normals().unwrap();
+        assert!((n[0] - Vec3::Z).length() < 1e-6, "normalized");
+        let got = s.shading_normal(0, 1.0, 0.0);
+        assert!((got - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6);
+        let partial = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\nf 2 4 3\n";
+        let s = load(&dir, partial, None, &LoadOptions::default()).unwrap();
+        assert!(s.mesh.normals().is_none());
+        assert!(
+            s.warnings
+                .iter()
+                .any(|w| w.contains("some vertices have normals")),
+            "{:?}",
+            s.warnings
+        );
+        assert_eq!(s.shading_normal(1, 0.2, 0.2), Vec3::Z);
+    }
+
+    #[test]
+    fn lines_colours_and_point_lights() {
+        let dir = TempDir::new("misc");
+        let obj = "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nl 1 2 3\nf 1 2 3\n";
+        let light = PointLight {
+            position: Vec3::new(0.0, 0.0, 1.0),
+            intensity: Vec3::ONE,
+        };
+        let opts = LoadOptions {
+            point_lights: vec![light],
+            ..Default::default()
+        };
+        let s = load(&dir, obj, None, &opts).unwrap();
+        assert_eq!(s.triangle_count(), 1, "the l element is not a triangle");
+        assert_eq!(s.point_lights, vec![light]);
+        assert!(
+            s.warnings.iter().any(|w| w.contains("line element")),
+            "{:?}",
+            s.warnings
+        );
+        assert!(
+            !s.warnings.iter().any(|w| w.contains("black")),
+            "{:?}",
+            s.warnings
+        );
+        let bad = LoadOptions {
+            point_lights: vec![PointLight {
+                intensity: Vec3::NAN,
+                ..light
+            }],
+            ..Default::default()
+        };
+        assert!(matches!(
+            load(&dir, obj, None, &bad),
+            Err(SceneError::Light(_))
+        ));
+    }
+
+    #[test]
+    fn from_str_matches_from_file() {
+        let text = "v 0 0 0\nv 2 0 0\nv 0 2 0\nf 1 2 3\n";
+        let s = load_obj_str(text, Path::new("mem.obj"), &LoadOptions::default()).unwrap();
+        assert_eq!(s.triangle_count(), 1);
+        assert_eq!(s.bounds_max, Vec3::new(2.0, 2.0, 0.0));
+    }
+}
