@@ -200,6 +200,12 @@ fn main() {
         println!("cargo:lib={}", lib.display());
     }
     println!("cargo:rustc-link-lib=dylib=embree{major}");
+    // For this crate's own targets (its examples use the Embree 4 call forms under this cfg); the
+    // lumiere crate sets its own `embree4` cfg from `DEP_EMBREE_VERSION`.
+    println!("cargo::rustc-check-cfg=cfg(embree4)");
+    if major >= 4 {
+        println!("cargo:rustc-cfg=embree4");
+    }
     println!("cargo:rustc-env=EMBREE_SYS_VERSION={version}");
     println!("cargo:version={version}");
     println!("cargo:major={major}");
