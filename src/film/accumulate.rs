@@ -393,6 +393,26 @@ mod tests {
     }
 
     #[test]
+    fn rayon_tiles_accumulate_privately_and_merge() {
+        use rayon::prelude::*;
+        let mut film = Film::new(37, 23);
+        let mut tiles = film.tiles(8);
+        tiles.par_iter_mut().for_each(|tile| {
+            let (x0, y0, x1, y1) = tile.bounds();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    tile.add_sample(x, y, Vec3::new(x as f32, y as f32, 1.0));
+                }
+            }
+        });
+        for tile in tiles {
+            film.merge_tile(tile);
+        }
+        assert!(film.counts().iter().all(|&c| c == 1));
+        assert_eq!(film.to_image().get(36, 22), Vec3::new(36.0, 22.0, 1.0));
+    }
+
+    #[test]
     fn tile_is_clipped_and_drops_foreign_pixels() {
         let film = Film::new(4, 4);
         let mut tile = film.tile(2, 3, 10, 10);
