@@ -1,1 +1,18 @@
-//! (being written)
+//! Sampling: random numbers, local frames, point sets in [0, 1)² and the warps that turn them into
+//! directions or surface points with their densities (and inverses where they exist), discrete
+//! sampling and MIS weights. Pure Rust on glam; one small file per method, each naming its source.
+//!
+//! Conventions: local frames have z as the normal, so a local direction has cos θ = z. Point sets
+//! ([`theta_phi_grid`], [`fibonacci_point`], [`Rng::next_2d`]) yield u ∈ [0, 1)²; any of them feeds
+//! any warp. Densities are with respect to solid angle for directions and area for points.
+
+#![forbid(unsafe_code)]
+
+pub mod chi2;
+mod rng;
+
+pub use rng::{splitmix64, Rng};
+
+/// The largest f32 below 1 (1 − 2^-24): where rounding could reach 1.0, results are clamped here
+/// so that point sets stay in the half-open [0, 1).
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
