@@ -9,8 +9,10 @@
 #![forbid(unsafe_code)]
 
 pub mod chi2;
+mod onb;
 mod rng;
 
+pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use rng::{splitmix64, Rng};
 
 /// The largest f32 below 1 (1 − 2^-24): where rounding could reach 1.0, results are clamped here
