@@ -9,11 +9,33 @@
 #![forbid(unsafe_code)]
 
 pub mod chi2;
+mod concentric_disk;
+mod cosine_hemisphere;
+mod fibonacci;
+mod grid;
 mod onb;
+mod phong_lobe;
 mod rng;
+mod uniform_hemisphere;
 
+#[cfg(test)]
+mod test_support;
+
+pub use concentric_disk::{concentric_disk_pdf, invert_concentric_disk, sample_concentric_disk};
+pub use cosine_hemisphere::{
+    cosine_hemisphere_pdf, invert_cosine_hemisphere, sample_cosine_hemisphere,
+};
+pub use fibonacci::{fibonacci_point, fibonacci_points};
+pub use grid::{
+    grid_dims, invert_spherical_coords, sample_spherical_coords, spherical_coords_pdf,
+    theta_phi_grid,
+};
 pub use onb::{Frame, OnbKind, ParseOnbKindError};
+pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
+pub use uniform_hemisphere::{
+    invert_uniform_hemisphere, sample_uniform_hemisphere, uniform_hemisphere_pdf,
+};
 
 /// The largest f32 below 1 (1 − 2^-24): where rounding could reach 1.0, results are clamped here
 /// so that point sets stay in the half-open [0, 1).
