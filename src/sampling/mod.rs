@@ -16,6 +16,8 @@ mod grid;
 mod onb;
 mod phong_lobe;
 mod rng;
+mod spherical_triangle;
+mod triangle;
 mod uniform_hemisphere;
 
 #[cfg(test)]
@@ -33,6 +35,13 @@ pub use grid::{
 pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
+pub use spherical_triangle::{
+    sample_spherical_triangle, spherical_triangle_solid_angle, MIN_SOLID_ANGLE,
+};
+pub use triangle::{
+    invert_uniform_triangle, sample_uniform_triangle, triangle_area, triangle_point,
+    uniform_triangle_pdf,
+};
 pub use uniform_hemisphere::{
     invert_uniform_hemisphere, sample_uniform_hemisphere, uniform_hemisphere_pdf,
 };
