@@ -8,11 +8,13 @@
 
 #![forbid(unsafe_code)]
 
+mod alias;
 pub mod chi2;
 mod concentric_disk;
 mod cosine_hemisphere;
 mod fibonacci;
 mod grid;
+mod mis;
 mod onb;
 mod phong_lobe;
 mod rng;
@@ -23,6 +25,7 @@ mod uniform_hemisphere;
 #[cfg(test)]
 mod test_support;
 
+pub use alias::{AliasError, AliasTable};
 pub use concentric_disk::{concentric_disk_pdf, invert_concentric_disk, sample_concentric_disk};
 pub use cosine_hemisphere::{
     cosine_hemisphere_pdf, invert_cosine_hemisphere, sample_cosine_hemisphere,
@@ -32,6 +35,7 @@ pub use grid::{
     grid_dims, invert_spherical_coords, sample_spherical_coords, spherical_coords_pdf,
     theta_phi_grid,
 };
+pub use mis::{balance_heuristic, power_heuristic};
 pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
