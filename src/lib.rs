@@ -7,5 +7,6 @@ pub mod film;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
+pub mod render;
 pub mod sampling;
 pub mod scene;

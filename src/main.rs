@@ -1,3 +1,456 @@
+//! The `lumiere` command line: render, compare, info.
+
+use anyhow::{anyhow, bail, Context as _, Result};
+use clap::{Args, Parser, Subcommand};
+use glam::Vec3;
+use lumiere::accel::{EmbreeOptions, EmbreeTracer, Tracer};
+use lumiere::film::write_image;
+use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
+use lumiere::metrics::{compare_with, diff_image, CompareOptions};
+use lumiere::render::{render, RenderOptions};
+use lumiere::sampling::OnbKind;
+use lumiere::scene::{load_obj, Camera, LoadOptions, PointLight, SceneFile};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Parser)]
+#[command(
+    name = "lumiere",
+    version,
+    about = "A physically based renderer on Intel Embree"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (.obj with its .mtl, or a .toml scene file) to one or more images.
+    Render(RenderArgs),
+    /// Compare an image against a reference: RMSE, relMSE, MAE, max error, FLIP.
+    Compare(CompareArgs),
+    /// Print what a scene holds: triangles, emitters, bounds, memory, build time.
+    Info(InfoArgs),
+    /// Print the version of lumiere and of the Embree it was built against.
+    Version,
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// The scene: an .obj file or a .toml scene file.
+    scene: PathBuf,
+    /// Make a material emissive: NAME=R,G,B (radiance). May be repeated.
+    #[arg(long = "emit", value_name = "MATERIAL=R,G,B")]
+    emit: Vec<String>,
+    /// Add a point light: X,Y,Z,R,G,B (position, intensity). May be repeated.
+    #[arg(long = "point-light", value_name = "X,Y,Z,R,G,B")]
+    point_light: Vec<String>,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Output image; the format follows the extension (.png, .exr, .pfm). May be repeated.
+    #[arg(long = "out", short = 'o', value_name = "FILE")]
+    out: Vec<PathBuf>,
+    /// Image size WxH (default 512x512).
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// Camera samples per pixel.
+    #[arg(long)]
+    spp: Option<u32>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[arg(long, value_name = "X,Y,Z")]
+    eye: Option<String>,
+    #[arg(long = "look-at", value_name = "X,Y,Z")]
+    look_at: Option<String>,
+    #[arg(long, value_name = "X,Y,Z")]
+    up: Option<String>,
+    /// Vertical field of view in degrees.
+    #[arg(long)]
+    fov: Option<f32>,
+    /// Direct-light estimator: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis.
+    #[arg(long)]
+    direct: Option<String>,
+    /// Directions or light points per shading point (N).
+    #[arg(long)]
+    samples: Option<u32>,
+    /// Path length limit (1 = direct light only).
+    #[arg(long = "max-depth")]
+    max_depth: Option<u32>,
+    /// Local frame: naive, frisvad, duff.
+    #[arg(long)]
+    onb: Option<String>,
+    /// Exposure in stops for PNG output.
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+    /// Write timings and ray counts as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    stats: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The image to judge.
+    image: PathBuf,
+    /// The reference.
+    reference: PathBuf,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write a false-colour map of the relative error (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    diff: Option<PathBuf>,
+}
+
+#[derive(Args)]
+struct InfoArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+}
+
 fn main() {
-    println!("lumiere (Embree {})", lumiere::embree::version());
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Render(a) => cmd_render(a),
+        Command::Compare(a) => cmd_compare(a),
+        Command::Info(a) => cmd_info(a),
+        Command::Version => {
+            println!(
+                "lumiere {} (Embree {})",
+                env!("CARGO_PKG_VERSION"),
+                lumiere::embree::version()
+            );
+            Ok(())
+        }
+    }
+}
+
+/// Parses "a,b,c" into exactly `N` finite floats.
+fn floats<const N: usize>(s: &str, what: &str) -> Result<[f32; N]> {
+    let v: Vec<f32> = s
+        .split(',')
+        .map(|t| t.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow!("{what}: {s:?} is not {N} comma-separated numbers"))?;
+    let arr: [f32; N] = v
+        .try_into()
+        .map_err(|_| anyhow!("{what}: {s:?} needs exactly {N} comma-separated numbers"))?;
+    if arr.iter().any(|x| !x.is_finite()) {
+        bail!("{what}: {s:?} holds a non-finite number");
+    }
+    Ok(arr)
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32)> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| anyhow!("--size {s:?}: expected WxH, e.g. 512x512"))?;
+    let w: u32 = w
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--size {s:?}: width is not a whole number"))?;
+    let h: u32 = h
+        .trim()
+        .parse()
+        .map_err(|_| anyhow!("--size {s:?}: height is not a whole number"))?;
+    const MAX_EDGE: u32 = 1 << 15;
+    if w == 0 || h == 0 || w > MAX_EDGE || h > MAX_EDGE {
+        bail!("--size {s:?}: each side must be between 1 and {MAX_EDGE} pixels");
+    }
+    Ok((w, h))
+}
+
+/// The scene file (if the argument is a .toml) and the load options from it and the command line.
+struct Loaded {
+    file: Option<SceneFile>,
+    scene: lumiere::scene::Scene,
+    seconds: f64,
+}
+
+fn load_scene(a: &SceneArgs) -> Result<Loaded> {
+    let start = Instant::now();
+    let is_toml = a
+        .scene
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    let file = if is_toml {
+        Some(SceneFile::load(&a.scene)?)
+    } else {
+        None
+    };
+    let mut opts = file
+        .as_ref()
+        .map(SceneFile::load_options)
+        .unwrap_or_default();
+    for e in &a.emit {
+        let (name, rgb) = e
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--emit {e:?}: expected MATERIAL=R,G,B"))?;
+        opts.emit
+            .push((name.to_string(), Vec3::from(floats::<3>(rgb, "--emit")?)));
+    }
+    for p in &a.point_light {
+        let v = floats::<6>(p, "--point-light")?;
+        opts.point_lights.push(PointLight {
+            position: Vec3::new(v[0], v[1], v[2]),
+            intensity: Vec3::new(v[3], v[4], v[5]),
+        });
+    }
+    let obj = file
+        .as_ref()
+        .map_or_else(|| a.scene.clone(), SceneFile::obj_path);
+    let scene = load_obj(&obj, &LoadOptions { ..opts })?;
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(Loaded {
+        file,
+        scene,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn cmd_render(a: RenderArgs) -> Result<()> {
+    if a.out.is_empty() {
+        bail!("no output: give --out FILE (.png, .exr or .pfm) at least once");
+    }
+    for o in &a.out {
+        let ext = o
+            .extension()
+            .and_then(|e| e.to_str())
+            .unwrap_or("")
+            .to_ascii_lowercase();
+        if !lumiere::film::SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+            bail!(
+                "--out {}: unsupported format (use .png, .exr or .pfm)",
+                o.display()
+            );
+        }
+    }
+    let loaded = load_scene(&a.scene)?;
+    let spec = loaded
+        .file
+        .as_ref()
+        .map(|f| (f.camera.clone(), f.render.clone()))
+        .unwrap_or_default();
+    let (cam, rs) = spec;
+    let (width, height) = match &a.size {
+        Some(s) => parse_size(s)?,
+        None => (rs.width.unwrap_or(512), rs.height.unwrap_or(512)),
+    };
+    let v3 = |cli: &Option<String>,
+              file: Option<[f32; 3]>,
+              default: [f32; 3],
+              what: &str|
+     -> Result<Vec3> {
+        Ok(Vec3::from(match cli {
+            Some(s) => floats::<3>(s, what)?,
+            None => file.unwrap_or(default),
+        }))
+    };
+    let (bmin, bmax) = (loaded.scene.bounds_min, loaded.scene.bounds_max);
+    let centre = (bmin + bmax) * 0.5;
+    let default_eye = centre - Vec3::Z * (bmax - bmin).length().max(1e-3) * 1.5;
+    let eye = v3(&a.eye, cam.eye, default_eye.into(), "--eye")?;
+    let look_at = v3(&a.look_at, cam.look_at, centre.into(), "--look-at")?;
+    let up = v3(&a.up, cam.up, [0.0, 1.0, 0.0], "--up")?;
+    let fov = a.fov.or(cam.fov).unwrap_or(40.0);
+    let camera = Camera::look_at(eye, look_at, up, fov, width, height)?;
+
+    let spp = a.spp.or(rs.spp).unwrap_or(16);
+    if spp == 0 {
+        bail!("--spp 0: at least one camera sample per pixel is needed");
+    }
+    let direct: DirectMethod = a
+        .direct
+        .as_deref()
+        .or(rs.direct.as_deref())
+        .unwrap_or("area")
+        .parse()?;
+    let samples = a.samples.or(rs.samples).unwrap_or(16);
+    if samples == 0 {
+        bail!("--samples 0: each shading point needs at least one direction or light point");
+    }
+    let max_depth = a.max_depth.or(rs.max_depth).unwrap_or(1);
+    if max_depth == 0 {
+        bail!("--max-depth 0: the depth counts path segments after the camera ray; use 1 for direct light");
+    }
+    if max_depth > 1 {
+        eprintln!("warning: --max-depth {max_depth}: indirect light is not implemented yet; rendering direct light only");
+    }
+    let onb: OnbKind = a
+        .onb
+        .as_deref()
+        .or(rs.onb.as_deref())
+        .unwrap_or("duff")
+        .parse()?;
+    let seed = a.seed.or(rs.seed).unwrap_or(0);
+    let scene = &loaded.scene;
+    if direct.is_direction_only() && scene.emitters.is_empty() && !scene.point_lights.is_empty() {
+        eprintln!("warning: --direct {direct} shoots directions and cannot hit point lights: this scene has only point lights, so the image will be black (use --direct area)");
+    }
+
+    let build_start = Instant::now();
+    let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default())?;
+    let build_seconds = build_start.elapsed().as_secs_f64();
+    let settings = Settings {
+        direct,
+        samples,
+        max_depth,
+        onb,
+        seed,
+    };
+    let ctx = Context::new(scene, &tracer, settings);
+    let opts = RenderOptions {
+        samples: 0..spp,
+        crop: None,
+        threads: a.threads,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
+    };
+    let out = render(&ctx, &camera, &opts, None)?;
+    let image = out.film.to_image();
+    for path in &a.out {
+        write_image(path, &image, a.exposure)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    let rays = out.stats.rays();
+    let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
+    if !a.quiet {
+        eprintln!(
+            "{width}x{height}, {spp} spp, {direct} x{samples}: {:.3} s render, {rays} rays, {mrays:.2} Mrays/s, {} threads",
+            out.seconds, out.threads
+        );
+    }
+    if out.film.rejected() > 0 {
+        eprintln!(
+            "warning: the film rejected {} non-finite or negative samples",
+            out.film.rejected()
+        );
+    }
+    if let Some(path) = &a.stats {
+        let json = stats_json(
+            &a,
+            &loaded,
+            &tracer,
+            &ctx,
+            &out.stats,
+            build_seconds,
+            out.seconds,
+            out.threads,
+            out.film.rejected(),
+            (width, height, spp),
+        );
+        write_text_atomic(path, &serde_json::to_string_pretty(&json)?)?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn stats_json(
+    a: &RenderArgs,
+    loaded: &Loaded,
+    tracer: &dyn Tracer,
+    ctx: &Context,
+    stats: &Stats,
+    build: f64,
+    render: f64,
+    threads: usize,
+    rejected: u64,
+    (w, h, spp): (u32, u32, u32),
+) -> serde_json::Value {
+    serde_json::json!({
+        "scene": a.scene.scene.display().to_string(),
+        "width": w, "height": h, "spp": spp,
+        "direct": ctx.settings.direct.name(),
+        "samples": ctx.settings.samples,
+        "max_depth": ctx.settings.max_depth,
+        "onb": ctx.settings.onb.to_string(),
+        "seed": ctx.settings.seed,
+        "threads": threads,
+        "accel": tracer.name(),
+        "triangles": loaded.scene.triangle_count(),
+        "emitters": loaded.scene.emitters.len(),
+        "seconds": { "load": loaded.seconds, "build": build, "render": render },
+        "rays": stats.rays(),
+        "mrays_per_second": stats.rays() as f64 / render.max(1e-9) / 1e6,
+        "counters": stats,
+        "film_rejected_samples": rejected,
+    })
+}
+
+/// Writes text to `path` through a temporary file and a rename, so no partial file is left.
+fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        anyhow!("writing {}: {e}", path.display())
+    })
+}
+
+fn cmd_compare(a: CompareArgs) -> Result<()> {
+    let img = lumiere::film::read_image(&a.image)?;
+    let reference = lumiere::film::read_image(&a.reference)?;
+    let m = compare_with(&img, &reference, &CompareOptions::default())?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&m)?);
+    } else {
+        println!("{m}");
+    }
+    if let Some(d) = &a.diff {
+        write_image(d, &diff_image(&img, &reference)?, 0.0)?;
+    }
+    Ok(())
+}
+
+fn cmd_info(a: InfoArgs) -> Result<()> {
+    let loaded = load_scene(&a.scene)?;
+    let s = &loaded.scene;
+    let start = Instant::now();
+    let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &EmbreeOptions::default())?;
+    let build = start.elapsed().as_secs_f64();
+    println!("scene:      {}", a.scene.scene.display());
+    println!("triangles:  {}", s.triangle_count());
+    println!("vertices:   {}", s.mesh.vertex_count());
+    println!("materials:  {}", s.materials.len());
+    println!(
+        "emitters:   {} triangles, {} point lights",
+        s.emitters.len(),
+        s.point_lights.len()
+    );
+    println!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
+    println!("mesh bytes: {}", s.mesh.heap_bytes());
+    println!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
+    println!("load:       {:.3} s", loaded.seconds);
+    println!("build:      {build:.3} s");
+    Ok(())
 }

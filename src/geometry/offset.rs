@@ -42,7 +42,10 @@ mod tests {
             let q = offset_ray_origin(p, n);
             assert!((q - p).dot(n) > 0.0, "scale {scale}: {p:?} -> {q:?}");
             // The offset stays tiny relative to the coordinates.
-            assert!((q - p).length() <= 1e-3 * p.length().max(ORIGIN), "scale {scale}");
+            assert!(
+                (q - p).length() <= 1e-3 * p.length().max(ORIGIN),
+                "scale {scale}"
+            );
         }
     }
 }

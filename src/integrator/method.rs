@@ -95,6 +95,10 @@ mod tests {
         for m in ALL_METHODS {
             assert_eq!(m.name().parse::<DirectMethod>().unwrap(), m);
         }
-        assert!("fib".parse::<DirectMethod>().unwrap_err().to_string().contains("fibonacci-rotated"));
+        assert!("fib"
+            .parse::<DirectMethod>()
+            .unwrap_err()
+            .to_string()
+            .contains("fibonacci-rotated"));
     }
 }

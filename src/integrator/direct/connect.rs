@@ -1,0 +1,101 @@
+//! Connecting a shading point p to a point y on a light: the area form of the direct integral,
+//! L_e f_r G with G(p, y) = V(p, y) |cos θ| |cos θ_y| / d²(p, y) (for a point light of intensity
+//! I: I f_r |cos θ| / d²). Every case in which the sample cannot carry light is decided before
+//! the occlusion ray, and counted: the light faces away, the receiver faces away, the point is
+//! on the receiver's own triangle, or L_e f_r is zero.
+
+use crate::geometry::{offset_ray_origin, Ray};
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use glam::Vec3;
+
+/// Shadow rays stop this fraction of the distance short of the light point, so that the light's
+/// own triangle (or one touching it) never occludes the sample. Relative, hence scale-free.
+pub const SHADOW_MARGIN: f32 = 1e-4;
+
+/// A sampled point on a light.
+#[derive(Clone, Copy, Debug)]
+pub struct LightPoint {
+    pub y: Vec3,
+    /// Unit normal of the emitting side; `None` for a point light.
+    pub n: Option<Vec3>,
+    /// Radiance L_e (area light) or intensity I (point light).
+    pub emission: Vec3,
+    /// The emitter's triangle, to skip samples on the receiver's own triangle.
+    pub prim: Option<u32>,
+}
+
+/// The geometry of a connection that can carry light.
+#[derive(Clone, Copy, Debug)]
+pub struct Connection {
+    /// Unit direction from p towards y.
+    pub wi: Vec3,
+    pub dist2: f32,
+    pub cos_theta: f32,
+    /// |cos θ_y| at the light (1 for a point light).
+    pub cos_light: f32,
+    /// L_e f_r (or I f_r): the integrand without the geometry term and visibility.
+    pub le_f: Vec3,
+}
+
+/// The checks that need no ray. `None` (with the reason counted) when the sample carries no light.
+#[inline]
+pub fn prepare(
+    s: &Surface,
+    bsdf: &Bsdf,
+    light: &LightPoint,
+    stats: &mut Stats,
+) -> Option<Connection> {
+    if light.prim == Some(s.prim) {
+        stats.skipped_self += 1;
+        return None;
+    }
+    let v = light.y - s.p;
+    let dist2 = v.length_squared();
+    if !(dist2 > 0.0 && dist2.is_finite()) {
+        stats.skipped_self += 1;
+        return None;
+    }
+    let wi = v / dist2.sqrt();
+    let cos_light = match light.n {
+        Some(n) => {
+            let c = -n.dot(wi);
+            if c <= 0.0 {
+                stats.skipped_emitter_facing_away += 1;
+                return None;
+            }
+            c
+        }
+        None => 1.0,
+    };
+    let cos_theta = wi.dot(s.ns);
+    if cos_theta <= 0.0 || wi.dot(s.ng) <= 0.0 {
+        stats.skipped_receiver_facing_away += 1;
+        return None;
+    }
+    let le_f = light.emission * bsdf.f(s.wo, wi);
+    if le_f == Vec3::ZERO {
+        stats.skipped_zero_contribution += 1;
+        return None;
+    }
+    Some(Connection {
+        wi,
+        dist2,
+        cos_theta,
+        cos_light,
+        le_f,
+    })
+}
+
+/// V(p, y): one occlusion ray from p (offset off its surface) to y (offset off the light), stopping
+/// [`SHADOW_MARGIN`] short.
+#[inline]
+pub fn visible(ctx: &Context, s: &Surface, light: &LightPoint, stats: &mut Stats) -> bool {
+    stats.shadow_rays += 1;
+    let o = offset_ray_origin(s.p, s.ng);
+    let target = match light.n {
+        Some(n) => offset_ray_origin(light.y, n),
+        None => light.y,
+    };
+    let ray = Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_MARGIN);
+    !ctx.tracer.occluded(&ray)
+}

@@ -1,0 +1,37 @@
+//! The common step of every direction estimator: trace ω_i from the shading point and, if the
+//! ray reaches the front of an emitter, return L_e f_r |cos θ| / pdf(ω_i).
+
+use crate::geometry::{offset_ray_origin, Ray};
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use glam::Vec3;
+
+/// One sample of the direction estimator: `wi` is a unit world direction drawn with density
+/// `pdf` (solid angle). Directions below the horizon or with zero density cost no ray.
+#[inline]
+pub fn sample_direction(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    wi: Vec3,
+    pdf: f32,
+    stats: &mut Stats,
+) -> Vec3 {
+    let cos_theta = wi.dot(s.ns);
+    if cos_theta <= 0.0 || wi.dot(s.ng) <= 0.0 || !(pdf > 0.0 && pdf.is_finite()) {
+        stats.skipped_receiver_facing_away += 1;
+        return Vec3::ZERO;
+    }
+    stats.direction_rays += 1;
+    let ray = Ray::new(offset_ray_origin(s.p, s.ng), wi);
+    let Some(hit) = ctx.tracer.intersect(&ray) else {
+        return Vec3::ZERO;
+    };
+    let Some(e) = ctx.scene.emitter_of(hit.prim_id) else {
+        return Vec3::ZERO;
+    };
+    // One-sided emitters: the ray must arrive on the side the emitter's normal points to.
+    if e.n.dot(wi) >= 0.0 {
+        return Vec3::ZERO;
+    }
+    e.le * bsdf.f(s.wo, wi) * (cos_theta / pdf)
+}

@@ -1,0 +1,31 @@
+//! Lecture methods 2 and 3: a spherical Fibonacci set of N hemisphere directions
+//! (Marques et al. 2013, Keinert et al. 2015): cos θ_i = 1 − (2i+1)/2N, φ_i = 2π frac((i+u)/Φ),
+//! Φ = (1+√5)/2, each of solid angle 2π/N, so L ≈ (2π/N) Σ L_e f_r cos θ_i. With u = 0 the set is
+//! fixed (structured aliasing on small lights); a random u per camera sample ("rotated")
+//! turns that aliasing into noise and makes the estimator unbiased.
+
+use super::directions::sample_direction;
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame};
+use glam::Vec3;
+
+pub fn estimate(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    n: u32,
+    rotation: f64,
+    stats: &mut Stats,
+) -> Vec3 {
+    if n == 0 {
+        return Vec3::ZERO;
+    }
+    let frame = Frame::new(ctx.settings.onb, s.ns);
+    let pdf = uniform_hemisphere_pdf();
+    let mut sum = Vec3::ZERO;
+    for u in fibonacci_points(n, rotation) {
+        let wi = frame.to_world(sample_uniform_hemisphere(u));
+        sum += sample_direction(ctx, s, bsdf, wi, pdf, stats);
+    }
+    sum / n as f32
+}

@@ -1,0 +1,30 @@
+//! Lecture method 4: N uniform random hemisphere directions, cos θ = u1, φ = 2π u2
+//! (GI Compendium eqs 34–35), pdf = 1/2π: L ≈ (2π/N) Σ L_e f_r cos θ. Unbiased; its cost is
+//! bounded (N rays, or one path per sample instead of the N^k ray tree), its variance high
+//! on small lights.
+
+use super::directions::sample_direction;
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, Rng};
+use glam::Vec3;
+
+pub fn estimate(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    n: u32,
+    rng: &mut Rng,
+    stats: &mut Stats,
+) -> Vec3 {
+    if n == 0 {
+        return Vec3::ZERO;
+    }
+    let frame = Frame::new(ctx.settings.onb, s.ns);
+    let pdf = uniform_hemisphere_pdf();
+    let mut sum = Vec3::ZERO;
+    for _ in 0..n {
+        let wi = frame.to_world(sample_uniform_hemisphere(rng.next_2d()));
+        sum += sample_direction(ctx, s, bsdf, wi, pdf, stats);
+    }
+    sum / n as f32
+}

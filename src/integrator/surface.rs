@@ -1,0 +1,54 @@
+//! What an integrator knows about the point a ray hit: position, normals oriented towards the
+//! viewer, the outgoing direction and the material.
+
+use crate::geometry::{Hit, Ray};
+use crate::scene::Scene;
+use glam::Vec3;
+
+/// A shading point.
+#[derive(Clone, Copy, Debug)]
+pub struct Surface {
+    /// Hit position, recomputed from the triangle's barycentrics (more accurate than o + t d).
+    pub p: Vec3,
+    /// Unit geometric normal, flipped to the side of `wo`.
+    pub ng: Vec3,
+    /// Unit shading normal, on the same side as `ng`.
+    pub ns: Vec3,
+    /// Unit direction towards the viewer (−ray direction).
+    pub wo: Vec3,
+    pub prim: u32,
+    /// Whether the hit side is the front of the triangle (the side its winding normal points to).
+    pub front: bool,
+}
+
+impl Surface {
+    pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
+        let [a, b, c] = scene.mesh.triangle(hit.prim_id);
+        let p = (1.0 - hit.u - hit.v) * a + hit.u * b + hit.v * c;
+        let wo = -ray.d.normalize();
+        let ng_raw = scene.geometric_normal(hit.prim_id);
+        let front = ng_raw.dot(wo) >= 0.0;
+        let ng = if front { ng_raw } else { -ng_raw };
+        let mut ns = scene.shading_normal(hit.prim_id, hit.u, hit.v);
+        if ns.dot(ng) < 0.0 {
+            ns = -ns;
+        }
+        Self {
+            p,
+            ng,
+            ns,
+            wo,
+            prim: hit.prim_id,
+            front,
+        }
+    }
+
+    /// Emitted radiance towards the viewer: emitters are one-sided, emitting on their front.
+    #[inline]
+    pub fn le(&self, scene: &Scene) -> Vec3 {
+        match scene.emitter_of(self.prim) {
+            Some(e) if self.front => e.le,
+            _ => Vec3::ZERO,
+        }
+    }
+}

@@ -1,0 +1,145 @@
+//! The render loop: 16×16 tiles over rayon, each with a private film tile and private counters
+//! (no locks or atomics per sample), camera samples jittered inside each pixel, and a random
+//! stream keyed by (seed, pixel, sample) so the image does not depend on thread count or
+//! scheduling. Threads get FTZ/DAZ set by the pool's start handler, as Embree recommends.
+
+#![forbid(unsafe_code)]
+
+use crate::embree::enable_flush_to_zero;
+use crate::film::{Film, FilmTile};
+use crate::integrator::{li, Context, Stats};
+use crate::sampling::Rng;
+use crate::scene::Camera;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+/// Tile edge in pixels: small enough to balance 2..64 threads, large enough to amortize setup.
+pub const TILE_SIZE: u32 = 16;
+
+/// What to render of the image.
+#[derive(Clone, Debug)]
+pub struct RenderOptions {
+    /// Camera samples of each pixel: `samples.start..samples.end` (a sub-range for split renders).
+    pub samples: std::ops::Range<u32>,
+    /// Pixel window `[x0, y0, x1, y1)`; the whole image when `None`.
+    pub crop: Option<[u32; 4]>,
+    /// Worker threads; all cores when `None`.
+    pub threads: Option<usize>,
+    /// Draw a progress bar (on a terminal).
+    pub progress: bool,
+}
+
+/// A finished (or cancelled) render.
+pub struct RenderOutput {
+    pub film: Film,
+    pub stats: Stats,
+    pub seconds: f64,
+    pub threads: usize,
+    /// Whether the render was stopped early through the cancel flag.
+    pub cancelled: bool,
+}
+
+/// Why a render could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error("cannot start {0} render threads: {1}")]
+    ThreadPool(usize, String),
+    #[error("crop window {0:?} is empty or outside the {1}x{2} image")]
+    Crop([u32; 4], u32, u32),
+}
+
+/// Renders `ctx` through `camera`. Stops between tiles when `cancel` becomes true.
+pub fn render(
+    ctx: &Context,
+    camera: &Camera,
+    opts: &RenderOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<RenderOutput, RenderError> {
+    let (w, h) = (camera.width(), camera.height());
+    let [x0, y0, x1, y1] = opts.crop.unwrap_or([0, 0, w, h]);
+    if x0 >= x1 || y0 >= y1 || x1 > w || y1 > h {
+        return Err(RenderError::Crop([x0, y0, x1, y1], w, h));
+    }
+    let threads = opts.threads.unwrap_or(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .start_handler(|_| enable_flush_to_zero())
+        .build()
+        .map_err(|e| RenderError::ThreadPool(threads, e.to_string()))?;
+    let mut film = Film::new(w, h);
+    let mut tiles = Vec::new();
+    for ty in (y0..y1).step_by(TILE_SIZE as usize) {
+        for tx in (x0..x1).step_by(TILE_SIZE as usize) {
+            tiles.push(film.tile(tx, ty, (tx + TILE_SIZE).min(x1), (ty + TILE_SIZE).min(y1)));
+        }
+    }
+    let bar = if opts.progress {
+        let b = ProgressBar::new(tiles.len() as u64);
+        if let Ok(style) =
+            ProgressStyle::with_template("{bar:40} {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}")
+        {
+            b.set_style(style);
+        }
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let start = Instant::now();
+    let done: Vec<(FilmTile, Stats, bool)> = pool.install(|| {
+        tiles
+            .into_par_iter()
+            .map(|mut tile| {
+                let mut stats = Stats::default();
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    return (tile, stats, false);
+                }
+                render_tile(ctx, camera, &opts.samples, &mut tile, &mut stats);
+                bar.inc(1);
+                (tile, stats, true)
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let mut stats = Stats::default();
+    let mut cancelled = false;
+    for (tile, s, rendered) in done {
+        stats.add(&s);
+        if rendered {
+            film.merge_tile(tile);
+        } else {
+            cancelled = true;
+        }
+    }
+    Ok(RenderOutput {
+        film,
+        stats,
+        seconds: start.elapsed().as_secs_f64(),
+        threads: pool.current_num_threads(),
+        cancelled,
+    })
+}
+
+fn render_tile(
+    ctx: &Context,
+    camera: &Camera,
+    samples: &std::ops::Range<u32>,
+    tile: &mut FilmTile,
+    stats: &mut Stats,
+) {
+    let (x0, y0, x1, y1) = tile.bounds();
+    let width = camera.width() as u64;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let pixel = y as u64 * width + x as u64;
+            for s in samples.clone() {
+                let mut rng = Rng::new(ctx.settings.seed, pixel, s as u64);
+                let j = rng.next_2d();
+                let ray = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
+                let l = li(ctx, &ray, &mut rng, stats);
+                tile.add_sample(x, y, l);
+            }
+        }
+    }
+}
