@@ -15,6 +15,10 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Without settings a scene renders with MIS path tracing at depth 8.
+const DEFAULT_MAX_DEPTH: u32 = 8;
+const DEFAULT_DIRECT: &str = "mis";
+
 #[derive(Parser)]
 #[command(
     name = "lumiere",
@@ -29,7 +33,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (.obj with its .mtl, or a .toml scene file) to one or more images.
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Compare an image against a reference: RMSE, relMSE, MAE, max error, FLIP.
     Compare(CompareArgs),
     /// Print what a scene holds: triangles, emitters, bounds, memory, build time.
@@ -86,6 +90,9 @@ struct RenderArgs {
     /// Path length limit (1 = direct light only).
     #[arg(long = "max-depth")]
     max_depth: Option<u32>,
+    /// Russian roulette on long paths: on (default) or off.
+    #[arg(long = "russian-roulette", default_value = "on")]
+    russian_roulette: String,
     /// Local frame: naive, frisvad, duff.
     #[arg(long)]
     onb: Option<String>,
@@ -129,7 +136,7 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Render(a) => cmd_render(a),
+        Command::Render(a) => cmd_render(*a),
         Command::Compare(a) => cmd_compare(a),
         Command::Info(a) => cmd_info(a),
         Command::Version => {
@@ -283,18 +290,21 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         .direct
         .as_deref()
         .or(rs.direct.as_deref())
-        .unwrap_or("area")
+        .unwrap_or(DEFAULT_DIRECT)
         .parse()?;
     let samples = a.samples.or(rs.samples).unwrap_or(16);
     if samples == 0 {
         bail!("--samples 0: each shading point needs at least one direction or light point");
     }
-    let max_depth = a.max_depth.or(rs.max_depth).unwrap_or(1);
+    let max_depth = a.max_depth.or(rs.max_depth).unwrap_or(DEFAULT_MAX_DEPTH);
     if max_depth == 0 {
         bail!("--max-depth 0: the depth counts path segments after the camera ray; use 1 for direct light");
     }
-    if max_depth > 1 {
-        eprintln!("warning: --max-depth {max_depth}: indirect light is not implemented yet; rendering direct light only");
+    if !matches!(a.russian_roulette.as_str(), "on" | "off") {
+        bail!(
+            "--russian-roulette {:?}: expected on or off",
+            a.russian_roulette
+        );
     }
     let onb: OnbKind = a
         .onb
@@ -317,6 +327,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         max_depth,
         onb,
         seed,
+        russian_roulette: a.russian_roulette == "on",
     };
     let ctx = Context::new(scene, &tracer, settings);
     let opts = RenderOptions {

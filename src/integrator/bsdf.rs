@@ -2,9 +2,21 @@
 //! `Ks`, a normalized modified-Phong glossy lobe (Lafortune & Willems 1994):
 //! f = k_s (n+2)/(2π) cos^n α, α the angle between ω_i and the mirror direction of ω_o.
 
+use crate::sampling::{
+    cosine_hemisphere_pdf, phong_lobe_pdf, sample_cosine_hemisphere, sample_phong_lobe, Frame,
+    OnbKind,
+};
 use crate::scene::Material;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
+
+/// A direction drawn from the BSDF: f_r(ω_o → ω_i) and the solid-angle density of ω_i.
+#[derive(Clone, Copy, Debug)]
+pub struct BsdfSample {
+    pub wi: Vec3,
+    pub f: Vec3,
+    pub pdf: f32,
+}
 
 /// The reflectance of one shading point, in world space.
 #[derive(Clone, Copy, Debug)]
@@ -52,6 +64,60 @@ impl Bsdf {
             }
         }
         f
+    }
+}
+
+impl Bsdf {
+    /// Probability of sampling the diffuse lobe (the rest goes to the glossy one): proportional
+    /// to each lobe's mean albedo, so the lobe that reflects more gets more samples.
+    #[inline]
+    fn diffuse_probability(&self) -> f32 {
+        let d = self.kd.element_sum();
+        let g = self.ks.element_sum();
+        if d + g > 0.0 {
+            d / (d + g)
+        } else {
+            1.0
+        }
+    }
+
+    /// The solid-angle density with which [`Bsdf::sample`] draws `wi`.
+    #[inline]
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        let cos = wi.dot(self.n);
+        if cos <= 0.0 || wo.dot(self.n) <= 0.0 {
+            return 0.0;
+        }
+        let pd = self.diffuse_probability();
+        let mut pdf = pd * cosine_hemisphere_pdf(cos);
+        if pd < 1.0 {
+            pdf += (1.0 - pd) * phong_lobe_pdf(reflect(wo, self.n).dot(wi), self.ns);
+        }
+        pdf
+    }
+
+    /// Draws ω_i: the cosine-weighted hemisphere for the diffuse lobe, the Phong lobe around the
+    /// mirror direction for the glossy one (one-sample mixture, so the density is the mixture's).
+    /// `None` when the direction falls below the surface or has zero density.
+    #[inline]
+    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, onb: OnbKind) -> Option<BsdfSample> {
+        if wo.dot(self.n) <= 0.0 {
+            return None;
+        }
+        let wi = if u_lobe < self.diffuse_probability() {
+            Frame::new(onb, self.n).to_world(sample_cosine_hemisphere(u))
+        } else {
+            Frame::new(onb, reflect(wo, self.n)).to_world(sample_phong_lobe(u, self.ns))
+        };
+        let pdf = self.pdf(wo, wi);
+        if !(pdf > 0.0 && pdf.is_finite()) {
+            return None;
+        }
+        Some(BsdfSample {
+            wi,
+            f: self.f(wo, wi),
+            pdf,
+        })
     }
 }
 

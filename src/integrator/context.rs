@@ -15,6 +15,8 @@ pub struct Settings {
     pub max_depth: u32,
     pub onb: OnbKind,
     pub seed: u64,
+    /// End long paths by Russian roulette (unbiased; off only to verify that claim).
+    pub russian_roulette: bool,
 }
 
 impl Default for Settings {
@@ -25,6 +27,7 @@ impl Default for Settings {
             max_depth: 1,
             onb: OnbKind::Duff,
             seed: 0,
+            russian_roulette: true,
         }
     }
 }

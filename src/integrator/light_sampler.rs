@@ -4,6 +4,7 @@
 
 use crate::sampling::AliasTable;
 use crate::scene::Scene;
+use glam::Vec3;
 
 /// A light: an emissive triangle (index into `Scene::emitters`) or a point light.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -19,6 +20,8 @@ pub struct LightSampler {
     table: Option<AliasTable>,
     /// Probability of each emitter triangle, by emitter index (for MIS on BSDF-sampled hits).
     emitter_pmf: Vec<f32>,
+    /// Bounding box of every light (emitter vertices, point-light positions).
+    bounds: (Vec3, Vec3),
 }
 
 impl LightSampler {
@@ -41,10 +44,17 @@ impl LightSampler {
                 *p = t.pmf(i);
             }
         }
+        let mut bounds = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let emitter_points = scene.emitters.iter().flat_map(|e| e.p);
+        let point_lights = scene.point_lights.iter().map(|l| l.position);
+        for p in emitter_points.chain(point_lights) {
+            bounds = (bounds.0.min(p), bounds.1.max(p));
+        }
         Self {
             lights,
             table,
             emitter_pmf,
+            bounds,
         }
     }
 
@@ -59,6 +69,22 @@ impl LightSampler {
     pub fn sample(&self, u: f32) -> Option<(LightRef, f32)> {
         let (i, pmf) = self.table.as_ref()?.sample(u);
         Some((self.lights[i], pmf))
+    }
+
+    /// Whether any light can lie above the plane through `p` with normal `n`: false when every
+    /// corner of the lights' bounding box is on or below it, so no light sample or light-seeking
+    /// direction can carry light there.
+    #[inline]
+    pub fn any_above(&self, p: Vec3, n: Vec3) -> bool {
+        let (lo, hi) = self.bounds;
+        (0..8).any(|i| {
+            let c = Vec3::new(
+                if i & 1 == 0 { lo.x } else { hi.x },
+                if i & 2 == 0 { lo.y } else { hi.y },
+                if i & 4 == 0 { lo.z } else { hi.z },
+            );
+            (c - p).dot(n) > 0.0
+        })
     }
 
     /// The probability of choosing emitter triangle `emitter`.

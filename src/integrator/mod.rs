@@ -10,13 +10,14 @@ mod context;
 pub mod direct;
 mod light_sampler;
 mod method;
+pub mod path;
 mod stats;
 mod surface;
 
 pub use bsdf::Bsdf;
 pub use context::{Context, Settings};
 pub use light_sampler::{LightRef, LightSampler};
-pub use method::{DirectMethod, ParseMethodError};
+pub use method::{DirectMethod, ParseMethodError, ALL_METHODS};
 pub use stats::Stats;
 pub use surface::Surface;
 
@@ -24,16 +25,9 @@ use crate::geometry::Ray;
 use crate::sampling::Rng;
 use glam::Vec3;
 
-/// Radiance arriving along a camera ray: L_e of what it hits plus the reflected light that the
-/// chosen estimator computes (direct light at depth 1).
+/// Radiance arriving along a camera ray: L_e of what it hits plus the reflected light, direct
+/// (the chosen estimator) and, for `max_depth` > 1, indirect (path tracing with next-event
+/// estimation).
 pub fn li(ctx: &Context, ray: &Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    stats.camera_rays += 1;
-    let Some(hit) = ctx.tracer.intersect(ray) else {
-        stats.camera_misses += 1;
-        return Vec3::ZERO;
-    };
-    let s = Surface::new(ctx.scene, ray, &hit);
-    let mut l = s.le(ctx.scene);
-    l += direct::estimate(ctx, &s, rng, stats);
-    l
+    path::li(ctx, ray, rng, stats)
 }

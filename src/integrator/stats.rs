@@ -25,6 +25,12 @@ pub struct Stats {
     pub skipped_zero_contribution: u64,
     /// Shading points where no estimator work was done: black BSDF, or no light in the scene.
     pub skipped_shading_points: u64,
+    /// Paths ended at a black BSDF.
+    pub paths_ended_black: u64,
+    /// Paths ended because the sampled direction carried nothing (below the surface, f = 0).
+    pub paths_ended_zero_throughput: u64,
+    /// Paths ended by Russian roulette.
+    pub paths_ended_roulette: u64,
 }
 
 impl Stats {
@@ -45,5 +51,8 @@ impl Stats {
         self.skipped_self += o.skipped_self;
         self.skipped_zero_contribution += o.skipped_zero_contribution;
         self.skipped_shading_points += o.skipped_shading_points;
+        self.paths_ended_black += o.paths_ended_black;
+        self.paths_ended_zero_throughput += o.paths_ended_zero_throughput;
+        self.paths_ended_roulette += o.paths_ended_roulette;
     }
 }

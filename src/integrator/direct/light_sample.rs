@@ -1,0 +1,126 @@
+//! Light samples in the solid-angle measure, for the estimators that weigh strategies against
+//! each other (solid-angle, MIS). A light is chosen by power; on an emitter triangle the
+//! direction is drawn uniformly in its spherical triangle (Arvo 1995) where that is accurate,
+//! else a point uniformly in its area, converted to solid angle by p_ω = p_A d² / |cos θ_y|.
+//!
+//! Fallback thresholds: below [`MIN_SPHERICAL_SOLID_ANGLE`] the light subtends well under a
+//! degree, d²/|cos θ_y| varies by about a percent across it, so area sampling has essentially the
+//! same variance and is cheaper (no trigonometry); above [`MAX_SPHERICAL_SOLID_ANGLE`] the
+//! spherical triangle is within 1% of a hemisphere, its edges approach a great circle and the
+//! inversion in Arvo's method loses precision, so area sampling is the safer choice.
+
+use super::connect::LightPoint;
+use crate::integrator::{Context, LightRef, Surface};
+use crate::sampling::{
+    sample_spherical_triangle, sample_uniform_triangle, spherical_triangle_solid_angle,
+    triangle_point, Rng,
+};
+use crate::scene::Emitter;
+use glam::Vec3;
+
+/// Below this solid angle (sr) emitters are sampled by area.
+pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 1e-4;
+/// Above this solid angle (sr; 2π − 0.06) emitters are sampled by area.
+pub const MAX_SPHERICAL_SOLID_ANGLE: f32 = 2.0 * std::f32::consts::PI - 0.06;
+
+/// A light sample seen from a shading point.
+#[derive(Clone, Copy, Debug)]
+pub struct LightSample {
+    pub light: LightPoint,
+    /// Solid-angle density of the direction (selection probability included); for a point light
+    /// the selection probability alone, with `delta` set.
+    pub pdf: f32,
+    /// A point light: a delta distribution that no BSDF sample can hit.
+    pub delta: bool,
+}
+
+/// The solid angle of emitter `e` seen from `p`, if spherical sampling applies at that size.
+#[inline]
+fn spherical_solid_angle(e: &Emitter, p: Vec3) -> Option<(Vec3, Vec3, Vec3, f32)> {
+    let a = (e.p[0] - p).normalize();
+    let b = (e.p[1] - p).normalize();
+    let c = (e.p[2] - p).normalize();
+    let omega = spherical_triangle_solid_angle(a, b, c);
+    (MIN_SPHERICAL_SOLID_ANGLE..=MAX_SPHERICAL_SOLID_ANGLE)
+        .contains(&omega)
+        .then_some((a, b, c, omega))
+}
+
+/// Draws a light sample for the shading point `s` (solid-angle strategy, area fallback).
+pub fn sample(ctx: &Context, s: &Surface, rng: &mut Rng) -> Option<LightSample> {
+    let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
+    let u = rng.next_2d();
+    match light {
+        LightRef::Point(i) => {
+            let l = &ctx.scene.point_lights[i as usize];
+            let light = LightPoint {
+                y: l.position,
+                n: None,
+                emission: l.intensity,
+                prim: None,
+            };
+            Some(LightSample {
+                light,
+                pdf: pmf,
+                delta: true,
+            })
+        }
+        LightRef::Emitter(i) => {
+            let e = &ctx.scene.emitters[i as usize];
+            if let Some((a, b, c, _)) = spherical_solid_angle(e, s.p) {
+                let (wi, pdf_dir) = sample_spherical_triangle(a, b, c, u)?;
+                // The point where the sampled direction meets the emitter's plane.
+                let denom = wi.dot(e.n);
+                let t = (e.p[0] - s.p).dot(e.n) / denom;
+                if !(t > 0.0 && t.is_finite()) {
+                    return None;
+                }
+                let light = LightPoint {
+                    y: s.p + t * wi,
+                    n: Some(e.n),
+                    emission: e.le,
+                    prim: Some(e.prim),
+                };
+                return Some(LightSample {
+                    light,
+                    pdf: pmf * pdf_dir,
+                    delta: false,
+                });
+            }
+            let (bb, gg) = sample_uniform_triangle(u);
+            let y = triangle_point(e.p[0], e.p[1], e.p[2], bb, gg);
+            let v = y - s.p;
+            let d2 = v.length_squared();
+            let cos_y = (-e.n.dot(v / d2.sqrt())).abs();
+            let pdf = pmf / e.area * d2 / cos_y;
+            let light = LightPoint {
+                y,
+                n: Some(e.n),
+                emission: e.le,
+                prim: Some(e.prim),
+            };
+            (pdf.is_finite() && pdf > 0.0).then_some(LightSample {
+                light,
+                pdf,
+                delta: false,
+            })
+        }
+    }
+}
+
+/// The density with which [`sample`] would produce the point `y` on emitter `index` from `p`
+/// (used to weigh a BSDF-sampled ray that hit that emitter).
+pub fn pdf(ctx: &Context, p: Vec3, index: usize, y: Vec3) -> f32 {
+    let e = &ctx.scene.emitters[index];
+    let pmf = ctx.lights.emitter_pmf(index);
+    if let Some((_, _, _, omega)) = spherical_solid_angle(e, p) {
+        return pmf / omega;
+    }
+    let v = y - p;
+    let d2 = v.length_squared();
+    let cos_y = (-e.n.dot(v / d2.sqrt())).abs();
+    if cos_y <= 0.0 {
+        return 0.0;
+    }
+    pmf / e.area * d2 / cos_y
+}

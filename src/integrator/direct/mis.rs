@@ -1,0 +1,66 @@
+//! Multiple importance sampling (Veach 1997, ch. 9): N light samples (solid angle, area
+//! fallback) and N BSDF samples, each weighted by the power heuristic (β = 2, eq 9.13)
+//! w_i = (n_i p_i)² / Σ_j (n_j p_j)², so each strategy covers where the other is poor (small
+//! bright lights for the light samples, glossy lobes for the BSDF samples) without double
+//! counting. Point lights can only be reached by light samples: their weight is 1.
+
+use super::connect::{prepare, visible};
+use super::light_sample;
+use crate::geometry::{offset_ray_origin, Ray};
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{power_heuristic, Rng};
+use glam::Vec3;
+
+pub fn estimate(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    n: u32,
+    rng: &mut Rng,
+    stats: &mut Stats,
+) -> Vec3 {
+    let nf = n as f32;
+    let mut sum = Vec3::ZERO;
+    for _ in 0..n {
+        // Light strategy.
+        if let Some(ls) = light_sample::sample(ctx, s, rng) {
+            if let Some(c) = prepare(s, bsdf, &ls.light, stats) {
+                let (w, g) = if ls.delta {
+                    (1.0, c.cos_theta / (c.dist2 * ls.pdf))
+                } else {
+                    let w = power_heuristic(nf, ls.pdf, nf, bsdf.pdf(s.wo, c.wi));
+                    (w, c.cos_theta / ls.pdf)
+                };
+                if w > 0.0 && visible(ctx, s, &ls.light, stats) {
+                    sum += c.le_f * (w * g);
+                }
+            }
+        }
+        // BSDF strategy.
+        let u_lobe = rng.next_f32();
+        let u = rng.next_2d();
+        let Some(bs) = bsdf.sample(s.wo, u_lobe, u, ctx.settings.onb) else {
+            continue;
+        };
+        if bs.wi.dot(s.ng) <= 0.0 || bs.f == Vec3::ZERO {
+            stats.skipped_zero_contribution += 1;
+            continue;
+        }
+        stats.direction_rays += 1;
+        let ray = Ray::new(offset_ray_origin(s.p, s.ng), bs.wi);
+        let Some(hit) = ctx.tracer.intersect(&ray) else {
+            continue;
+        };
+        let Some(index) = ctx.scene.emitter_index(hit.prim_id) else {
+            continue;
+        };
+        let e = &ctx.scene.emitters[index];
+        if e.n.dot(bs.wi) >= 0.0 {
+            continue;
+        }
+        let y = ray.at(hit.t);
+        let w = power_heuristic(nf, bs.pdf, nf, light_sample::pdf(ctx, s.p, index, y));
+        sum += e.le * bs.f * (w * bs.wi.dot(s.ns).max(0.0) / bs.pdf);
+    }
+    sum / n.max(1) as f32
+}
