@@ -251,3 +251,16 @@ fn scene_is_send_and_sync() {
     assert_send_sync::<Scene>();
     assert_send_sync::<Device>();
 }
+
+#[test]
+fn many_devices_and_scenes_are_created_and_dropped_cleanly() {
+    // Releasing a scene calls the device's memory monitor; the device's callback state must
+    // outlive every scene (this crashed when the device was dropped first).
+    for _ in 0..50 {
+        let s = commit(grid_mesh(8), BuildQuality::Low);
+        assert!(s
+            .intersect(&Ray::new(Vec3::new(0.5, 0.5, 1.0), -Vec3::Z))
+            .is_some());
+        drop(s);
+    }
+}

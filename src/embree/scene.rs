@@ -87,10 +87,13 @@ impl Drop for GeometryHandle {
 
 /// Collects meshes, then commits them into a [`Scene`]. Embree's rule: building and committing
 /// are sequential, so the builder is neither `Clone` nor shared.
+///
+/// Field order is drop order: the scene is released before the buffers it reads, and both
+/// before the device, whose callbacks (memory monitor, errors) Embree calls while releasing.
 pub struct SceneBuilder {
-    device: Device,
     handle: SceneHandle,
     sources: Vec<Arc<dyn TriangleSource>>,
+    device: Device,
 }
 
 impl SceneBuilder {
@@ -221,11 +224,12 @@ impl SceneBuilder {
     }
 }
 
-/// A committed Embree scene: query-only, `Send + Sync`.
+/// A committed Embree scene: query-only, `Send + Sync`. Field order is drop order (see
+/// [`SceneBuilder`]): scene, then buffers, then device.
 pub struct Scene {
-    device: Device,
     handle: SceneHandle,
     _sources: Vec<Arc<dyn TriangleSource>>,
+    device: Device,
     bounds: (Vec3, Vec3),
 }
 

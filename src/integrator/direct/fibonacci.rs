@@ -1,8 +1,10 @@
 //! Lecture methods 2 and 3: a spherical Fibonacci set of N hemisphere directions
 //! (Marques et al. 2013, Keinert et al. 2015): cos θ_i = 1 − (2i+1)/2N, φ_i = 2π frac((i+u)/Φ),
 //! Φ = (1+√5)/2, each of solid angle 2π/N, so L ≈ (2π/N) Σ L_e f_r cos θ_i. With u = 0 the set is
-//! fixed (structured aliasing on small lights); a random u per camera sample ("rotated")
-//! turns that aliasing into noise and makes the estimator unbiased.
+//! fixed (structured aliasing on small lights); a random u per camera sample ("rotated", the
+//! lecture's formula) turns that aliasing into noise. Strictly it is not unbiased: the shift
+//! u/Φ covers 0.618 of a turn, not a whole one, and cos θ stays on fixed midpoints; the residual
+//! bias is below the resolution of our accuracy tests (tests/direct_accuracy.rs).
 
 use super::directions::sample_direction;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
