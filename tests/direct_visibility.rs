@@ -50,7 +50,13 @@ fn occluder_gives_exactly_zero_for_every_estimator() {
     }
 }
 
+/// Whether the light lies wholly below the receiver's horizon: then no estimator may trace
+/// anything at all (the shading point is skipped), not just no shadow ray.
 fn check_no_shadow_rays(a: &Analytic, what: &str) {
+    check_no_rays(a, what, false)
+}
+
+fn check_no_rays(a: &Analytic, what: &str, below_horizon: bool) {
     for name in ALL {
         let ctx = a.context(method(name), 64, 1);
         let mut stats = Stats::default();
@@ -63,7 +69,14 @@ fn check_no_shadow_rays(a: &Analytic, what: &str) {
         eprintln!("{what}, {name}: {stats:?}");
         assert_eq!(stats.shadow_rays, 0, "{what}, {name}: {stats:?}");
         let skipped = stats.skipped_emitter_facing_away + stats.skipped_receiver_facing_away;
-        if !method(name).is_direction_only() {
+        if below_horizon {
+            assert_eq!(stats.direction_rays, 0, "{what}, {name}: {stats:?}");
+            assert_eq!(
+                stats.skipped_shading_points,
+                points().len() as u64 * 10,
+                "{what}, {name}: every shading point skipped: {stats:?}"
+            );
+        } else if !method(name).is_direction_only() {
             assert_eq!(
                 skipped,
                 64 * 30,
@@ -94,5 +107,5 @@ fn light_behind_the_plane_gives_zero_and_no_shadow_rays() {
         Vec3::splat(0.5),
         &[],
     );
-    check_no_shadow_rays(&a, "light below the plane facing it");
+    check_no_rays(&a, "light below the plane facing it", true);
 }
