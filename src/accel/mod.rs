@@ -2,11 +2,78 @@
 //! `IntersectP`): the integrators see only [`Tracer`], so Embree and a pure-Rust BVH are compared
 //! through exactly the same shading code. One file per backend.
 
+pub mod bench;
+pub mod bvh;
 mod embree;
+pub mod gen;
 
+pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
 pub use self::embree::{EmbreeOptions, EmbreeTracer};
 
-use crate::geometry::{Hit, Ray};
+use crate::geometry::{Hit, Ray, TriangleMesh};
+use std::sync::Arc;
+
+/// Which acceleration structure traces the rays (`--accel embree|bvh`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Backend {
+    /// Intel Embree through FFI.
+    #[default]
+    Embree,
+    /// The pure-Rust compressed wide BVH ([`BvhTracer`]).
+    Bvh,
+}
+
+impl Backend {
+    /// Every backend, in the order benchmarks list them.
+    pub const ALL: [Backend; 2] = [Backend::Embree, Backend::Bvh];
+
+    /// The name used on the command line and in reports.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Embree => "embree",
+            Self::Bvh => "bvh",
+        }
+    }
+}
+
+impl std::fmt::Display for Backend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Backend {
+    type Err = AccelError;
+    fn from_str(s: &str) -> Result<Self, AccelError> {
+        Self::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| AccelError::UnknownBackend(s.to_owned()))
+    }
+}
+
+/// Why an acceleration structure could not be chosen or built.
+#[derive(Debug, thiserror::Error)]
+pub enum AccelError {
+    #[error("unknown acceleration backend {0:?} (valid: embree, bvh)")]
+    UnknownBackend(String),
+    #[error("Embree: {0}")]
+    Embree(#[from] crate::embree::Error),
+    #[error("BVH: {0}")]
+    Bvh(#[from] BvhError),
+}
+
+/// Builds the chosen backend over `mesh`; `embree` options are ignored by the BVH.
+pub fn build(
+    backend: Backend,
+    mesh: Arc<TriangleMesh>,
+    embree: &EmbreeOptions,
+) -> Result<Box<dyn Tracer>, AccelError> {
+    Ok(match backend {
+        Backend::Embree => Box::new(EmbreeTracer::build(mesh, embree)?),
+        Backend::Bvh => Box::new(BvhTracer::build(mesh)?),
+    })
+}
 
 /// Closest-hit and occlusion queries over a committed scene, single or batched.
 pub trait Tracer: Send + Sync {
