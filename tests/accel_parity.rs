@@ -1,0 +1,334 @@
+//! Backend parity: the same seeded rays (coherent camera rays, incoherent bounce rays, shadow
+//! segments with `tfar`, and rays aimed exactly at shared edges and vertices) through Embree, the
+//! pure-Rust BVH and a brute-force loop over every triangle with the same watertight test.
+//!
+//! Agreement means: both hit or both miss; the same primitive, or, where two triangles tie at a
+//! shared edge or vertex, the same `t`; `t` within [`T_REL`]; for the same primitive, the same
+//! barycentrics, normal and ids; the same occlusion answers.
+
+use glam::Vec3;
+use lumiere::accel::bench::{camera_rays, random_rays, shadow_rays};
+use lumiere::accel::gen::displaced_sphere;
+use lumiere::accel::{
+    self, AccelError, Backend, BruteForceTracer, BvhQuality, BvhTracer, EmbreeOptions,
+    EmbreeTracer, Tracer,
+};
+use lumiere::embree::SceneFlags;
+use lumiere::geometry::{Hit, Ray, TriangleMesh};
+use lumiere::sampling::Rng;
+use std::sync::Arc;
+
+/// Relative tolerance on `t` between backends (Embree's Plücker test rounds differently). It is
+/// relative to `max(t, |o| / |d|)`: a hit just off the ray's origin carries the rounding of
+/// coordinates of size `|o|`, not of `t` (bounce rays leave surfaces at t ≈ 1e-5 and less).
+const T_REL: f32 = 1e-5;
+/// Absolute tolerance on barycentrics for the same primitive.
+const UV_ABS: f32 = 1e-4;
+/// Relative tolerance on the unnormalized normal: edge vectors of small triangles lose digits
+/// to cancellation (Embree's robust mode computes them in another order).
+const NG_REL: f32 = 1e-4;
+/// Rays per set: enough to cross every small mesh many times, fast in a debug build.
+const RAYS: usize = 2_500;
+const SEED: u64 = 7;
+
+fn sphere() -> Arc<TriangleMesh> {
+    Arc::new(displaced_sphere(2_000))
+}
+
+/// Random triangles in the unit cube, of all sizes and orientations; many overlap.
+fn soup() -> Arc<TriangleMesh> {
+    let mut rng = Rng::new(SEED, 99, 0);
+    let mut p = Vec::new();
+    for _ in 0..300 {
+        let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 2.0 - 1.0;
+        let s = 0.02 + 0.3 * rng.next_f32();
+        for _ in 0..3 {
+            let q = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+            p.push(c + s * q);
+        }
+    }
+    let n = p.len() / 3;
+    let idx = (0..n as u32)
+        .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+        .collect();
+    Arc::new(TriangleMesh::new(p, idx, None, vec![0; n]).unwrap())
+}
+
+/// An n × n grid of unit quads in the plane z = 0, two triangles each, all edges shared.
+const GRID: u32 = 16;
+fn grid() -> Arc<TriangleMesh> {
+    let v = |i: u32, j: u32| i * (GRID + 1) + j;
+    let p = (0..=GRID)
+        .flat_map(|i| (0..=GRID).map(move |j| Vec3::new(j as f32, i as f32, 0.0)))
+        .collect();
+    let mut idx = Vec::new();
+    for i in 0..GRID {
+        for j in 0..GRID {
+            idx.push([v(i, j), v(i, j + 1), v(i + 1, j + 1)]);
+            idx.push([v(i, j), v(i + 1, j + 1), v(i + 1, j)]);
+        }
+    }
+    let n = idx.len();
+    Arc::new(TriangleMesh::new(p, idx, None, vec![0; n]).unwrap())
+}
+
+/// Rays that pass exactly through the grid's interior vertices, edge midpoints and diagonal
+/// midpoints, from above and below, straight and slanted: where a non-watertight test leaks.
+/// (The outer border is left out: a ray exactly on a mesh's silhouette may go either way.)
+fn edge_rays() -> Vec<Ray> {
+    let mut rays = Vec::new();
+    for k in 1..(2 * GRID) {
+        for l in 1..(2 * GRID) {
+            let target = Vec3::new(k as f32 * 0.5, l as f32 * 0.5, 0.0);
+            for d in [
+                Vec3::new(0.0, 0.0, -1.0),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(0.3, -0.2, -1.0),
+                Vec3::new(-0.25, 0.5, 1.0),
+            ] {
+                rays.push(Ray::new(target - 3.0 * d, d));
+            }
+        }
+    }
+    rays
+}
+
+/// Named ray sets.
+type RaySets = Vec<(&'static str, Vec<Ray>)>;
+
+fn all_sets(mesh: &TriangleMesh) -> RaySets {
+    vec![
+        ("camera", camera_rays(mesh, 48, 48)),
+        ("random", random_rays(mesh, RAYS, SEED)),
+        ("shadow", shadow_rays(mesh, RAYS, SEED)),
+    ]
+}
+
+/// Whether two hit distances along `ray` agree within [`T_REL`] of the ray's scale.
+fn close(ray: &Ray, a: f32, b: f32) -> bool {
+    let scale = a.abs().max(b.abs()).max(ray.o.length() / ray.d.length());
+    (a - b).abs() <= T_REL * scale
+}
+
+/// Why `got` disagrees with `want`, or `None` if it agrees.
+fn disagreement(ray: &Ray, want: Option<&Hit>, got: Option<&Hit>) -> Option<String> {
+    match (want, got) {
+        (None, None) => None,
+        (Some(w), Some(g)) => {
+            if !close(ray, w.t, g.t) {
+                return Some(format!("t {} vs {}", w.t, g.t));
+            }
+            if g.geom_id != 0 {
+                return Some(format!("geom_id {}", g.geom_id));
+            }
+            if w.prim_id != g.prim_id {
+                return None; // a tie on a shared edge or vertex: t agrees, either is right
+            }
+            if (w.u - g.u).abs() > UV_ABS || (w.v - g.v).abs() > UV_ABS {
+                return Some(format!("uv ({}, {}) vs ({}, {})", w.u, w.v, g.u, g.v));
+            }
+            if (w.ng - g.ng).length() > NG_REL * w.ng.length() {
+                return Some(format!("ng {:?} vs {:?}", w.ng, g.ng));
+            }
+            None
+        }
+        (w, g) => Some(format!(
+            "hit {:?} vs {:?}",
+            w.map(|h| h.prim_id),
+            g.map(|h| h.prim_id)
+        )),
+    }
+}
+
+/// Traces every set through `reference` and `tracer`, single and batched, and returns the
+/// disagreements (at most a few, formatted) and how many rays hit.
+fn compare(
+    mesh_name: &str,
+    sets: &[(&str, Vec<Ray>)],
+    reference: &dyn Tracer,
+    tracer: &dyn Tracer,
+) -> (Vec<String>, usize) {
+    let mut problems = Vec::new();
+    let mut hits = 0;
+    for (set, rays) in sets {
+        let mut batch = vec![None; rays.len()];
+        tracer.intersect_batch(rays, &mut batch, *set == "camera");
+        let mut occ = vec![false; rays.len()];
+        tracer.occluded_batch(rays, &mut occ, false);
+        for (i, ray) in rays.iter().enumerate() {
+            let want = reference.intersect(ray);
+            hits += usize::from(want.is_some());
+            let got = tracer.intersect(ray);
+            let what = format!("{mesh_name}/{set} ray {i} ({ray:?}) {}", tracer.name());
+            if let Some(why) = disagreement(ray, want.as_ref(), got.as_ref()) {
+                problems.push(format!("{what}: {why}"));
+            }
+            if let Some(why) = disagreement(ray, got.as_ref(), batch[i].as_ref()) {
+                problems.push(format!("{what} batched: {why}"));
+            }
+            let want_occ = reference.occluded(ray);
+            if tracer.occluded(ray) != want_occ || occ[i] != want_occ {
+                problems.push(format!("{what}: occluded should be {want_occ}"));
+            }
+            if want.is_some() != want_occ {
+                problems.push(format!("{what}: reference hit and occlusion disagree"));
+            }
+        }
+    }
+    (problems, hits)
+}
+
+/// Embree with `RTC_SCENE_FLAG_ROBUST`, which (unlike its default) promises watertight edges.
+fn robust() -> EmbreeOptions {
+    EmbreeOptions {
+        flags: SceneFlags {
+            robust: true,
+            compact: false,
+        },
+        ..EmbreeOptions::default()
+    }
+}
+
+/// Compares Embree (default and robust), the BVH (default and spatial-split presets) with brute
+/// force on `sets`; `watertight_sets` are traced only by the tracers that promise watertightness
+/// (Embree's default build does not: it leaks on some rays through shared edges).
+fn check(mesh_name: &str, mesh: Arc<TriangleMesh>, sets: RaySets, watertight_sets: RaySets) {
+    let reference = BruteForceTracer::new(Arc::clone(&mesh));
+    let all: Vec<_> = sets.iter().chain(&watertight_sets).cloned().collect();
+    let tracers: Vec<(Box<dyn Tracer>, &RaySets)> = vec![
+        (
+            accel::build(
+                Backend::Embree,
+                Arc::clone(&mesh),
+                &EmbreeOptions::default(),
+            )
+            .unwrap(),
+            &sets,
+        ),
+        (
+            Box::new(EmbreeTracer::build(Arc::clone(&mesh), &robust()).unwrap()),
+            &all,
+        ),
+        (
+            accel::build(Backend::Bvh, Arc::clone(&mesh), &EmbreeOptions::default()).unwrap(),
+            &all,
+        ),
+        (
+            Box::new(BvhTracer::build_with(Arc::clone(&mesh), BvhQuality::Slow).unwrap()),
+            &all,
+        ),
+    ];
+    for (tracer, sets) in &tracers {
+        let total: usize = sets.iter().map(|(_, r)| r.len()).sum();
+        let (problems, hits) = compare(mesh_name, sets, &reference, tracer.as_ref());
+        // The sets must exercise both answers, or agreement would prove little.
+        assert!(
+            hits > total / 20 && hits < total,
+            "{mesh_name}: {hits} of {total} rays hit"
+        );
+        assert!(
+            problems.is_empty(),
+            "{} disagreements, first ones:\n{}",
+            problems.len(),
+            problems[..problems.len().min(10)].join("\n")
+        );
+    }
+}
+
+#[test]
+fn sphere_agrees() {
+    let mesh = sphere();
+    let sets = all_sets(&mesh);
+    check("sphere", mesh, sets, Vec::new());
+}
+
+#[test]
+fn soup_agrees() {
+    let mesh = soup();
+    let sets = all_sets(&mesh);
+    check("soup", mesh, sets, Vec::new());
+}
+
+#[test]
+fn grid_with_shared_edges_agrees_and_never_leaks() {
+    let mesh = grid();
+    let sets = all_sets(&mesh);
+    check(
+        "grid",
+        Arc::clone(&mesh),
+        sets,
+        vec![("edges", edge_rays())],
+    );
+    // Every edge ray crosses the grid's interior: none may slip through.
+    let bvh = BvhTracer::build(mesh).unwrap();
+    let leaks = edge_rays()
+        .iter()
+        .filter(|r| bvh.intersect(r).is_none())
+        .count();
+    assert_eq!(leaks, 0, "rays through shared edges missed the grid");
+}
+
+#[test]
+fn shadow_rays_stop_before_tfar_and_start_after_tnear() {
+    let mesh = grid();
+    let bvh = BvhTracer::build(Arc::clone(&mesh)).unwrap();
+    let embree = accel::build(Backend::Embree, mesh, &EmbreeOptions::default()).unwrap();
+    let o = Vec3::new(3.3, 4.6, 2.0);
+    let d = Vec3::new(0.0, 0.0, -4.0); // the plane is at t = 0.5
+    for (tnear, tfar, blocked) in [
+        (0.0, 0.49, false),
+        (0.0, 0.51, true),
+        (0.51, 1.0, false),
+        (0.49, 1.0, true),
+    ] {
+        let ray = Ray::segment(o, d, tnear, tfar);
+        assert_eq!(bvh.occluded(&ray), blocked, "bvh [{tnear}, {tfar}]");
+        assert_eq!(embree.occluded(&ray), blocked, "embree [{tnear}, {tfar}]");
+        assert_eq!(bvh.intersect(&ray).is_some(), blocked);
+    }
+}
+
+/// The comparison itself must be able to fail: a tracer that shifts `t` or swaps primitives is
+/// caught.
+#[test]
+fn the_comparison_catches_a_wrong_tracer() {
+    struct Wrong(BruteForceTracer);
+    impl Tracer for Wrong {
+        fn intersect(&self, ray: &Ray) -> Option<Hit> {
+            self.0.intersect(ray).map(|mut h| {
+                h.t *= 1.0 + 1e-4;
+                h
+            })
+        }
+        fn occluded(&self, ray: &Ray) -> bool {
+            self.0.occluded(ray)
+        }
+        fn name(&self) -> String {
+            "wrong".into()
+        }
+    }
+    let mesh = sphere();
+    let sets = all_sets(&mesh);
+    let reference = BruteForceTracer::new(Arc::clone(&mesh));
+    let (problems, _) = compare(
+        "sphere",
+        &sets,
+        &reference,
+        &Wrong(BruteForceTracer::new(mesh)),
+    );
+    assert!(!problems.is_empty());
+}
+
+#[test]
+fn backend_names_parse_and_unknown_ones_list_the_valid_values() {
+    for b in Backend::ALL {
+        assert_eq!(b.name().parse::<Backend>().unwrap(), b);
+    }
+    let err = "optix".parse::<Backend>().unwrap_err();
+    assert!(matches!(err, AccelError::UnknownBackend(_)));
+    let msg = err.to_string();
+    assert!(
+        msg.contains("embree") && msg.contains("bvh") && msg.contains("optix"),
+        "{msg}"
+    );
+}
