@@ -7,8 +7,9 @@
 //! - **shadow**: segments from random surface points to random point lights (`tfar` < 1).
 //!
 //! The ray sets are public so that the parity tests trace exactly the same rays. Builds use
-//! every core (both Embree and `obvhs` build in parallel); tracing uses one thread, so Mrays/s
-//! are per core. Every timing is the best of [`REPEATS`] passes over the whole ray set.
+//! every core (both Embree and `obvhs` build in parallel) and are timed by the wall clock;
+//! tracing uses one thread and is timed by that thread's CPU time (the cores are shared with
+//! other work here), so Mrays/s are per core. Every timing is the best of [`REPEATS`] passes.
 
 #![forbid(unsafe_code)]
 
@@ -172,14 +173,29 @@ fn quality_name(q: BuildQuality) -> &'static str {
     }
 }
 
-/// Best-of-[`REPEATS`] Mrays/s of `f` over `n` rays; `f` returns a count that is kept alive.
+/// CPU time this thread has run, in seconds (`/proc/thread-self/schedstat`, nanoseconds), so
+/// that traversal throughput is not deflated by other processes sharing the cores.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
+/// Best-of-[`REPEATS`] Mrays/s of `f` over `n` rays, in this thread's CPU time where the
+/// kernel reports it (wall time otherwise); `f` returns a count that is kept alive.
 fn mrays(n: usize, mut f: impl FnMut() -> usize) -> (f64, usize) {
     let mut best = f64::INFINITY;
     let mut count = 0;
     for _ in 0..REPEATS {
+        let cpu = thread_cpu_seconds();
         let start = Instant::now();
         count = std::hint::black_box(f());
-        best = best.min(start.elapsed().as_secs_f64());
+        let wall = start.elapsed().as_secs_f64();
+        let spent = match (cpu, thread_cpu_seconds()) {
+            (Some(a), Some(b)) if b > a => b - a,
+            _ => wall,
+        };
+        best = best.min(spent);
     }
     (n as f64 / best / 1e6, count)
 }
