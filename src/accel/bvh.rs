@@ -5,15 +5,18 @@
 //! `ng` orientation, `prim_id` of the mesh, `geom_id` 0.
 //!
 //! # Why `obvhs`
-//! Both candidates build here (`obvhs` 0.4.0, `bvh` 0.13.0). Measured on this machine (2 cores,
-//! release build, a displaced sphere, 10^6 incoherent closest-hit rays, one thread; see
-//! `docs/accel.md` for the protocol):
+//! Both candidates build here (`obvhs` 0.4.0, `bvh` 0.13.0). Measured on this machine (2 shared
+//! cores, release build, a displaced lat-long sphere, 2·10^5 incoherent closest-hit rays from
+//! inside its bounds, one thread timed by its CPU time, the same Möller–Trumbore test for both;
+//! a scratch program outside the repository, both crates with their parallel builders):
 //!
-//! | crate | 10^5 tris: build / Mrays/s | 10^6 tris: build / Mrays/s |
-//! |---|---|---|
-//! | `obvhs` 0.4 CWBVH (PLOC, `medium_build`) | BUILD_O5 / RAYS_O5 | BUILD_O6 / RAYS_O6 |
-//! | `bvh` 0.13 (binary SAH, `traverse_iterator`) | BUILD_B5 / RAYS_B5 | BUILD_B6 / RAYS_B6 |
+//! | crate | 10^5 tris: build s / Mrays/s | 10^6 tris: build s / Mrays/s |
+//! |---|--:|--:|
+//! | `obvhs` 0.4 CWBVH (PLOC, `medium_build`) | 0.21 / 0.73 | 1.88 / 0.50 |
+//! | `bvh` 0.13 (binary SAH, `traverse_iterator`) | 0.12 / 0.34 | 0.63 / 0.20 |
 //!
+//! Both found the same hits. `obvhs` traces 2.1–2.5× faster; `bvh` builds 1.7–3× faster, but
+//! traversal dominates a render (a 10^6-triangle build costs as much as ~10^6 rays).
 //! `obvhs` also traverses front to back with early exit (the `bvh` crate hands back every shape
 //! whose box the ray crosses, in no distance order), takes the primitive test as a closure (so
 //! the intersection code stays ours), is dual MIT/Apache-2.0, and is actively maintained (it
