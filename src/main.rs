@@ -3,7 +3,8 @@
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use glam::Vec3;
-use lumiere::accel::{EmbreeOptions, EmbreeTracer, Tracer};
+use lumiere::accel::{self, Backend, EmbreeOptions, EmbreeTracer, Tracer};
+use lumiere::embree::{BuildQuality, SceneFlags};
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::metrics::{compare_with, diff_image, CompareOptions};
@@ -38,6 +39,10 @@ enum Command {
     Compare(CompareArgs),
     /// Print what a scene holds: triangles, emitters, bounds, memory, build time.
     Info(InfoArgs),
+    /// Write a procedural test mesh (a displaced sphere) as OBJ.
+    Gen(GenArgs),
+    /// Embree against the pure-Rust BVH: build time, rays/s and memory per mesh size.
+    BenchAccel(BenchAccelArgs),
     /// Print the version of lumiere and of the Embree it was built against.
     Version,
 }
@@ -58,6 +63,8 @@ struct SceneArgs {
 struct RenderArgs {
     #[command(flatten)]
     scene: SceneArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
     /// Output image; the format follows the extension (.png, .exr, .pfm). May be repeated.
     #[arg(long = "out", short = 'o', value_name = "FILE")]
     out: Vec<PathBuf>,
@@ -108,6 +115,67 @@ struct RenderArgs {
 }
 
 #[derive(Args)]
+struct GenArgs {
+    /// Approximate triangle count (10^4 .. 10^7 and beyond).
+    #[arg(long, default_value_t = 100_000)]
+    triangles: usize,
+    /// Output OBJ file.
+    #[arg(long = "out", short = 'o')]
+    out: PathBuf,
+}
+
+#[derive(Args)]
+struct BenchAccelArgs {
+    /// Mesh sizes in triangles.
+    #[arg(long, value_delimiter = ',', default_value = "10000,100000,1000000")]
+    sizes: Vec<usize>,
+    /// Where accel.csv and accel.md go.
+    #[arg(long = "out-dir", default_value = "bench-accel")]
+    out_dir: PathBuf,
+}
+
+/// How the acceleration structure is built.
+#[derive(Args, Clone)]
+struct AccelArgs {
+    /// Acceleration structure: embree or bvh (pure Rust).
+    #[arg(long, default_value = "embree")]
+    accel: String,
+    /// Embree build quality: low, medium, high.
+    #[arg(long = "embree-quality", default_value = "high")]
+    embree_quality: String,
+    /// Embree's compact BVH (less memory, slower rays).
+    #[arg(long = "embree-compact")]
+    embree_compact: bool,
+    /// Embree's robust mode (watertight on shared edges): on (default) or off (faster).
+    #[arg(long = "embree-robust", default_value = "on")]
+    embree_robust: String,
+}
+
+impl AccelArgs {
+    fn build(&self, mesh: Arc<lumiere::geometry::TriangleMesh>) -> Result<Box<dyn Tracer>> {
+        let backend: Backend = self.accel.parse()?;
+        let quality: BuildQuality = self
+            .embree_quality
+            .parse()
+            .map_err(|e: String| anyhow!("--embree-quality: {e}"))?;
+        let robust = match self.embree_robust.as_str() {
+            "on" => true,
+            "off" => false,
+            other => bail!("--embree-robust {other:?}: expected on or off"),
+        };
+        let options = EmbreeOptions {
+            quality,
+            flags: SceneFlags {
+                compact: self.embree_compact,
+                robust,
+            },
+            ..EmbreeOptions::default()
+        };
+        Ok(accel::build(backend, mesh, &options)?)
+    }
+}
+
+#[derive(Args)]
 struct CompareArgs {
     /// The image to judge.
     image: PathBuf,
@@ -139,6 +207,22 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => cmd_render(*a),
         Command::Compare(a) => cmd_compare(a),
         Command::Info(a) => cmd_info(a),
+        Command::Gen(a) => {
+            let mesh = accel::gen::displaced_sphere(a.triangles);
+            accel::gen::write_obj(&mesh, &a.out)?;
+            eprintln!(
+                "{}: {} triangles, {} vertices",
+                a.out.display(),
+                mesh.triangle_count(),
+                mesh.vertex_count()
+            );
+            Ok(())
+        }
+        Command::BenchAccel(a) => {
+            accel::bench::run_bench_accel(&a.sizes, &a.out_dir)?;
+            eprintln!("wrote {}/accel.csv and accel.md", a.out_dir.display());
+            Ok(())
+        }
         Command::Version => {
             println!(
                 "lumiere {} (Embree {})",
@@ -319,7 +403,8 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
     }
 
     let build_start = Instant::now();
-    let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default())?;
+    let tracer = a.accel.build(Arc::clone(&scene.mesh))?;
+    let tracer: &dyn Tracer = tracer.as_ref();
     let build_seconds = build_start.elapsed().as_secs_f64();
     let settings = Settings {
         direct,
@@ -329,7 +414,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         seed,
         russian_roulette: a.russian_roulette == "on",
     };
-    let ctx = Context::new(scene, &tracer, settings);
+    let ctx = Context::new(scene, tracer, settings);
     let opts = RenderOptions {
         samples: 0..spp,
         crop: None,
@@ -360,7 +445,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         let json = stats_json(
             &a,
             &loaded,
-            &tracer,
+            tracer,
             &ctx,
             &out.stats,
             build_seconds,
