@@ -143,94 +143,10 @@ fn white_furnace_every_estimator_every_depth() {
     }
 }
 
-/// A Cornell-box-like room in code: floor, back wall, ceiling with a light, two coloured walls.
-fn room() -> Scene {
-    let q = |a: Vec3, b: Vec3, c: Vec3, d: Vec3| [a, b, c, d];
-    let quads = [
-        (
-            q(
-                Vec3::new(0., 0., 0.),
-                Vec3::new(1., 0., 0.),
-                Vec3::new(1., 0., 1.),
-                Vec3::new(0., 0., 1.),
-            ),
-            0,
-        ),
-        (
-            q(
-                Vec3::new(0., 0., 1.),
-                Vec3::new(1., 0., 1.),
-                Vec3::new(1., 1., 1.),
-                Vec3::new(0., 1., 1.),
-            ),
-            0,
-        ),
-        (
-            q(
-                Vec3::new(0., 1., 0.),
-                Vec3::new(0., 1., 1.),
-                Vec3::new(1., 1., 1.),
-                Vec3::new(1., 1., 0.),
-            ),
-            0,
-        ),
-        (
-            q(
-                Vec3::new(0., 0., 0.),
-                Vec3::new(0., 0., 1.),
-                Vec3::new(0., 1., 1.),
-                Vec3::new(0., 1., 0.),
-            ),
-            1,
-        ),
-        (
-            q(
-                Vec3::new(1., 0., 0.),
-                Vec3::new(1., 1., 0.),
-                Vec3::new(1., 1., 1.),
-                Vec3::new(1., 0., 1.),
-            ),
-            2,
-        ),
-        (
-            q(
-                Vec3::new(0.4, 0.999, 0.4),
-                Vec3::new(0.4, 0.999, 0.6),
-                Vec3::new(0.6, 0.999, 0.6),
-                Vec3::new(0.6, 0.999, 0.4),
-            ),
-            3,
-        ),
-    ];
-    let mut p = Vec::new();
-    let mut idx = Vec::new();
-    let mut mat = Vec::new();
-    for (quad, m) in quads {
-        let b = p.len() as u32;
-        p.extend(quad);
-        idx.push([b, b + 1, b + 2]);
-        idx.push([b, b + 2, b + 3]);
-        mat.extend([m, m]);
-    }
-    // Face every triangle into the room (towards its centre).
-    for t in idx.iter_mut() {
-        let [a, b, c] = t.map(|i| p[i as usize]);
-        let centre = Vec3::splat(0.5);
-        if (b - a).cross(c - a).dot(centre - a) < 0.0 {
-            t.swap(1, 2);
-        }
-    }
-    let mesh = TriangleMesh::new(p, idx, None, mat).unwrap();
-    let mut white = Material::new("white");
-    white.kd = Vec3::splat(0.7);
-    let mut red = Material::new("red");
-    red.kd = Vec3::new(0.7, 0.1, 0.1);
-    let mut green = Material::new("green");
-    green.kd = Vec3::new(0.1, 0.7, 0.1);
-    let mut light = Material::new("light");
-    light.kd = Vec3::splat(0.5);
-    light.ke = Vec3::splat(20.0);
-    Scene::new(mesh, vec![white, red, green, light], vec![], vec![]).unwrap()
+/// The committed Cornell box (its published geometry, area light from `Ke`).
+fn cornell_box() -> Scene {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+    lumiere::scene::load_obj(&path, &Default::default()).unwrap()
 }
 
 /// Per-pixel-region means over independent seeds for a small image of the room.
@@ -273,7 +189,7 @@ fn assert_same(a: &[(f64, f64)], b: &[(f64, f64)], what: &str) {
 
 #[test]
 fn area_solid_angle_and_mis_converge_to_the_same_image() {
-    let scene = room();
+    let scene = cornell_box();
     let seeds = 48;
     let area = region_means(&scene, settings(DirectMethod::Area, 2, 4), seeds);
     let sa = region_means(&scene, settings(DirectMethod::SolidAngle, 2, 4), seeds);
@@ -285,7 +201,7 @@ fn area_solid_angle_and_mis_converge_to_the_same_image() {
 
 #[test]
 fn russian_roulette_is_unbiased() {
-    let scene = room();
+    let scene = cornell_box();
     let on = region_means(&scene, settings(DirectMethod::Mis, 1, 12), 64);
     let off = region_means(
         &scene,
