@@ -1,4 +1,4 @@
-//! The `lumiere` command line: render, compare, info.
+//! The `lumiere` command line: render, compare, info, bench.
 
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
@@ -34,6 +34,8 @@ enum Command {
     Compare(CompareArgs),
     /// Print what a scene holds: triangles, emitters, bounds, memory, build time.
     Info(InfoArgs),
+    /// Time against error for each estimator: results.csv, plots, contact sheet, summary.md.
+    Bench(lumiere::bench::BenchArgs),
     /// Print the version of lumiere and of the Embree it was built against.
     Version,
 }
@@ -132,6 +134,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => cmd_render(a),
         Command::Compare(a) => cmd_compare(a),
         Command::Info(a) => cmd_info(a),
+        Command::Bench(a) => lumiere::bench::run(&a).map(|_| ()).map_err(Into::into),
         Command::Version => {
             println!(
                 "lumiere {} (Embree {})",
