@@ -5,7 +5,11 @@
 //!    points per shading point, at the *same* size, spp and seed as the runs it judges. Camera
 //!    rays are keyed by (seed, pixel, sample) only, so reference and runs see exactly the same
 //!    visible points and the error is that of the direct-light estimator alone (pixel
-//!    anti-aliasing noise cancels). References are cached in the output directory.
+//!    anti-aliasing noise cancels). References are cached in the output directory. The price:
+//!    `area` (and estimators that draw light points the same way) share their first N light
+//!    samples with the reference, so their measured MSE is low by the factor 1 − N/N_ref
+//!    (25% at N = 1024 against 4096; under 2% for N ≤ 64); estimators that draw differently
+//!    see the reference's own variance added instead, by the same order.
 //!    `--reference FILE` replaces them with one image for every seed.
 //! 2. The **budget** of a run is N, the directions or light points per shading point
 //!    (`Settings::samples`), on a geometric ladder (`--samples`, default 1,4,16,64,256); spp is
@@ -16,7 +20,8 @@
 //!    with the reference ([`crate::metrics`]: RMSE, relMSE with ε = 0.01, mean FLIP).
 //!    Efficiency = 1 / (relMSE × seconds).
 //! 4. Outputs in `--out-dir`: `results.csv`, `error-vs-time.svg` / `.png` (log-log, mean over
-//!    seeds with a min–max band), `equal-time.png` (a contact sheet at one time budget) and
+//!    seeds with a min–max band), `equal-time.png` (a contact sheet at one time budget: each
+//!    estimator's rung nearest it in log time, by default the fastest top rung's time) and
 //!    `summary.md` (time to a target relMSE, speed-up against Fibonacci with 1024 directions).
 
 #![forbid(unsafe_code)]
@@ -33,7 +38,7 @@ pub mod summary;
 pub use self::capture::{CapturedRays, RecordingTracer};
 pub use self::config::{BenchArgs, BenchConfig, Preset, ReferenceSpec};
 pub use self::csv::{read_csv, write_csv, Row, CSV_HEADER};
-pub use self::run::{run, run_config, BenchOutput};
+pub use self::run::{load_bench_scene, run, run_config, BenchOutput, BenchScene};
 pub use self::summary::{time_to_error, Curve, CurvePoint};
 
 /// Light points per shading point of the cached `area` reference.

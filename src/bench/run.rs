@@ -233,8 +233,8 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
     );
     write_plots(out, &cs, cfg.target_relmse, &title)?;
 
-    // Equal time: by default the fastest estimator's top rung, so every estimator has a rung
-    // within the budget (or at least its cheapest one).
+    // Equal time: by default the fastest estimator's top rung, a budget every estimator's
+    // ladder reaches.
     let equal_time = cfg.equal_time.unwrap_or_else(|| {
         cfg.estimators
             .iter()
@@ -252,11 +252,10 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
         .filter_map(|&m| {
             let mine: Vec<&(DirectMethod, u32, f64, f64, Image)> =
                 kept.iter().filter(|k| k.0 == m).collect();
-            let pick = mine
-                .iter()
-                .filter(|k| k.2 <= equal_time)
-                .max_by(|a, b| a.2.total_cmp(&b.2))
-                .or_else(|| mine.first())?;
+            // The rung whose time is nearest the budget in log time (rungs are ×4 apart, so
+            // within a factor 2 of it).
+            let off = |t: f64| (t.max(1e-9) / equal_time).ln().abs();
+            let pick = mine.iter().min_by(|a, b| off(a.2).total_cmp(&off(b.2)))?;
             Some(Tile {
                 image: &pick.4,
                 title: format!("{}  N={}", m.name(), pick.1),

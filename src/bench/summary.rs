@@ -236,7 +236,7 @@ pub fn summary_markdown(rows: &[Row], cx: &SummaryContext) -> String {
     if let Some(t) = cx.equal_time {
         let _ = writeln!(
             s,
-            "\nequal-time.png: each estimator's largest rung (first seed) within {t:.3} s."
+            "\nequal-time.png: for each estimator the rung (first seed) whose time is nearest {t:.3} s in log time."
         );
     }
     s
