@@ -24,7 +24,7 @@ use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Image size of the captured renders: 16,384 camera rays, 262,144 shadow or bounce rays.
+/// Image size of the captured renders: 16,384 camera rays and up to 16 shadow or bounce rays per hit.
 const SIZE: u32 = 128;
 /// Light points (area) or directions (cosine) per shading point.
 const SAMPLES: u32 = 16;
