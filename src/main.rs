@@ -1,4 +1,4 @@
-//! The `lumiere` command line: render, compare, info.
+//! The `lumiere` command line: render, compare, info, bench.
 
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::{Args, Parser, Subcommand};
@@ -43,6 +43,8 @@ enum Command {
     Gen(GenArgs),
     /// Embree against the pure-Rust BVH: build time, rays/s and memory per mesh size.
     BenchAccel(BenchAccelArgs),
+    /// Time against error for each estimator: results.csv, plots, contact sheet, summary.md.
+    Bench(lumiere::bench::BenchArgs),
     /// Print the version of lumiere and of the Embree it was built against.
     Version,
 }
@@ -223,6 +225,7 @@ fn run(cli: Cli) -> Result<()> {
             eprintln!("wrote {}/accel.csv and accel.md", a.out_dir.display());
             Ok(())
         }
+        Command::Bench(a) => lumiere::bench::run(&a).map(|_| ()).map_err(Into::into),
         Command::Version => {
             println!(
                 "lumiere {} (Embree {})",
