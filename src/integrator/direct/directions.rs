@@ -35,3 +35,31 @@ pub fn sample_direction(
     }
     e.le * bsdf.f(s.wo, wi) * (cos_theta / pdf)
 }
+
+/// The direction estimator over a point set: each point u ∈ [0,1)² is warped to a local
+/// direction with its density, turned into world space by the frame of the shading normal and
+/// traced; the mean over the points is returned. Every direction method is this loop with its
+/// own point set and warp.
+#[inline]
+pub fn estimate_points(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    points: impl Iterator<Item = glam::Vec2>,
+    warp: impl Fn(glam::Vec2) -> (Vec3, f32),
+    stats: &mut Stats,
+) -> Vec3 {
+    let frame = crate::sampling::Frame::new(ctx.settings.onb, s.ns);
+    let mut sum = Vec3::ZERO;
+    let mut count = 0u32;
+    for u in points {
+        let (local, pdf) = warp(u);
+        sum += sample_direction(ctx, s, bsdf, frame.to_world(local), pdf, stats);
+        count += 1;
+    }
+    if count == 0 {
+        Vec3::ZERO
+    } else {
+        sum / count as f32
+    }
+}

@@ -6,9 +6,9 @@
 //! u/Φ covers 0.618 of a turn, not a whole one, and cos θ stays on fixed midpoints; the residual
 //! bias is below the resolution of our accuracy tests (tests/direct_accuracy.rs).
 
-use super::directions::sample_direction;
+use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame};
+use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf};
 use glam::Vec3;
 
 pub fn estimate(
@@ -19,15 +19,6 @@ pub fn estimate(
     rotation: f64,
     stats: &mut Stats,
 ) -> Vec3 {
-    if n == 0 {
-        return Vec3::ZERO;
-    }
-    let frame = Frame::new(ctx.settings.onb, s.ns);
-    let pdf = uniform_hemisphere_pdf();
-    let mut sum = Vec3::ZERO;
-    for u in fibonacci_points(n, rotation) {
-        let wi = frame.to_world(sample_uniform_hemisphere(u));
-        sum += sample_direction(ctx, s, bsdf, wi, pdf, stats);
-    }
-    sum / n as f32
+    let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
+    estimate_points(ctx, s, bsdf, fibonacci_points(n, rotation), warp, stats)
 }

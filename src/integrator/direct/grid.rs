@@ -4,25 +4,16 @@
 //! are not of equal area, which is what motivates the Fibonacci set. Deterministic: its error is
 //! a bias (aliasing of the light's outline), not a variance.
 
-use super::directions::sample_direction;
+use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{
-    grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid, Frame,
-};
+use crate::sampling::{grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid};
 use glam::Vec3;
 
 pub fn estimate(ctx: &Context, s: &Surface, bsdf: &Bsdf, n: u32, stats: &mut Stats) -> Vec3 {
     let (nt, np) = grid_dims(n);
-    let count = nt * np;
-    if count == 0 {
-        return Vec3::ZERO;
-    }
-    let frame = Frame::new(ctx.settings.onb, s.ns);
-    let mut sum = Vec3::ZERO;
-    for u in theta_phi_grid(nt, np) {
-        let local = sample_spherical_coords(u);
-        let pdf = spherical_coords_pdf(local);
-        sum += sample_direction(ctx, s, bsdf, frame.to_world(local), pdf, stats);
-    }
-    sum / count as f32
+    let warp = |u| {
+        let w = sample_spherical_coords(u);
+        (w, spherical_coords_pdf(w))
+    };
+    estimate_points(ctx, s, bsdf, theta_phi_grid(nt, np), warp, stats)
 }

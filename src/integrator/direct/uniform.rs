@@ -3,9 +3,9 @@
 //! bounded (N rays, or one path per sample instead of the N^k ray tree), its variance high
 //! on small lights.
 
-use super::directions::sample_direction;
+use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, Rng};
+use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Rng};
 use glam::Vec3;
 
 pub fn estimate(
@@ -16,15 +16,7 @@ pub fn estimate(
     rng: &mut Rng,
     stats: &mut Stats,
 ) -> Vec3 {
-    if n == 0 {
-        return Vec3::ZERO;
-    }
-    let frame = Frame::new(ctx.settings.onb, s.ns);
-    let pdf = uniform_hemisphere_pdf();
-    let mut sum = Vec3::ZERO;
-    for _ in 0..n {
-        let wi = frame.to_world(sample_uniform_hemisphere(rng.next_2d()));
-        sum += sample_direction(ctx, s, bsdf, wi, pdf, stats);
-    }
-    sum / n as f32
+    let points = (0..n).map(|_| rng.next_2d());
+    let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
+    estimate_points(ctx, s, bsdf, points, warp, stats)
 }
