@@ -155,11 +155,14 @@ fn main() {
 
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     let major = embree.major;
-    fs::write(
-        out.join("embree_include.h"),
-        format!("#include <embree{major}/rtcore.h>\n"),
-    )
-    .unwrap_or_else(|e| fail(&format!("cannot write to OUT_DIR: {e}")));
+    // Written only when it changes: bindgen marks it rerun-if-changed, so a fresh mtime on every
+    // run would rebuild this crate (and everything above it) on every cargo invocation.
+    let include_h = out.join("embree_include.h");
+    let include_text = format!("#include <embree{major}/rtcore.h>\n");
+    if fs::read_to_string(&include_h).ok().as_deref() != Some(include_text.as_str()) {
+        fs::write(&include_h, include_text)
+            .unwrap_or_else(|e| fail(&format!("cannot write to OUT_DIR: {e}")));
+    }
 
     // The shim: Embree's inline helpers, compiled against the headers just found.
     cc::Build::new()
