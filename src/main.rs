@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+mod split;
+
 #[derive(Parser)]
 #[command(
     name = "lumiere",
@@ -36,6 +38,8 @@ enum Command {
     Info(InfoArgs),
     /// Print the version of lumiere and of the Embree it was built against.
     Version,
+    /// Merge the parts of a split render (--crop / --sample-range) into one image.
+    Merge(MergeArgs),
 }
 
 #[derive(Args)]
@@ -98,6 +102,29 @@ struct RenderArgs {
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
+    /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    crop: Option<String>,
+    /// Render only camera samples A..B (of 0..spp) of each pixel, as a mergeable part.
+    #[arg(long = "sample-range", value_name = "A..B")]
+    sample_range: Option<String>,
+    /// Fail cleanly when building the BVH needs more memory than this (e.g. 512M, 2G).
+    #[arg(long = "max-memory", value_name = "BYTES")]
+    max_memory: Option<String>,
+}
+
+#[derive(Args)]
+struct MergeArgs {
+    /// The parts: the outputs of `render --crop ... --sample-range ...` (their .json and .film
+    /// sidecars are read).
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// The merged image (any supported format); gets .json and .film sidecars too.
+    #[arg(long = "out", short = 'o', value_name = "FILE")]
+    out: PathBuf,
+    /// Exposure in stops for PNG output.
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
 }
 
 #[derive(Args)]
@@ -123,7 +150,8 @@ struct InfoArgs {
 fn main() {
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
-        std::process::exit(1);
+        let interrupted = e.downcast_ref::<split::Interrupted>().is_some();
+        std::process::exit(if interrupted { 130 } else { 1 });
     }
 }
 
@@ -132,6 +160,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Render(a) => cmd_render(a),
         Command::Compare(a) => cmd_compare(a),
         Command::Info(a) => cmd_info(a),
+        Command::Merge(a) => split::cmd_merge(&a.parts, &a.out, a.exposure),
         Command::Version => {
             println!(
                 "lumiere {} (Embree {})",
@@ -181,6 +210,7 @@ fn parse_size(s: &str) -> Result<(u32, u32)> {
 /// The scene file (if the argument is a .toml) and the load options from it and the command line.
 struct Loaded {
     file: Option<SceneFile>,
+    options: LoadOptions,
     scene: lumiere::scene::Scene,
     seconds: f64,
 }
@@ -217,18 +247,20 @@ fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     let obj = file
         .as_ref()
         .map_or_else(|| a.scene.clone(), SceneFile::obj_path);
-    let scene = load_obj(&obj, &LoadOptions { ..opts })?;
+    let scene = load_obj(&obj, &opts)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
     Ok(Loaded {
         file,
+        options: opts,
         scene,
         seconds: start.elapsed().as_secs_f64(),
     })
 }
 
 fn cmd_render(a: RenderArgs) -> Result<()> {
+    let cancel = split::install_interrupt_handler()?;
     if a.out.is_empty() {
         bail!("no output: give --out FILE (.png, .exr or .pfm) at least once");
     }
@@ -308,8 +340,27 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         eprintln!("warning: --direct {direct} shoots directions and cannot hit point lights: this scene has only point lights, so the image will be black (use --direct area)");
     }
 
+    let window = match &a.crop {
+        Some(s) => split::parse_crop(s, width, height)?,
+        None => [0, 0, width, height],
+    };
+    let sample_range = match &a.sample_range {
+        Some(s) => split::parse_sample_range(s, spp)?,
+        None => 0..spp,
+    };
+    let is_part = a.crop.is_some() || a.sample_range.is_some();
+    let embree_options = EmbreeOptions {
+        max_memory: a
+            .max_memory
+            .as_deref()
+            .map(split::parse_bytes)
+            .transpose()?,
+        ..EmbreeOptions::default()
+    };
+
     let build_start = Instant::now();
-    let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default())?;
+    let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &embree_options)
+        .context("building the BVH")?;
     let build_seconds = build_start.elapsed().as_secs_f64();
     let settings = Settings {
         direct,
@@ -320,16 +371,54 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
     };
     let ctx = Context::new(scene, &tracer, settings);
     let opts = RenderOptions {
-        samples: 0..spp,
-        crop: None,
+        samples: sample_range.clone(),
+        crop: Some(window),
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
     };
-    let out = render(&ctx, &camera, &opts, None)?;
-    let image = out.film.to_image();
-    for path in &a.out {
-        write_image(path, &image, a.exposure)
-            .with_context(|| format!("writing {}", path.display()))?;
+    let out = render(&ctx, &camera, &opts, Some(&cancel))?;
+    if out.cancelled || is_part {
+        let settings = format!(
+            "{width}x{height} eye={eye:?} look_at={look_at:?} up={up:?} fov={fov:?} \
+             direct={direct} samples={samples} max_depth={max_depth} onb={onb} seed={seed} \
+             options={:?}",
+            loaded.options
+        );
+        let obj = loaded
+            .file
+            .as_ref()
+            .map_or_else(|| a.scene.scene.clone(), SceneFile::obj_path);
+        let info = split::PartInfo {
+            window,
+            samples: sample_range.clone(),
+            spp,
+            seed,
+            scene_hash: split::scene_hash(&obj, &settings)?,
+            interrupted: out.cancelled,
+        };
+        let total = u64::from(window[2] - window[0]) * u64::from(window[3] - window[1]);
+        if out.cancelled {
+            if lumiere::film::part::pixels_done(&out.film, window, 0) == total {
+                return Err(split::Interrupted(
+                    "interrupted before any tile was finished: nothing written, existing files left as they were".into(),
+                )
+                .into());
+            }
+            let done = split::write_parts(&a.out, &out.film, &info, a.exposure)?;
+            return Err(split::Interrupted(format!(
+                "interrupted: wrote {done} of {total} pixels ({} samples each; the others are black), see {}.json",
+                sample_range.len(),
+                a.out[0].display()
+            ))
+            .into());
+        }
+        split::write_parts(&a.out, &out.film, &info, a.exposure)?;
+    } else {
+        let image = out.film.to_image();
+        for path in &a.out {
+            write_image(path, &image, a.exposure)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
     }
     let rays = out.stats.rays();
     let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;

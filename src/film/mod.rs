@@ -7,11 +7,14 @@
 //!   OETF) and back.
 //! - [`write_image`] / [`read_image`] move images to and from `.png`, `.exr` and `.pfm` files;
 //!   writes are atomic (temporary file in the same directory, then `rename`).
+//! - [`part`] writes and reads the parts of a split render (`--crop`, `--sample-range`) and
+//!   merges them exactly.
 
 mod accumulate;
 mod error;
 mod image;
 mod io;
+pub mod part;
 mod pfm;
 pub mod tonemap;
 
