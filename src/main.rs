@@ -149,7 +149,18 @@ struct InfoArgs {
 
 fn main() {
     if let Err(e) = run(Cli::parse()) {
-        eprintln!("error: {e:#}");
+        // The causes, each once: many errors already repeat their source in their own message.
+        let mut text = String::new();
+        for cause in e.chain() {
+            let c = cause.to_string();
+            if !text.ends_with(&c) {
+                if !text.is_empty() {
+                    text.push_str(": ");
+                }
+                text.push_str(&c);
+            }
+        }
+        eprintln!("error: {text}");
         let interrupted = e.downcast_ref::<split::Interrupted>().is_some();
         std::process::exit(if interrupted { 130 } else { 1 });
     }
@@ -265,6 +276,14 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         bail!("no output: give --out FILE (.png, .exr or .pfm) at least once");
     }
     for o in &a.out {
+        let dir = o.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir.filter(|d| !d.is_dir()) {
+            bail!(
+                "--out {}: the directory {} does not exist",
+                o.display(),
+                d.display()
+            );
+        }
         let ext = o
             .extension()
             .and_then(|e| e.to_str())

@@ -12,6 +12,27 @@ use glam::Vec3;
 use super::material::Material;
 use super::SceneError;
 
+/// MTL statements that are valid but carry nothing this renderer uses: skipped silently.
+/// Anything else (not a texture either) is skipped with a warning.
+const KNOWN_UNUSED: &[&str] = &[
+    "ka",
+    "ni",
+    "d",
+    "tr",
+    "tf",
+    "illum",
+    "sharpness",
+    "pr",
+    "pm",
+    "ps",
+    "pc",
+    "pcr",
+    "aniso",
+    "anisor",
+    "norm",
+    "decal",
+];
+
 /// The materials of one MTL file, in file order, and what was worth a warning.
 #[derive(Debug, Default)]
 pub(crate) struct MtlFile {
@@ -24,6 +45,7 @@ pub(crate) fn parse_mtl(text: &str, path: &Path) -> Result<MtlFile, SceneError> 
     let mut out = MtlFile::default();
     let mut current: Option<Material> = None;
     let mut textures: Vec<String> = Vec::new();
+    let mut unknown: Vec<String> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line_no = i + 1;
         let err = |message: String| SceneError::Obj {
@@ -63,7 +85,14 @@ pub(crate) fn parse_mtl(text: &str, path: &Path) -> Result<MtlFile, SceneError> 
         }
         let target = match lower.as_str() {
             "kd" | "ks" | "ke" | "ns" => lower,
-            _ => continue,
+            k if KNOWN_UNUSED.contains(&k) => continue,
+            _ => {
+                let first = format!("{key:?} (line {line_no})");
+                if !unknown.iter().any(|u| u.starts_with(&format!("{key:?} "))) {
+                    unknown.push(first);
+                }
+                continue;
+            }
         };
         let Some(m) = current.as_mut() else {
             out.warnings.push(format!(
@@ -110,6 +139,13 @@ pub(crate) fn parse_mtl(text: &str, path: &Path) -> Result<MtlFile, SceneError> 
     }
     if let Some(m) = current.take() {
         out.materials.push(m);
+    }
+    if !unknown.is_empty() {
+        out.warnings.push(format!(
+            "{}: unknown statement(s) skipped: {}",
+            path.display(),
+            unknown.join(", ")
+        ));
     }
     if !textures.is_empty() {
         out.warnings.push(format!(

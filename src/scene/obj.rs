@@ -91,6 +91,9 @@ struct Prescan {
     line_elements: usize,
     /// Material names used by `usemtl`, with the first line using each.
     usemtl: Vec<(String, usize)>,
+    /// Statements this loader does not know (skipped), with the first line of each keyword.
+    unknown: Vec<(String, usize)>,
+    unknown_count: usize,
 }
 
 fn load_obj_text(
@@ -107,6 +110,19 @@ fn load_obj_text(
     } else {
         text
     };
+    if scan.unknown_count > 0 {
+        let first: Vec<String> = scan
+            .unknown
+            .iter()
+            .map(|(k, line)| format!("{k:?} (line {line})"))
+            .collect();
+        warnings.push(format!(
+            "{}: {} unknown statement(s) skipped: {}",
+            path.display(),
+            scan.unknown_count,
+            first.join(", ")
+        ));
+    }
     if scan.line_elements > 0 {
         warnings.push(format!(
             "{}: {} line element(s) (l) ignored",
@@ -396,6 +412,8 @@ fn prescan(text: &str, path: &Path) -> Result<Prescan, SceneError> {
         rewrite: false,
         line_elements: 0,
         usemtl: Vec::new(),
+        unknown: Vec::new(),
+        unknown_count: 0,
     };
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
     for (i, line) in text.lines().enumerate() {
@@ -493,7 +511,15 @@ fn prescan(text: &str, path: &Path) -> Result<Prescan, SceneError> {
                     scan.usemtl.push((name.to_string(), line_no));
                 }
             }
-            _ => {}
+            // Known statements that carry nothing the renderer uses (points, grouping, smoothing).
+            "p" | "o" | "g" | "s" | "mtllib" => {}
+            k if k.starts_with('#') => {}
+            k => {
+                scan.unknown_count += 1;
+                if !scan.unknown.iter().any(|(n, _)| n == k) {
+                    scan.unknown.push((k.to_string(), line_no));
+                }
+            }
         }
     }
     Ok(scan)

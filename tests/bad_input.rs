@@ -1,0 +1,423 @@
+//! Bad input to the `lumiere` binary: each case ends with a clear message (file and line where
+//! there is one) and a non-zero exit, never a panic, a hang or a partial file; or, where the
+//! input is only suspicious, with a warning and an image.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::time::Duration;
+
+/// A fresh directory under the target's temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> TempDir {
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
+            .join(format!("bad-input-{tag}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        TempDir(dir)
+    }
+    fn write(&self, name: &str, text: &str) -> PathBuf {
+        let p = self.0.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+    fn path(&self, name: &str) -> PathBuf {
+        self.0.join(name)
+    }
+    /// Names in the directory, sorted.
+    fn entries(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// A lit triangle: the default test scene.
+const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+const LIGHT: &str = "0.3,0.3,1,1,1,1";
+
+/// Runs the binary with a time limit (a hang is a failure, not a stuck test).
+fn lumiere(args: &[&std::ffi::OsStr]) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_lumiere"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("running lumiere");
+    let start = std::time::Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            let _ = child.kill();
+            panic!("lumiere {args:?} hangs");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// Renders `scene` to `dir/out.png` (8x8, 1 spp) with `extra` flags.
+fn render(dir: &TempDir, scene: &Path, extra: &[&str]) -> Output {
+    let out = dir.path("out.png");
+    let mut args: Vec<&std::ffi::OsStr> = vec!["render".as_ref(), scene.as_os_str()];
+    let defaults = ["--size", "8x8", "--spp", "1", "-q"];
+    for d in defaults.chunks(2) {
+        // A test's own --size or --spp replaces the default.
+        if !extra.contains(&d[0]) {
+            args.extend(d.iter().map(std::ffi::OsStr::new));
+        }
+    }
+    if !extra.contains(&"--out") {
+        args.extend(["--out".as_ref(), out.as_os_str()]);
+    }
+    args.extend(extra.iter().map(std::ffi::OsStr::new));
+    lumiere(&args)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The run failed cleanly: exit 1, an `error:` line containing every needle, no panic, and
+/// nothing but the inputs left in the directory.
+#[track_caller]
+fn assert_fails(dir: &TempDir, o: &Output, needles: &[&str], inputs: &[&str]) {
+    let e = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "exit status {:?}: {e}", o.status);
+    assert!(!e.contains("panicked"), "panic: {e}");
+    assert!(e.contains("error: "), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "stderr lacks {n:?}: {e}");
+    }
+    let mut expected: Vec<String> = inputs.iter().map(|s| s.to_string()).collect();
+    expected.sort();
+    assert_eq!(dir.entries(), expected, "a file was left behind");
+}
+
+/// The run succeeded with warnings containing every needle, and wrote the image.
+#[track_caller]
+fn assert_warns(dir: &TempDir, o: &Output, needles: &[&str]) {
+    let e = stderr(o);
+    assert!(o.status.success(), "{e}");
+    for n in needles {
+        assert!(e.contains(n), "stderr lacks {n:?}: {e}");
+    }
+    assert!(dir.path("out.png").is_file());
+}
+
+fn obj_case(tag: &str, obj: &str, needles: &[&str]) {
+    let dir = TempDir::new(tag);
+    let p = dir.write("s.obj", obj);
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_fails(&dir, &o, needles, &["s.obj"]);
+}
+
+#[test]
+fn malformed_obj_names_file_and_line() {
+    obj_case(
+        "malformed",
+        "v 0 0 0\nv 1 0 zero\nv 0 1 0\nf 1 2 3\n",
+        &["s.obj:2:", "\"zero\" is not a number"],
+    );
+}
+
+#[test]
+fn truncated_obj_names_file_and_line() {
+    obj_case(
+        "truncated-face",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2",
+        &["s.obj:4:", "at least three vertices"],
+    );
+    obj_case(
+        "truncated-vertex",
+        "v 0 0 0\nv 1 0 0\nv 0",
+        &["s.obj:3:", "three coordinates"],
+    );
+}
+
+#[test]
+fn truncated_mtl_names_file_and_line() {
+    let dir = TempDir::new("mtl");
+    let p = dir.write("s.obj", &format!("mtllib s.mtl\nusemtl a\n{TRIANGLE}"));
+    dir.write("s.mtl", "newmtl a\nKd 0.5 0.");
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_fails(&dir, &o, &["s.mtl:2:", "Kd"], &["s.obj", "s.mtl"]);
+}
+
+#[test]
+fn unknown_statements_are_warned_and_skipped() {
+    let dir = TempDir::new("unknown");
+    let p = dir.write(
+        "s.obj",
+        &format!("mtllib s.mtl\nusemtl a\nfrobnicate 1 2\n{TRIANGLE}cstype bspline\nfrobnicate\n"),
+    );
+    dir.write("s.mtl", "newmtl a\nKd 0.5\nIllum 2\nsparkle 3\nNi 1.5\n");
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_warns(
+        &dir,
+        &o,
+        &[
+            "s.obj: 3 unknown statement(s) skipped",
+            "\"frobnicate\" (line 3)",
+            "\"cstype\" (line 8)",
+            "s.mtl: unknown statement(s) skipped: \"sparkle\" (line 4)",
+        ],
+    );
+    assert!(
+        !stderr(&o).contains("Ni"),
+        "known MTL statements stay quiet"
+    );
+}
+
+#[test]
+fn face_index_out_of_range() {
+    obj_case(
+        "range",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n",
+        &["s.obj:4:", "vertex 9", "only 3"],
+    );
+    obj_case(
+        "negative",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n",
+        &["s.obj:4:", "-4"],
+    );
+}
+
+#[test]
+fn face_index_zero() {
+    obj_case(
+        "zero",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n",
+        &["s.obj:4:", "index 0", "start at 1"],
+    );
+}
+
+#[test]
+fn nan_and_inf_vertices_are_warned_with_a_count() {
+    let dir = TempDir::new("nan");
+    let p = dir.write(
+        "s.obj",
+        &format!("{TRIANGLE}v nan 0 0\nv inf 1 1\nv 0 -inf 1\nf 1 2 4\nf 5 2 3\nf 6 4 5\n"),
+    );
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_warns(&dir, &o, &["s.obj: 3 triangle(s) with a non-finite"]);
+}
+
+#[test]
+fn only_nan_triangles_is_an_error() {
+    obj_case(
+        "all-nan",
+        "v nan 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        &["s.obj", "no triangles"],
+    );
+}
+
+#[test]
+fn missing_mtl_is_warned() {
+    let dir = TempDir::new("no-mtl");
+    let p = dir.write("s.obj", &format!("mtllib gone.mtl\nusemtl a\n{TRIANGLE}"));
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_warns(
+        &dir,
+        &o,
+        &["gone.mtl: cannot read material library", "default grey"],
+    );
+}
+
+#[test]
+fn missing_texture_is_warned() {
+    let dir = TempDir::new("no-texture");
+    let p = dir.write("s.obj", &format!("mtllib s.mtl\nusemtl a\n{TRIANGLE}"));
+    dir.write("s.mtl", "newmtl a\nKd 0.5\nmap_Kd gone.png\n");
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_warns(
+        &dir,
+        &o,
+        &["s.mtl: texture maps are not supported", "map_Kd"],
+    );
+}
+
+#[test]
+fn empty_file() {
+    obj_case("empty", "", &["s.obj: the scene has no triangles"]);
+}
+
+#[test]
+fn scene_without_triangles() {
+    obj_case(
+        "no-triangles",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\np 3\n",
+        &["s.obj: the scene has no triangles"],
+    );
+}
+
+#[test]
+fn emitter_of_zero_area_is_dropped_with_a_warning() {
+    let dir = TempDir::new("zero-area");
+    let p = dir.write(
+        "s.obj",
+        &format!("mtllib s.mtl\nusemtl white\n{TRIANGLE}v 2 0 0\nusemtl lamp\nf 1 2 4\n"),
+    );
+    dir.write("s.mtl", "newmtl white\nKd 0.5\nnewmtl lamp\nKe 1 1 1\n");
+    let o = render(&dir, &p, &[]);
+    assert_warns(
+        &dir,
+        &o,
+        &["1 zero-area triangle(s) dropped", "no emitters", "black"],
+    );
+}
+
+fn flag_case(tag: &str, extra: &[&str], needles: &[&str]) {
+    let dir = TempDir::new(tag);
+    let p = dir.write("s.obj", TRIANGLE);
+    let mut args = vec!["--point-light", LIGHT];
+    args.extend_from_slice(extra);
+    let o = render(&dir, &p, &args);
+    assert_fails(&dir, &o, needles, &["s.obj"]);
+}
+
+#[test]
+fn eye_equals_look_at() {
+    flag_case(
+        "eye",
+        &["--eye", "0,0,2", "--look-at", "0,0,2"],
+        &["camera: eye and look-at are the same point"],
+    );
+}
+
+#[test]
+fn up_parallel_to_view_direction() {
+    flag_case(
+        "up",
+        &["--eye", "0,0,2", "--look-at", "0,0,0", "--up", "0,0,-3"],
+        &["up vector", "parallel to the view direction"],
+    );
+}
+
+#[test]
+fn zero_or_absurd_size() {
+    for (tag, size) in [("w0", "0x8"), ("h0", "8x0"), ("huge", "100000x100000")] {
+        flag_case(tag, &["--size", size], &["--size", "between 1 and 32768"]);
+    }
+    flag_case("garbage", &["--size", "big"], &["--size", "WxH"]);
+}
+
+#[test]
+fn spp_zero() {
+    flag_case("spp", &["--spp", "0"], &["--spp 0"]);
+}
+
+#[test]
+fn unknown_direct_and_onb_values() {
+    flag_case(
+        "direct",
+        &["--direct", "magic"],
+        &["\"magic\"", "grid", "solid-angle", "mis"],
+    );
+    flag_case(
+        "onb",
+        &["--onb", "wonky"],
+        &["\"wonky\"", "naive", "frisvad", "duff"],
+    );
+}
+
+fn toml_case(tag: &str, toml: &str, needles: &[&str]) {
+    let dir = TempDir::new(tag);
+    dir.write("s.obj", TRIANGLE);
+    let p = dir.write("s.toml", toml);
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_fails(&dir, &o, needles, &["s.obj", "s.toml"]);
+}
+
+#[test]
+fn toml_errors_name_the_key() {
+    toml_case(
+        "toml-key",
+        "obj = \"s.obj\"\n[camera]\nfocal = 3\n",
+        &["s.toml", "line 3", "focal"],
+    );
+    toml_case(
+        "toml-type",
+        "obj = \"s.obj\"\n[render]\nspp = \"many\"\n",
+        &["s.toml", "line 3", "spp = \"many\""],
+    );
+    toml_case(
+        "toml-syntax",
+        "obj = \"s.obj\"\n[render\n",
+        &["s.toml", "line 2"],
+    );
+    toml_case("toml-no-obj", "[render]\nspp = 2\n", &["s.toml", "obj"]);
+    toml_case(
+        "toml-bad-value",
+        "obj = \"s.obj\"\n[render]\ndirect = \"magic\"\n",
+        &["\"magic\""],
+    );
+    toml_case(
+        "toml-missing-obj",
+        "obj = \"gone.obj\"\n",
+        &["gone.obj", "No such file"],
+    );
+}
+
+#[test]
+fn missing_scene_file() {
+    let dir = TempDir::new("missing");
+    let o = render(&dir, &dir.path("nothere.obj"), &[]);
+    assert_fails(&dir, &o, &["nothere.obj", "No such file"], &[]);
+    let once = stderr(&o).matches("No such file").count();
+    assert_eq!(once, 1, "the cause is said once: {}", stderr(&o));
+}
+
+#[test]
+fn output_to_a_nonexistent_directory() {
+    let dir = TempDir::new("nodir");
+    let p = dir.write("s.obj", TRIANGLE);
+    let out = dir.path("nodir").join("out.png");
+    let o = render(
+        &dir,
+        &p,
+        &["--point-light", LIGHT, "--out", out.to_str().unwrap()],
+    );
+    assert_fails(&dir, &o, &["out.png", "does not exist"], &["s.obj"]);
+}
+
+#[test]
+fn unknown_output_extension() {
+    let dir = TempDir::new("ext");
+    let p = dir.write("s.obj", TRIANGLE);
+    let out = dir.path("out.jpg");
+    let o = render(
+        &dir,
+        &p,
+        &["--point-light", LIGHT, "--out", out.to_str().unwrap()],
+    );
+    assert_fails(&dir, &o, &["out.jpg", "unsupported format"], &["s.obj"]);
+}
+
+#[test]
+fn bad_emit_and_point_light_values() {
+    flag_case(
+        "emit",
+        &["--emit", "nothing=1,1,1"],
+        &["no material named \"nothing\""],
+    );
+    flag_case(
+        "emit-nan",
+        &["--emit", "x=1,nan,1"],
+        &["--emit", "non-finite"],
+    );
+    flag_case(
+        "light",
+        &["--point-light", "1,2,3"],
+        &["--point-light", "6"],
+    );
+}
