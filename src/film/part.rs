@@ -550,10 +550,7 @@ mod tests {
         film.add_sample(2, 3, Vec3::new(0.1, 0.2, 0.3));
         let bytes = encode_film(&film, [1, 1, 3, 4]);
         let back = decode_film(&bytes, Path::new("a.film")).unwrap();
-        assert_eq!(
-            back.sums[5],
-            DVec3::from(Vec3::new(0.1, 0.2, 0.3).as_dvec3())
-        );
+        assert_eq!(back.sums[5], Vec3::new(0.1, 0.2, 0.3).as_dvec3());
         assert_eq!(back.counts[5], 1);
         assert_eq!(p.film.counts, vec![2; 6]);
         let e = decode_film(&bytes[..bytes.len() - 1], Path::new("a.film")).unwrap_err();
