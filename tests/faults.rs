@@ -76,12 +76,13 @@ fn max_memory_is_a_clean_error() {
     }
 }
 
-/// Sends SIGINT to a child through kill(1) (no unsafe code in tests).
+/// Sends SIGINT to a child through the shell's `kill` builtin (no unsafe code in tests, and no
+/// need for procps).
 fn sigint(pid: u32) {
-    let s = Command::new("kill")
-        .args(["-INT", &pid.to_string()])
+    let s = Command::new("sh")
+        .args(["-c", &format!("kill -INT {pid}")])
         .status()
-        .expect("running kill");
+        .expect("running sh -c kill");
     assert!(s.success());
 }
 
