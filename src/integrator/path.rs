@@ -18,8 +18,21 @@ pub const RR_START_DEPTH: u32 = 3;
 /// Radiance along `ray` with paths of at most `settings.max_depth` reflections
 /// (1 = direct light only).
 pub fn li(ctx: &Context, ray: &Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+    let hit = ctx.tracer.intersect(ray);
+    li_from_hit(ctx, ray, hit, rng, stats)
+}
+
+/// [`li`] for a camera ray already traced (the render loop traces a tile's camera rays in
+/// packets): `hit` is the closest hit of `ray`.
+pub fn li_from_hit(
+    ctx: &Context,
+    ray: &Ray,
+    hit: Option<Hit>,
+    rng: &mut Rng,
+    stats: &mut Stats,
+) -> Vec3 {
     stats.camera_rays += 1;
-    let Some(hit) = ctx.tracer.intersect(ray) else {
+    let Some(hit) = hit else {
         stats.camera_misses += 1;
         return Vec3::ZERO;
     };

@@ -29,7 +29,12 @@ impl Surface {
         let ng_raw = scene.geometric_normal(hit.prim_id);
         let front = ng_raw.dot(wo) >= 0.0;
         let ng = if front { ng_raw } else { -ng_raw };
-        let mut ns = scene.shading_normal(hit.prim_id, hit.u, hit.v);
+        // Without vertex normals the shading normal is the geometric one: reuse it.
+        let mut ns = if scene.mesh.normals().is_some() {
+            scene.shading_normal(hit.prim_id, hit.u, hit.v)
+        } else {
+            ng
+        };
         if ns.dot(ng) < 0.0 {
             ns = -ns;
         }

@@ -7,9 +7,12 @@
 
 use crate::embree::enable_flush_to_zero;
 use crate::film::{Film, FilmTile};
-use crate::integrator::{li, Context, Stats};
+use crate::geometry::{Hit, Ray};
+use crate::integrator::path::li_from_hit;
+use crate::integrator::{Context, Stats};
 use crate::sampling::Rng;
 use crate::scene::Camera;
+use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -121,6 +124,15 @@ pub fn render(
     })
 }
 
+/// Pixels of a full tile: the size of the per-tile ray, hit and random-stream buffers.
+const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
+
+/// Renders one tile, a sample index at a time: the tile's camera rays for that index are generated
+/// together and traced as coherent packets ([`crate::accel::Tracer::intersect_batch`], 8 rays of
+/// a tile row per packet), then each is shaded with its own random stream. Each pixel still
+/// receives its samples in index order and each sample's stream is keyed by (seed, pixel,
+/// sample), so the image is the same whatever the tile order or thread count. The buffers live
+/// on the stack: nothing is allocated per sample.
 fn render_tile(
     ctx: &Context,
     camera: &Camera,
@@ -130,16 +142,31 @@ fn render_tile(
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
     let width = camera.width() as u64;
-    for y in y0..y1 {
-        for x in x0..x1 {
+    let (tw, th) = ((x1 - x0) as usize, (y1 - y0) as usize);
+    let n = tw * th;
+    debug_assert!(n <= TILE_PIXELS);
+    let mut rngs: [Rng; TILE_PIXELS] = std::array::from_fn(|_| Rng::from_state_and_stream(0, 0));
+    let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
+    let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
+    for s in samples.clone() {
+        for i in 0..n {
+            let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
             let pixel = y as u64 * width + x as u64;
-            for s in samples.clone() {
-                let mut rng = Rng::new(ctx.settings.seed, pixel, s as u64);
-                let j = rng.next_2d();
-                let ray = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
-                let l = li(ctx, &ray, &mut rng, stats);
-                tile.add_sample(x, y, l);
-            }
+            let mut rng = Rng::new(ctx.settings.seed, pixel, s as u64);
+            let j = rng.next_2d();
+            rays[i] = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
+            rngs[i] = rng;
+        }
+        // Packets never straddle tile rows, so they stay coherent for narrow (cropped) tiles.
+        for row in 0..th {
+            let r = row * tw..(row + 1) * tw;
+            ctx.tracer
+                .intersect_batch(&rays[r.clone()], &mut hits[r], true);
+        }
+        for i in 0..n {
+            let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
+            let l = li_from_hit(ctx, &rays[i], hits[i], &mut rngs[i], stats);
+            tile.add_sample(x, y, l);
         }
     }
 }
