@@ -100,6 +100,7 @@ def main():
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--only", help="comma-separated subset: direct,path,embree")
+    ap.add_argument("--no-scalar", action="store_true", help="skip Mitsuba's scalar_rgb rows")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     env = dict(os.environ, DRJIT_LIBLLVM_PATH=os.environ.get("DRJIT_LIBLLVM_PATH", LLVM))
@@ -154,6 +155,9 @@ def main():
                    lum("embree", [ecs["obj"], *embree_lum]),
                    [("Embree pathtracer", embree(), True)]),
     }
+    if a.no_scalar:
+        for g, (t, tg, l, peers) in list(groups.items()):
+            groups[g] = (t, tg, l, [p for p in peers if "scalar" not in p[0]])
     if a.only:
         groups = {k: v for k, v in groups.items() if k in a.only.split(",")}
     times = {}
