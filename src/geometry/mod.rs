@@ -5,5 +5,5 @@ mod offset;
 mod ray;
 
 pub use mesh::{MeshError, TriangleMesh};
-pub use offset::offset_ray_origin;
+pub use offset::{offset_ray_origin, offset_ray_origin_scaled, triangle_scale};
 pub use ray::{Hit, Ray};

@@ -1,8 +1,17 @@
 //! Scale-aware ray origins: Wächter & Binder 2019, "A Fast and Robust Method for Avoiding
 //! Self-Intersection" (Ray Tracing Gems, ch. 6). The hit point is pushed along the geometric
 //! normal by a fixed number of float ulps (integer arithmetic on the bit pattern), so the offset
-//! grows with the magnitude of the coordinates; near the origin, where ulps are tiny, a small
-//! absolute offset is used instead. No fixed epsilon, so the same scene works at any scale.
+//! grows with the magnitude of the coordinates; a coordinate near zero, where ulps are tiny but
+//! the hit point's rounding error is not (it is set by the triangle's vertices), is moved by a
+//! small absolute amount instead.
+//!
+//! The paper's near-zero branch is an absolute epsilon: coordinates below 1/32 move by 1/65536,
+//! which assumes scenes of size ~1. [`offset_ray_origin_scaled`] takes the magnitude of the
+//! coordinates the point was computed from (the largest |vertex coordinate| of its triangle,
+//! [`triangle_scale`]) and applies both constants relative to it, so the offset is the same
+//! fraction of the scene at every scale. Measured in `docs/stability.md`: with the fixed constants
+//! a Cornell box scaled by 1e−8 (every coordinate below 1/32) had 58% more occluded shadow rays
+//! and a relMSE of 0.25 against the unit-scale image; with the relative ones, the image matches.
 
 use glam::Vec3;
 
@@ -13,21 +22,45 @@ const FLOAT_SCALE: f32 = 1.0 / 65536.0;
 /// Offset in units of the last place, per unit of normal (the paper's `int_scale()`).
 const INT_SCALE: f32 = 256.0;
 
+/// The smallest scale [`offset_ray_origin_scaled`] uses (2^−100): keeps the absolute offset a
+/// normal float, so flush-to-zero cannot erase it, for triangles at or next to the origin.
+const MIN_SCALE: f32 = 7.888_609e-31;
+
 /// `p` moved off its surface to the side `n` points to (`n` is the geometric normal, any length
-/// of order 1, oriented towards the side the new ray leaves on).
+/// of order 1, oriented towards the side the new ray leaves on), with the paper's constants:
+/// the same as [`offset_ray_origin_scaled`] with `scale` 1.
 #[inline]
 pub fn offset_ray_origin(p: Vec3, n: Vec3) -> Vec3 {
-    #[inline]
-    fn axis(p: f32, n: f32) -> f32 {
-        if p.abs() < ORIGIN {
-            return p + FLOAT_SCALE * n;
+    offset_ray_origin_scaled(p, n, 1.0)
+}
+
+/// `p` moved off its surface as [`offset_ray_origin`] does, with the near-zero branch relative to
+/// `scale`, the magnitude of the coordinates `p` was computed from ([`triangle_scale`]).
+#[inline]
+pub fn offset_ray_origin_scaled(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
+    let scale = scale.max(MIN_SCALE);
+    let origin = ORIGIN * scale;
+    let absolute = FLOAT_SCALE * scale;
+    let axis = |p: f32, n: f32| -> f32 {
+        if p.abs() < origin {
+            return p + absolute * n;
         }
         let of_i = (INT_SCALE * n) as i32;
         let bits = p.to_bits() as i32;
         let moved = if p < 0.0 { bits - of_i } else { bits + of_i };
         f32::from_bits(moved as u32)
-    }
+    };
     Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+}
+
+/// The largest |coordinate| of a triangle's corners: the `scale` of points computed on it.
+#[inline]
+pub fn triangle_scale(tri: [Vec3; 3]) -> f32 {
+    tri[0]
+        .abs()
+        .max(tri[1].abs())
+        .max(tri[2].abs())
+        .max_element()
 }
 
 #[cfg(test)]
@@ -47,5 +80,28 @@ mod tests {
                 "scale {scale}"
             );
         }
+    }
+
+    #[test]
+    fn scaled_offset_is_scale_covariant() {
+        // A power-of-two scale changes no mantissa: the scaled offset must scale exactly, also
+        // for the coordinates below the near-zero threshold (the paper's absolute branch does not).
+        let n = Vec3::new(0.3, -0.5, 0.81).normalize();
+        let tri = [
+            Vec3::ZERO,
+            Vec3::new(0.5, 0.0, 0.0),
+            Vec3::new(0.0, 0.0, 0.5),
+        ];
+        let p = Vec3::new(0.2, 0.0, 0.01);
+        let base = offset_ray_origin_scaled(p, n, triangle_scale(tri)) - p;
+        for k in [-60i32, -30, -10, 10, 30, 60] {
+            let s = 2f32.powi(k);
+            let q = offset_ray_origin_scaled(p * s, n, triangle_scale(tri.map(|v| v * s))) - p * s;
+            assert_eq!(q, base * s, "2^{k}");
+        }
+        // The fixed constants are not: at 2^-30 the near-zero offset is most of the triangle.
+        let s = 2f32.powi(-30);
+        let fixed = offset_ray_origin(p * s, n) - p * s;
+        assert!(fixed.length() > 0.1 * triangle_scale(tri.map(|v| v * s)));
     }
 }

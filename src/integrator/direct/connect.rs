@@ -4,8 +4,9 @@
 //! the occlusion ray, and counted: the light faces away, the receiver faces away, the point is
 //! on the receiver's own triangle, or L_e f_r is zero.
 
-use crate::geometry::{offset_ray_origin, Ray};
+use crate::geometry::{offset_ray_origin_scaled, triangle_scale, Ray};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::scene::Scene;
 use glam::Vec3;
 
 /// Shadow rays stop this fraction of the distance short of the light point, so that the light's
@@ -86,16 +87,31 @@ pub fn prepare(
     })
 }
 
-/// V(p, y): one occlusion ray from p (offset off its surface) to y (offset off the light), stopping
-/// [`SHADOW_MARGIN`] short.
+/// The origin of every ray leaving the shading point `s`: p offset off its surface, relative to
+/// the scale of its triangle (see [`offset_ray_origin_scaled`]).
+#[inline]
+pub fn spawn_origin(scene: &Scene, s: &Surface) -> Vec3 {
+    offset_ray_origin_scaled(s.p, s.ng, triangle_scale(scene.mesh.triangle(s.prim)))
+}
+
+/// The occlusion ray of V(p, y): from p (offset off its surface) to y (offset off the light),
+/// stopping [`SHADOW_MARGIN`] short; `d` spans the whole segment, so `t` is a fraction of it.
+#[inline]
+pub fn shadow_ray(scene: &Scene, s: &Surface, light: &LightPoint) -> Ray {
+    let o = spawn_origin(scene, s);
+    let target = match (light.n, light.prim) {
+        (Some(n), Some(prim)) => {
+            offset_ray_origin_scaled(light.y, n, triangle_scale(scene.mesh.triangle(prim)))
+        }
+        (Some(n), None) => offset_ray_origin_scaled(light.y, n, light.y.abs().max_element()),
+        (None, _) => light.y,
+    };
+    Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_MARGIN)
+}
+
+/// V(p, y): one occlusion query along [`shadow_ray`].
 #[inline]
 pub fn visible(ctx: &Context, s: &Surface, light: &LightPoint, stats: &mut Stats) -> bool {
     stats.shadow_rays += 1;
-    let o = offset_ray_origin(s.p, s.ng);
-    let target = match light.n {
-        Some(n) => offset_ray_origin(light.y, n),
-        None => light.y,
-    };
-    let ray = Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_MARGIN);
-    !ctx.tracer.occluded(&ray)
+    !ctx.tracer.occluded(&shadow_ray(ctx.scene, s, light))
 }

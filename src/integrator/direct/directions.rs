@@ -1,7 +1,8 @@
 //! The common step of every direction estimator: trace ω_i from the shading point and, if the
 //! ray reaches the front of an emitter, return L_e f_r |cos θ| / pdf(ω_i).
 
-use crate::geometry::{offset_ray_origin, Ray};
+use super::connect::spawn_origin;
+use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use glam::Vec3;
 
@@ -22,7 +23,7 @@ pub fn sample_direction(
         return Vec3::ZERO;
     }
     stats.direction_rays += 1;
-    let ray = Ray::new(offset_ray_origin(s.p, s.ng), wi);
+    let ray = Ray::new(spawn_origin(ctx.scene, s), wi);
     let Some(hit) = ctx.tracer.intersect(&ray) else {
         return Vec3::ZERO;
     };

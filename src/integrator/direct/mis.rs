@@ -4,9 +4,9 @@
 //! bright lights for the light samples, glossy lobes for the BSDF samples) without double
 //! counting. Point lights can only be reached by light samples: their weight is 1.
 
-use super::connect::{prepare, visible};
+use super::connect::{prepare, spawn_origin, visible};
 use super::light_sample;
-use crate::geometry::{offset_ray_origin, Ray};
+use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{power_heuristic, Rng};
 use glam::Vec3;
@@ -47,7 +47,7 @@ pub fn estimate(
             continue;
         }
         stats.direction_rays += 1;
-        let ray = Ray::new(offset_ray_origin(s.p, s.ng), bs.wi);
+        let ray = Ray::new(spawn_origin(ctx.scene, s), bs.wi);
         let Some(hit) = ctx.tracer.intersect(&ray) else {
             continue;
         };
