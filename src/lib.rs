@@ -10,3 +10,4 @@ pub mod metrics;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod stability;
