@@ -5,9 +5,10 @@
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
 use super::connect::{prepare, visible, LightPoint};
+use super::{geometry_weight, mean_radiance};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, Rng};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 /// One light sample: the point and its density (area measure for emitters, the selection
 /// probability alone for point lights).
@@ -56,7 +57,7 @@ pub fn estimate(
     if n == 0 {
         return Vec3::ZERO;
     }
-    let mut sum = Vec3::ZERO;
+    let mut sum = DVec3::ZERO;
     for _ in 0..n {
         let Some((light, pdf)) = sample_light_point(ctx, rng) else {
             break;
@@ -65,8 +66,8 @@ pub fn estimate(
             continue;
         };
         if visible(ctx, s, &light, stats) {
-            sum += c.le_f * (c.cos_theta * c.cos_light / (c.dist2 * pdf));
+            sum += geometry_weight(c.le_f, c.cos_theta, c.cos_light, c.dist2, pdf);
         }
     }
-    sum / n as f32
+    mean_radiance(sum, n)
 }

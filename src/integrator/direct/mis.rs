@@ -6,10 +6,11 @@
 
 use super::connect::{prepare, spawn_origin, visible};
 use super::light_sample;
+use super::{geometry_weight, mean_radiance};
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{power_heuristic, Rng};
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 pub fn estimate(
     ctx: &Context,
@@ -20,19 +21,24 @@ pub fn estimate(
     stats: &mut Stats,
 ) -> Vec3 {
     let nf = n as f32;
-    let mut sum = Vec3::ZERO;
+    let mut sum = DVec3::ZERO;
     for _ in 0..n {
         // Light strategy.
         if let Some(ls) = light_sample::sample(ctx, s, rng) {
             if let Some(c) = prepare(s, bsdf, &ls.light, stats) {
-                let (w, g) = if ls.delta {
-                    (1.0, c.cos_theta / (c.dist2 * ls.pdf))
+                // In f64: d² p of a touching point light can be below f32's range.
+                let (w, contribution) = if ls.delta {
+                    let g = geometry_weight(c.le_f, c.cos_theta, 1.0, c.dist2, ls.pdf);
+                    (1.0, g)
                 } else {
                     let w = power_heuristic(nf, ls.pdf, nf, bsdf.pdf(s.wo, c.wi));
-                    (w, c.cos_theta / ls.pdf)
+                    (
+                        w,
+                        geometry_weight(c.le_f, w * c.cos_theta, 1.0, 1.0, ls.pdf),
+                    )
                 };
                 if w > 0.0 && visible(ctx, s, &ls.light, stats) {
-                    sum += c.le_f * (w * g);
+                    sum += contribution;
                 }
             }
         }
@@ -60,7 +66,8 @@ pub fn estimate(
         }
         let y = ray.at(hit.t);
         let w = power_heuristic(nf, bs.pdf, nf, light_sample::pdf(ctx, s.p, index, y));
-        sum += e.le * bs.f * (w * bs.wi.dot(s.ns).max(0.0) / bs.pdf);
+        let cos = bs.wi.dot(s.ns).max(0.0);
+        sum += e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf);
     }
-    sum / n.max(1) as f32
+    mean_radiance(sum, n)
 }

@@ -6,9 +6,10 @@
 
 use super::connect::{prepare, visible};
 use super::light_sample;
+use super::{geometry_weight, mean_radiance};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::Rng;
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 pub fn estimate(
     ctx: &Context,
@@ -18,7 +19,7 @@ pub fn estimate(
     rng: &mut Rng,
     stats: &mut Stats,
 ) -> Vec3 {
-    let mut sum = Vec3::ZERO;
+    let mut sum = DVec3::ZERO;
     for _ in 0..n {
         let Some(ls) = light_sample::sample(ctx, s, rng) else {
             continue;
@@ -26,15 +27,16 @@ pub fn estimate(
         let Some(c) = prepare(s, bsdf, &ls.light, stats) else {
             continue;
         };
-        // Delta lights: pdf is the selection probability and the measure is the point's.
+        // Delta lights: pdf is the selection probability and the measure is the point's. The
+        // products stay in f64: d² p can be below f32's smallest normal for a touching light.
         let weight = if ls.delta {
-            c.cos_theta / (c.dist2 * ls.pdf)
+            geometry_weight(c.le_f, c.cos_theta, 1.0, c.dist2, ls.pdf)
         } else {
-            c.cos_theta / ls.pdf
+            geometry_weight(c.le_f, c.cos_theta, 1.0, 1.0, ls.pdf)
         };
         if visible(ctx, s, &ls.light, stats) {
-            sum += c.le_f * weight;
+            sum += weight;
         }
     }
-    sum / n.max(1) as f32
+    mean_radiance(sum, n)
 }
