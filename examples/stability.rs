@@ -123,7 +123,7 @@ fn seams(path: &Path) -> anyhow::Result<()> {
     let cols = 6u32;
     let mut img = RgbImage::from_pixel(cols * PANEL, 3 * PANEL, Rgb([16, 16, 16]));
     println!("## Seams: 64 Fibonacci directions through each frame, across its flip\n");
-    println!("| frame | normals (left to right) | azimuth of point 0 in each panel (degrees) |");
+    println!("| frame | normals (left to right) | azimuth of point 63 (the white one, next to the horizon) in each panel (degrees) |");
     println!("|---|---|---|");
     for (row, kind) in [OnbKind::Naive, OnbKind::Frisvad, OnbKind::Duff]
         .into_iter()
@@ -143,12 +143,13 @@ fn seams(path: &Path) -> anyhow::Result<()> {
             for (i, u) in fibonacci_points(POINTS, 0.0).enumerate() {
                 let w = f.to_world(sample_uniform_hemisphere(u));
                 let q = Vec2::new(w.dot(e1), w.dot(e2));
-                if i == 0 {
+                if i + 1 == POINTS as usize {
                     az.push(q.y.atan2(q.x).to_degrees());
                 }
                 let c = Vec2::splat(PANEL as f32 / 2.0) + q * (PANEL as f32 * 0.45);
-                let r = if i == 0 { 3 } else { 1 };
-                let colour = if i == 0 {
+                let last = i + 1 == POINTS as usize;
+                let r = if last { 3 } else { 1 };
+                let colour = if last {
                     Rgb([255, 255, 255])
                 } else {
                     hue(i as f32 / POINTS as f32)
@@ -168,6 +169,33 @@ fn seams(path: &Path) -> anyhow::Result<()> {
         println!("| {kind} | {} | {} |", names.join(", "), az.join(", "));
     }
     img.save(path)?;
+    // Where Duff's seam meets a real scene: shading normals of the Cornell box with n.z = ±0.
+    let file = lumiere::scene::SceneFile::load(Path::new(CORNELL))?;
+    let scene = lumiere::scene::load_obj(&file.obj_path(), &file.load_options())?;
+    // Triangles whose normal lies in the seam plane n.z = 0, keyed by the plane they lie in: a
+    // plane whose triangles have both signs of zero shows the seam in the middle of a wall.
+    let mut planes: std::collections::BTreeMap<String, (u32, u32)> = Default::default();
+    for prim in 0..scene.triangle_count() as u32 {
+        let n = scene.geometric_normal(prim);
+        if n.z == 0.0 {
+            let a = scene.mesh.triangle(prim)[0];
+            let key = format!("n = ({:.3}, {:.3}), d = {:.1}", n.x, n.y, n.dot(a));
+            let e = planes.entry(key).or_default();
+            if n.z.is_sign_negative() {
+                e.1 += 1
+            } else {
+                e.0 += 1
+            }
+        }
+    }
+    let split = planes.values().filter(|(p, m)| *p > 0 && *m > 0).count();
+    let (plus, minus) = planes
+        .values()
+        .fold((0, 0), |(a, b), (p, m)| (a + p, b + m));
+    println!("\nCornell box: {} planes with n.z = ±0 ({plus} triangles +0, {minus} −0); planes whose triangles disagree on the sign: {split}", planes.len());
+    for (k, v) in &planes {
+        println!("  {k}: {} with +0, {} with −0", v.0, v.1);
+    }
     println!("\nwritten {}\n", path.display());
     Ok(())
 }

@@ -4,7 +4,22 @@
 use super::connect::spawn_origin;
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{Frame, OnbKind};
 use glam::Vec3;
+
+/// The local frame of the structured estimators (grid, Fibonacci) at shading normal `n`: the
+/// settings' frame built from `n` with its signed zeros made +0. Duff's frame turns by 180° about
+/// n where n.z changes sign (for n off the ±y axis), and the triangles of one axis-aligned face
+/// can carry n.z = +0 on one and −0 on the other (cross products of exact coordinates do; in the
+/// Cornell box two block tops do, though about ±y Duff's t and b happen not to depend on the
+/// sign): a fixed point set would then be rotated half a turn between the two halves of an
+/// x-facing face and alias differently on each, a diagonal seam. With +0 everywhere the seam
+/// stays on curved surfaces, where n.z really changes sign (docs/stability.md).
+#[inline]
+pub fn structured_frame(kind: OnbKind, n: Vec3) -> Frame {
+    // x + 0 is +0 for x = ±0 and x otherwise (IEEE 754 round to nearest).
+    Frame::new(kind, n + Vec3::ZERO)
+}
 
 /// One sample of the direction estimator: `wi` is a unit world direction drawn with density
 /// `pdf` (solid angle). Directions below the horizon or with zero density cost no ray.

@@ -6,9 +6,9 @@
 //! u/Φ covers 0.618 of a turn, not a whole one, and cos θ stays on fixed midpoints; the residual
 //! bias is below the resolution of our accuracy tests (tests/direct_accuracy.rs).
 
-use super::directions::sample_direction;
+use super::directions::{sample_direction, structured_frame};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame};
+use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf};
 use glam::Vec3;
 
 pub fn estimate(
@@ -22,7 +22,7 @@ pub fn estimate(
     if n == 0 {
         return Vec3::ZERO;
     }
-    let frame = Frame::new(ctx.settings.onb, s.ns);
+    let frame = structured_frame(ctx.settings.onb, s.ns);
     let pdf = uniform_hemisphere_pdf();
     let mut sum = Vec3::ZERO;
     for u in fibonacci_points(n, rotation) {

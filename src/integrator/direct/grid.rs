@@ -4,11 +4,9 @@
 //! are not of equal area, which is what motivates the Fibonacci set. Deterministic: its error is
 //! a bias (aliasing of the light's outline), not a variance.
 
-use super::directions::sample_direction;
+use super::directions::{sample_direction, structured_frame};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{
-    grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid, Frame,
-};
+use crate::sampling::{grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid};
 use glam::Vec3;
 
 pub fn estimate(ctx: &Context, s: &Surface, bsdf: &Bsdf, n: u32, stats: &mut Stats) -> Vec3 {
@@ -17,7 +15,7 @@ pub fn estimate(ctx: &Context, s: &Surface, bsdf: &Bsdf, n: u32, stats: &mut Sta
     if count == 0 {
         return Vec3::ZERO;
     }
-    let frame = Frame::new(ctx.settings.onb, s.ns);
+    let frame = structured_frame(ctx.settings.onb, s.ns);
     let mut sum = Vec3::ZERO;
     for u in theta_phi_grid(nt, np) {
         let local = sample_spherical_coords(u);
