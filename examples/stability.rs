@@ -206,7 +206,7 @@ fn points(max_log2: u32) {
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for k in (8..=max_log2)
         .step_by(4)
-        .chain((max_log2 % 4 != 0).then_some(max_log2))
+        .chain((!max_log2.is_multiple_of(4)).then_some(max_log2))
     {
         let n = 1u32 << k;
         let r = measure_fibonacci(n);

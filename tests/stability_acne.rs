@@ -17,8 +17,16 @@ const SPP: u32 = 1;
 /// size. Require it below 1e−6 of the seed pair's.
 const SAME_SEED_FRACTION: f64 = 1e-6;
 
-fn run(p: Placement, seed: u64) -> (lumiere::film::Image, u64, lumiere::stability::acne::AcneReport) {
-    let (scene, camera) = placed_scene(Path::new("scenes/cornell-box.toml"), p, SIDE, SIDE).unwrap();
+fn run(
+    p: Placement,
+    seed: u64,
+) -> (
+    lumiere::film::Image,
+    u64,
+    lumiere::stability::acne::AcneReport,
+) {
+    let (scene, camera) =
+        placed_scene(Path::new("scenes/cornell-box.toml"), p, SIDE, SIDE).unwrap();
     let tracer = embree_tracer(&scene).unwrap();
     let ctx = Context::new(
         &scene,
@@ -37,7 +45,11 @@ fn run(p: Placement, seed: u64) -> (lumiere::film::Image, u64, lumiere::stabilit
         progress: false,
     };
     let out = render(&ctx, &camera, &opts, None).unwrap();
-    (out.film.to_image(), out.film.rejected(), measure_acne(&ctx, &camera, SPP))
+    (
+        out.film.to_image(),
+        out.film.rejected(),
+        measure_acne(&ctx, &camera, SPP),
+    )
 }
 
 #[test]
@@ -63,5 +75,49 @@ fn no_acne_at_any_scale_and_the_image_does_not_change() {
             rel <= SAME_SEED_FRACTION * noise,
             "{label}: relMSE {rel:e} against the unit scale, seed pair {noise:e}"
         );
+    }
+}
+
+#[test]
+fn cornell_box_film_rejects_nothing_with_any_estimator() {
+    let (scene, camera) = placed_scene(
+        Path::new("scenes/cornell-box.toml"),
+        Placement::scaled(1.0),
+        32,
+        32,
+    )
+    .unwrap();
+    let tracer = embree_tracer(&scene).unwrap();
+    for name in [
+        "grid",
+        "fibonacci",
+        "fibonacci-rotated",
+        "uniform",
+        "cosine",
+        "area",
+        "solid-angle",
+        "mis",
+    ] {
+        for max_depth in [1, 8] {
+            let ctx = Context::new(
+                &scene,
+                &tracer,
+                Settings {
+                    direct: name.parse().unwrap(),
+                    samples: 4,
+                    max_depth,
+                    ..Settings::default()
+                },
+            );
+            let opts = RenderOptions {
+                samples: 0..2,
+                crop: None,
+                threads: Some(2),
+                progress: false,
+            };
+            let out = render(&ctx, &camera, &opts, None).unwrap();
+            assert_eq!(out.film.rejected(), 0, "{name}, depth {max_depth}");
+            assert_eq!(out.film.to_image().non_finite_count(), 0, "{name}");
+        }
     }
 }

@@ -2,8 +2,10 @@
 //! 2^24): every point distinct, the minimum spacing within a constant of √(2π/N), and the
 //! f32 azimuth that would collapse them.
 
-use lumiere::stability::points::{ideal_spacing, measure_fibonacci, spacing, CELL_IN_IDEAL_SPACINGS};
 use glam::Vec3;
+use lumiere::stability::points::{
+    ideal_spacing, measure_fibonacci, spacing, CELL_IN_IDEAL_SPACINGS,
+};
 
 /// Measured minimum spacing / √(2π/N): 0.872 up to 2^20, 0.828 at 2^24 (f32 rounding of the
 /// directions near the pole). The bound leaves room for that and no more.
@@ -18,9 +20,15 @@ fn fibonacci_sets_are_distinct_and_well_spaced() {
         assert_eq!(r.distinct_directions, n as usize, "2^{k}");
         assert_eq!(r.distinct_azimuths, n as usize, "2^{k}");
         assert_eq!(r.spacing.coincident_pairs, 0, "2^{k}");
-        assert_eq!(r.spacing.isolated, 0, "2^{k}: cell too small for some nearest neighbour");
+        assert_eq!(
+            r.spacing.isolated, 0,
+            "2^{k}: cell too small for some nearest neighbour"
+        );
         let ratio = r.spacing.min / r.ideal;
-        assert!(ratio > MIN_SPACING_RATIO, "2^{k}: min spacing {ratio} × √(2π/N)");
+        assert!(
+            ratio > MIN_SPACING_RATIO,
+            "2^{k}: min spacing {ratio} × √(2π/N)"
+        );
         assert!(r.spacing.mean_nn / r.ideal < 1.1, "2^{k}: {:?}", r.spacing);
         if k >= 16 {
             // f32 frac(i/Φ) keeps a few thousand azimuths of the 2^k.
