@@ -7,8 +7,9 @@
 //! Russian roulette after [`RR_START_DEPTH`] bounces keeps the estimator unbiased: a path
 //! survives with probability q = min(1, max channel of the throughput) and is reweighted by 1/q.
 
+use super::direct::connect::spawn_origin;
 use super::{direct, Bsdf, Context, Stats, Surface};
-use crate::geometry::{offset_ray_origin, Hit, Ray};
+use crate::geometry::{Hit, Ray};
 use crate::sampling::Rng;
 use glam::Vec3;
 
@@ -72,7 +73,7 @@ pub fn li_from_hit(
             beta /= q;
         }
         stats.bounce_rays += 1;
-        let next = Ray::new(offset_ray_origin(s.p, s.ng), bs.wi);
+        let next = Ray::new(spawn_origin(ctx.scene, &s), bs.wi);
         let Some(hit): Option<Hit> = ctx.tracer.intersect(&next) else {
             break;
         };

@@ -4,7 +4,7 @@
 
 use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere, Rng};
+use crate::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere, Frame, Rng};
 use glam::Vec3;
 
 pub fn estimate(
@@ -20,5 +20,13 @@ pub fn estimate(
         let w = sample_cosine_hemisphere(u);
         (w, cosine_hemisphere_pdf(w.z))
     };
-    estimate_points(ctx, s, bsdf, points, warp, stats)
+    estimate_points(
+        ctx,
+        s,
+        bsdf,
+        Frame::new(ctx.settings.onb, s.ns),
+        points,
+        warp,
+        stats,
+    )
 }

@@ -6,7 +6,7 @@
 //! u/Φ covers 0.618 of a turn, not a whole one, and cos θ stays on fixed midpoints; the residual
 //! bias is below the resolution of our accuracy tests (tests/direct_accuracy.rs).
 
-use super::directions::estimate_points;
+use super::directions::{estimate_points, structured_frame};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf};
 use glam::Vec3;
@@ -20,5 +20,13 @@ pub fn estimate(
     stats: &mut Stats,
 ) -> Vec3 {
     let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
-    estimate_points(ctx, s, bsdf, fibonacci_points(n, rotation), warp, stats)
+    estimate_points(
+        ctx,
+        s,
+        bsdf,
+        structured_frame(ctx.settings.onb, s.ns),
+        fibonacci_points(n, rotation),
+        warp,
+        stats,
+    )
 }

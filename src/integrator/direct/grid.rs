@@ -4,7 +4,7 @@
 //! are not of equal area, which is what motivates the Fibonacci set. Deterministic: its error is
 //! a bias (aliasing of the light's outline), not a variance.
 
-use super::directions::estimate_points;
+use super::directions::{estimate_points, structured_frame};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid};
 use glam::Vec3;
@@ -15,5 +15,13 @@ pub fn estimate(ctx: &Context, s: &Surface, bsdf: &Bsdf, n: u32, stats: &mut Sta
         let w = sample_spherical_coords(u);
         (w, spherical_coords_pdf(w))
     };
-    estimate_points(ctx, s, bsdf, theta_phi_grid(nt, np), warp, stats)
+    estimate_points(
+        ctx,
+        s,
+        bsdf,
+        structured_frame(ctx.settings.onb, s.ns),
+        theta_phi_grid(nt, np),
+        warp,
+        stats,
+    )
 }

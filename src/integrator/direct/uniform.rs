@@ -5,7 +5,7 @@
 
 use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Rng};
+use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, Rng};
 use glam::Vec3;
 
 pub fn estimate(
@@ -18,5 +18,13 @@ pub fn estimate(
 ) -> Vec3 {
     let points = (0..n).map(|_| rng.next_2d());
     let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
-    estimate_points(ctx, s, bsdf, points, warp, stats)
+    estimate_points(
+        ctx,
+        s,
+        bsdf,
+        Frame::new(ctx.settings.onb, s.ns),
+        points,
+        warp,
+        stats,
+    )
 }
