@@ -132,6 +132,9 @@ struct BenchAccelArgs {
     /// Where accel.csv and accel.md go.
     #[arg(long = "out-dir", default_value = "bench-accel")]
     out_dir: PathBuf,
+    /// Only these variants (default: all), e.g. embree:medium,embree:low+compact,bvh:medium.
+    #[arg(long, value_delimiter = ',')]
+    variants: Vec<String>,
 }
 
 /// How the acceleration structure is built.
@@ -219,7 +222,9 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::BenchAccel(a) => {
-            accel::bench::run_bench_accel(&a.sizes, &a.out_dir)?;
+            let config = accel::bench::BenchConfig::with_variants(&a.variants)
+                .map_err(|e| anyhow!("--variants: {e}"))?;
+            accel::bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
             eprintln!("wrote {}/accel.csv and accel.md", a.out_dir.display());
             Ok(())
         }

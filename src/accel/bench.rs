@@ -165,6 +165,41 @@ impl Default for BenchConfig {
     }
 }
 
+impl BenchConfig {
+    /// The default sweep restricted to the named variants (`embree:medium`, `embree:low+compact`,
+    /// `bvh:fast`, ...), in the default order; an unknown name is an error listing the known ones.
+    /// An empty list keeps every variant.
+    pub fn with_variants(names: &[String]) -> Result<Self, String> {
+        let mut config = Self::default();
+        if names.is_empty() {
+            return Ok(config);
+        }
+        let embree_name = |&(q, compact): &(BuildQuality, bool)| {
+            format!(
+                "embree:{}{}",
+                quality_name(q),
+                if compact { "+compact" } else { "" }
+            )
+        };
+        let bvh_name = |q: &BvhQuality| format!("bvh:{}", q.name());
+        let known: Vec<String> = config
+            .embree
+            .iter()
+            .map(embree_name)
+            .chain(config.bvh.iter().map(bvh_name))
+            .collect();
+        if let Some(bad) = names.iter().find(|n| !known.contains(n)) {
+            return Err(format!(
+                "unknown variant {bad:?}; known: {}",
+                known.join(", ")
+            ));
+        }
+        config.embree.retain(|e| names.contains(&embree_name(e)));
+        config.bvh.retain(|b| names.contains(&bvh_name(b)));
+        Ok(config)
+    }
+}
+
 fn quality_name(q: BuildQuality) -> &'static str {
     match q {
         BuildQuality::Low => "low",
@@ -414,12 +449,20 @@ pub fn peak_rss_bytes() -> Option<usize> {
 /// benchmarks every configuration of [`BenchConfig::default`], and writes `accel.csv` and
 /// `accel.md` into `out_dir` (created if missing). Progress goes to stderr.
 pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>, BenchError> {
+    run_bench_accel_with(sizes, out_dir, &BenchConfig::default())
+}
+
+/// [`run_bench_accel`] with another sweep (e.g. [`BenchConfig::with_variants`]).
+pub fn run_bench_accel_with(
+    sizes: &[usize],
+    out_dir: &Path,
+    config: &BenchConfig,
+) -> Result<Vec<BenchRow>, BenchError> {
     let io_err = |path: &Path| {
         let path = path.display().to_string();
         move |source| BenchError::Io { path, source }
     };
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
-    let config = BenchConfig::default();
     let mut rows = Vec::new();
     for &n in sizes {
         let start = Instant::now();
@@ -429,7 +472,7 @@ pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>,
             mesh.triangle_count(),
             start.elapsed().as_secs_f64()
         );
-        for row in bench_accel(&mesh, &config)? {
+        for row in bench_accel(&mesh, config)? {
             eprintln!(
                 "bench-accel: {:>6} {:<15} build {:>8.3} s  camera {:>6.2}  random {:>6.2}  shadow {:>6.2} Mrays/s",
                 row.backend.name(),
@@ -473,6 +516,23 @@ mod tests {
         assert_ne!(random_rays(&mesh, 100, 1), random_rays(&mesh, 100, 2));
         let s = shadow_rays(&mesh, 100, 1);
         assert!(s.iter().all(|r| r.tfar < 1.0 && r.d.length() > 1.0));
+    }
+
+    #[test]
+    fn variants_restrict_the_sweep_and_unknown_names_fail() {
+        let all = BenchConfig::with_variants(&[]).unwrap();
+        assert_eq!((all.embree.len(), all.bvh.len()), (6, 2));
+        let names = ["bvh:medium".to_string(), "embree:medium".to_string()];
+        let some = BenchConfig::with_variants(&names).unwrap();
+        assert_eq!(some.embree, vec![(BuildQuality::Medium, false)]);
+        assert_eq!(some.bvh, vec![BvhQuality::Medium]);
+        let c = BenchConfig::with_variants(&["embree:low+compact".to_string()]).unwrap();
+        assert_eq!(
+            (c.embree, c.bvh.len()),
+            (vec![(BuildQuality::Low, true)], 0)
+        );
+        let e = BenchConfig::with_variants(&["embree:ultra".to_string()]).unwrap_err();
+        assert!(e.contains("embree:ultra") && e.contains("bvh:fast"), "{e}");
     }
 
     #[test]
