@@ -10,7 +10,7 @@ use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::metrics::{compare_with, diff_image, CompareOptions};
 use lumiere::render::{render, RenderOptions};
 use lumiere::sampling::OnbKind;
-use lumiere::scene::{load_obj, Camera, LoadOptions, PointLight, SceneFile};
+use lumiere::scene::{load_obj, Camera, ObjParser, PointLight, SceneFile};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -57,6 +57,9 @@ struct SceneArgs {
     /// Add a point light: X,Y,Z,R,G,B (position, intensity). May be repeated.
     #[arg(long = "point-light", value_name = "X,Y,Z,R,G,B")]
     point_light: Vec<String>,
+    /// OBJ parser: auto (our parallel parser, tobj for anything it does not cover) or tobj.
+    #[arg(long = "obj-parser", default_value = "auto", value_parser = ["auto", "tobj"])]
+    obj_parser: String,
 }
 
 #[derive(Args)]
@@ -279,10 +282,13 @@ struct Loaded {
     file: Option<SceneFile>,
     scene: lumiere::scene::Scene,
     seconds: f64,
+    /// Process CPU time of the load (every thread), when the kernel reports it.
+    cpu_seconds: Option<f64>,
 }
 
 fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     let start = Instant::now();
+    let cpu_start = accel::bench::process_cpu_seconds();
     let is_toml = a
         .scene
         .extension()
@@ -313,7 +319,10 @@ fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     let obj = file
         .as_ref()
         .map_or_else(|| a.scene.clone(), SceneFile::obj_path);
-    let scene = load_obj(&obj, &LoadOptions { ..opts })?;
+    if a.obj_parser == "tobj" {
+        opts.parser = ObjParser::Tobj;
+    }
+    let scene = load_obj(&obj, &opts)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }
@@ -321,7 +330,13 @@ fn load_scene(a: &SceneArgs) -> Result<Loaded> {
         file,
         scene,
         seconds: start.elapsed().as_secs_f64(),
+        cpu_seconds: cpu_since(cpu_start),
     })
+}
+
+/// Process CPU seconds since `start` (from [`accel::bench::process_cpu_seconds`]).
+fn cpu_since(start: Option<f64>) -> Option<f64> {
+    Some(accel::bench::process_cpu_seconds()? - start?)
 }
 
 fn cmd_render(a: RenderArgs) -> Result<()> {
@@ -407,10 +422,15 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         eprintln!("warning: --direct {direct} shoots directions and cannot hit point lights: this scene has only point lights, so the image will be black (use --direct area)");
     }
 
+    let peak_after_load = accel::bench::peak_rss_bytes();
     let build_start = Instant::now();
+    let build_cpu_start = accel::bench::process_cpu_seconds();
     let tracer = a.accel.build(Arc::clone(&scene.mesh))?;
     let tracer: &dyn Tracer = tracer.as_ref();
     let build_seconds = build_start.elapsed().as_secs_f64();
+    let build_cpu = cpu_since(build_cpu_start);
+    let peak_after_build = accel::bench::peak_rss_bytes();
+    let render_cpu_start = accel::bench::process_cpu_seconds();
     let settings = Settings {
         direct,
         samples,
@@ -427,6 +447,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         progress: !a.quiet && std::io::stderr().is_terminal(),
     };
     let out = render(&ctx, &camera, &opts, None)?;
+    let render_cpu = cpu_since(render_cpu_start);
     let image = out.film.to_image();
     for path in &a.out {
         write_image(path, &image, a.exposure)
@@ -453,8 +474,16 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
             tracer,
             &ctx,
             &out.stats,
-            build_seconds,
-            out.seconds,
+            Phases {
+                build: build_seconds,
+                render: out.seconds,
+                cpu: [loaded.cpu_seconds, build_cpu, render_cpu],
+                peak_rss: [
+                    peak_after_load,
+                    peak_after_build,
+                    accel::bench::peak_rss_bytes(),
+                ],
+            },
             out.threads,
             out.film.rejected(),
             (width, height, spp),
@@ -471,8 +500,7 @@ fn stats_json(
     tracer: &dyn Tracer,
     ctx: &Context,
     stats: &Stats,
-    build: f64,
-    render: f64,
+    phases: Phases,
     threads: usize,
     rejected: u64,
     (w, h, spp): (u32, u32, u32),
@@ -489,12 +517,28 @@ fn stats_json(
         "accel": tracer.name(),
         "triangles": loaded.scene.triangle_count(),
         "emitters": loaded.scene.emitters.len(),
-        "seconds": { "load": loaded.seconds, "build": build, "render": render },
+        "seconds": { "load": loaded.seconds, "build": phases.build, "render": phases.render },
+        "cpu_seconds": { "load": phases.cpu[0], "build": phases.cpu[1], "render": phases.cpu[2] },
+        "peak_rss_bytes": {
+            "after_load": phases.peak_rss[0],
+            "after_build": phases.peak_rss[1],
+            "end": phases.peak_rss[2],
+        },
         "rays": stats.rays(),
-        "mrays_per_second": stats.rays() as f64 / render.max(1e-9) / 1e6,
+        "mrays_per_second": stats.rays() as f64 / phases.render.max(1e-9) / 1e6,
         "counters": stats,
         "film_rejected_samples": rejected,
     })
+}
+
+/// Wall and process CPU seconds and peak resident bytes (`VmHWM`) of the phases of a render.
+struct Phases {
+    build: f64,
+    render: f64,
+    /// Load, build, render.
+    cpu: [Option<f64>; 3],
+    /// After the load, after the build, at the end.
+    peak_rss: [Option<usize>; 3],
 }
 
 /// Writes text to `path` through a temporary file and a rename, so no partial file is left.

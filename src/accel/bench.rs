@@ -216,6 +216,18 @@ pub fn thread_cpu_seconds() -> Option<f64> {
     Some(ns as f64 * 1e-9)
 }
 
+/// CPU time (user + system) of the whole process so far, every thread, in seconds, from
+/// `/proc/self/stat` (clock ticks of 1/100 s, the Linux user-space ABI).
+pub fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = &s[s.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace();
+    let utime: u64 = fields.nth(11)?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) as f64 / 100.0)
+}
+
 /// Best-of-[`REPEATS`] Mrays/s of `f` over `n` rays, in this thread's CPU time where the
 /// kernel reports it (wall time otherwise); `f` returns a count that is kept alive.
 fn mrays(n: usize, mut f: impl FnMut() -> usize) -> (f64, usize) {
@@ -516,6 +528,18 @@ mod tests {
         assert_ne!(random_rays(&mesh, 100, 1), random_rays(&mesh, 100, 2));
         let s = shadow_rays(&mesh, 100, 1);
         assert!(s.iter().all(|r| r.tfar < 1.0 && r.d.length() > 1.0));
+    }
+
+    #[test]
+    fn process_cpu_time_grows_with_work() {
+        let a = process_cpu_seconds().unwrap();
+        let mut x = 0u64;
+        let start = Instant::now();
+        while start.elapsed().as_secs_f64() < 0.05 {
+            x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+        }
+        let b = process_cpu_seconds().unwrap();
+        assert!(b >= a && a > 0.0, "{a} {b}");
     }
 
     #[test]

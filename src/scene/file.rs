@@ -135,6 +135,7 @@ impl SceneFile {
                     intensity: Vec3::from(l.intensity),
                 })
                 .collect(),
+            ..Default::default()
         }
     }
 }

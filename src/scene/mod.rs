@@ -17,6 +17,7 @@ mod light;
 mod material;
 mod mtl;
 mod obj;
+mod obj_fast;
 
 #[cfg(test)]
 mod test_util;
@@ -28,7 +29,7 @@ pub use camera::Camera;
 pub use file::{CameraSpec, EmitSpec, PointLightSpec, RenderSpec, SceneFile};
 pub use light::{Emitter, PointLight};
 pub use material::Material;
-pub use obj::{load_obj, load_obj_str, LoadOptions};
+pub use obj::{load_obj, load_obj_str, LoadOptions, ObjParser};
 
 use crate::geometry::MeshError;
 

@@ -28,6 +28,7 @@ use super::assemble::Scene;
 use super::light::PointLight;
 use super::material::Material;
 use super::mtl::parse_mtl;
+use super::obj_fast;
 use super::SceneError;
 use crate::geometry::TriangleMesh;
 
@@ -38,6 +39,19 @@ pub struct LoadOptions {
     pub emit: Vec<(String, Vec3)>,
     /// `--point-light X,Y,Z,R,G,B`.
     pub point_lights: Vec<PointLight>,
+    /// Which OBJ parser runs (the result is the same; see [`ObjParser`]).
+    pub parser: ObjParser,
+}
+
+/// The OBJ parser: both give the same scene, warnings and errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ObjParser {
+    /// Our parallel parser for the common subset (`obj_fast`); anything else, and every error,
+    /// goes to the `tobj` path.
+    #[default]
+    Auto,
+    /// Always the line-checked `tobj` path (slower; for comparisons).
+    Tobj,
 }
 
 /// Loads an OBJ file and the MTL libraries it names (relative to the OBJ file's directory).
@@ -47,12 +61,105 @@ pub struct LoadOptions {
 pub fn load_obj(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
     let mut warnings = Vec::new();
     let text = read_text(path, &mut warnings)?;
+    if opts.parser == ObjParser::Auto {
+        if let Ok(parsed) = obj_fast::parse(&text, obj_fast::CHUNK_BYTES) {
+            // The text is not needed any more: free it before the mesh is assembled.
+            drop(text);
+            match load_parsed(parsed, path, opts, warnings.clone()) {
+                Ok(result) => return result,
+                Err(_) => {
+                    let text = read_text(path, &mut Vec::new())?;
+                    return load_obj_text(&text, path, opts, warnings);
+                }
+            }
+        }
+    }
     load_obj_text(&text, path, opts, warnings)
 }
 
 /// Loads OBJ text as if it had been read from `path` (used for messages and to find MTL files).
 pub fn load_obj_str(text: &str, path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    if opts.parser == ObjParser::Auto {
+        if let Ok(result) = load_fast(text, path, opts, Vec::new(), obj_fast::CHUNK_BYTES) {
+            return result;
+        }
+    }
     load_obj_text(text, path, opts, Vec::new())
+}
+
+/// The fast path on `text` with chunks of `chunk_bytes`, or why it gave up.
+fn load_fast(
+    text: &str,
+    path: &Path,
+    opts: &LoadOptions,
+    warnings: Vec<String>,
+    chunk_bytes: usize,
+) -> Result<Result<Scene, SceneError>, obj_fast::Fallback> {
+    let parsed = obj_fast::parse(text, chunk_bytes)?;
+    load_parsed(parsed, path, opts, warnings)
+}
+
+/// Loads the MTL libraries for the fast path, as the `tobj` path's loader does.
+struct FastMtl {
+    base: std::path::PathBuf,
+    state: MtlState,
+}
+
+impl obj_fast::MtlSource for FastMtl {
+    fn load(
+        &mut self,
+        name: &str,
+    ) -> Result<Option<std::collections::HashMap<String, usize>>, obj_fast::Fallback> {
+        let offset = self.state.materials.len();
+        match load_mtl_lib(&self.base.join(name), &mut self.state) {
+            MtlLoad::Loaded(map) => Ok(Some(
+                map.into_iter().map(|(n, i)| (n, i + offset)).collect(),
+            )),
+            MtlLoad::Unreadable => Ok(None),
+            MtlLoad::Malformed => Err(obj_fast::Fallback("malformed material library")),
+        }
+    }
+
+    fn material_count(&self) -> usize {
+        self.state.materials.len()
+    }
+}
+
+/// The fast path after parsing: merge, then the steps both paths share.
+fn load_parsed(
+    parsed: obj_fast::Parsed,
+    path: &Path,
+    opts: &LoadOptions,
+    mut warnings: Vec<String>,
+) -> Result<Result<Scene, SceneError>, obj_fast::Fallback> {
+    let mut mtl = FastMtl {
+        base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        state: MtlState::default(),
+    };
+    let mut merged = obj_fast::merge(parsed, &mut mtl)?;
+    warnings.extend(mtl.state.warnings);
+    let mut materials = mtl.state.materials;
+    warn_unknown_usemtl(&merged.usemtl, &materials, path, &mut warnings);
+    if merged.default_used {
+        obj_fast::set_default(&mut merged.materials, materials.len() as u32);
+        materials.push(Material::default_grey());
+    }
+    warn_dropped(merged.non_finite, merged.zero_area, path, &mut warnings);
+    let normals = final_normals(
+        merged.normals,
+        merged.all_normals,
+        merged.some_normals,
+        merged.indices.is_empty(),
+        path,
+        &mut warnings,
+    );
+    let merged = Merged {
+        positions: merged.positions,
+        indices: merged.indices,
+        normals,
+        materials: merged.materials,
+    };
+    Ok(assemble(merged, materials, path, opts, warnings))
 }
 
 /// Reads a text file; invalid UTF-8 is replaced (with a warning naming the first bad line) and a
@@ -141,8 +248,20 @@ fn load_obj_text(
     warnings.extend(mtl_state.warnings);
     let mut materials = mtl_state.materials;
 
+    warn_unknown_usemtl(&scan.usemtl, &materials, path, &mut warnings);
+    let merged = merge_models(&models, &mut materials, path, &mut warnings)?;
+    assemble(merged, materials, path, opts, warnings)
+}
+
+/// Warns about `usemtl` names (with the first line of each) that no loaded material has.
+fn warn_unknown_usemtl(
+    usemtl: &[(String, usize)],
+    materials: &[Material],
+    path: &Path,
+    warnings: &mut Vec<String>,
+) {
     let mut unknown: Vec<String> = Vec::new();
-    for (name, line) in &scan.usemtl {
+    for (name, line) in usemtl {
         if !materials.iter().any(|m| &m.name == name) {
             unknown.push(format!("{name:?} (line {line})"));
         }
@@ -154,8 +273,16 @@ fn load_obj_text(
             unknown.join(", ")
         ));
     }
+}
 
-    let merged = merge_models(&models, &mut materials, path, &mut warnings)?;
+/// The steps after merging that both parsers share.
+fn assemble(
+    merged: Merged,
+    mut materials: Vec<Material>,
+    path: &Path,
+    opts: &LoadOptions,
+    warnings: Vec<String>,
+) -> Result<Scene, SceneError> {
     if merged.indices.is_empty() {
         return Err(SceneError::NoTriangles(path.to_path_buf()));
     }
@@ -177,8 +304,17 @@ struct MtlState {
     error: Option<SceneError>,
 }
 
-fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadResult {
-    let mut st = state.borrow_mut();
+/// What loading one material library gave.
+enum MtlLoad {
+    /// Its materials were appended to the state; name → index among them (later wins).
+    Loaded(std::collections::HashMap<String, usize>),
+    /// It could not be read (a warning was recorded).
+    Unreadable,
+    /// It is malformed (the error was recorded, if it is the first).
+    Malformed,
+}
+
+fn load_mtl_lib(full: &Path, st: &mut MtlState) -> MtlLoad {
     let mut warnings = Vec::new();
     let parsed = match read_text(full, &mut warnings) {
         Ok(text) => parse_mtl(&text, full),
@@ -188,7 +324,7 @@ fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadRes
                  default grey",
                 full.display()
             ));
-            return Err(tobj::LoadError::OpenFileFailed);
+            return MtlLoad::Unreadable;
         }
         Err(e) => Err(e),
     };
@@ -203,23 +339,34 @@ fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadRes
                 .enumerate()
                 .map(|(i, m)| (m.name.clone(), i))
                 .collect();
-            let names = file
-                .materials
+            st.materials.extend(file.materials);
+            MtlLoad::Loaded(map)
+        }
+        Err(e) => {
+            if st.error.is_none() {
+                st.error = Some(e);
+            }
+            MtlLoad::Malformed
+        }
+    }
+}
+
+fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadResult {
+    let mut st = state.borrow_mut();
+    let before = st.materials.len();
+    match load_mtl_lib(full, &mut st) {
+        MtlLoad::Loaded(map) => {
+            let names = st.materials[before..]
                 .iter()
                 .map(|m| tobj::Material {
                     name: m.name.clone(),
                     ..Default::default()
                 })
                 .collect();
-            st.materials.extend(file.materials);
-            Ok((names, map))
+            Ok((names, map.into_iter().collect()))
         }
-        Err(e) => {
-            if st.error.is_none() {
-                st.error = Some(e);
-            }
-            Err(tobj::LoadError::MaterialParseError)
-        }
+        MtlLoad::Unreadable => Err(tobj::LoadError::OpenFileFailed),
+        MtlLoad::Malformed => Err(tobj::LoadError::MaterialParseError),
     }
 }
 
@@ -338,6 +485,24 @@ fn merge_models(
         }
     }
 
+    warn_dropped(non_finite, zero_area, path, warnings);
+    let normals = final_normals(
+        normals,
+        all_normals,
+        some_normals,
+        indices.is_empty(),
+        path,
+        warnings,
+    );
+    Ok(Merged {
+        positions,
+        indices,
+        normals,
+        materials: tri_materials,
+    })
+}
+
+fn warn_dropped(non_finite: usize, zero_area: usize, path: &Path, warnings: &mut Vec<String>) {
     if non_finite > 0 {
         warnings.push(format!(
             "{}: {non_finite} triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped",
@@ -350,7 +515,18 @@ fn merge_models(
             path.display()
         ));
     }
-    let normals = if all_normals && !indices.is_empty() {
+}
+
+/// The vertex normals kept (normalized), or `None` with the warning that says why.
+fn final_normals(
+    normals: Vec<Vec3>,
+    all_normals: bool,
+    some_normals: bool,
+    no_triangles: bool,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Option<Vec<Vec3>> {
+    if all_normals && !no_triangles {
         let bad = normals
             .iter()
             .filter(|n| !(n.is_finite() && n.length() > 0.0))
@@ -372,13 +548,7 @@ fn merge_models(
             ));
         }
         None
-    };
-    Ok(Merged {
-        positions,
-        indices,
-        normals,
-        materials: tri_materials,
-    })
+    }
 }
 
 /// Checks every statement `tobj` would reject (or overflow on) and reports it with its line.

@@ -1,0 +1,471 @@
+//! The fast path of the OBJ loader: our own parser for the common subset of OBJ (`v x y z`,
+//! `vt`, `vn`, `f` with `v`, `v/vt`, `v//vn`, `v/vt/vn` and negative indices, `o`, `g`,
+//! `usemtl`, `mtllib`, comments and any statement `tobj` ignores), run over chunks of the text in
+//! parallel, that builds the merged mesh arrays directly.
+//!
+//! It gives exactly what the `tobj` path gives (the same vertices in the same order, the same
+//! triangles, materials and warnings; `tests` compares both). Anything outside the subset, and
+//! every error, makes it give up ([`Outcome::Fallback`]): the caller then runs the checked `tobj`
+//! path, whose messages name the file and the line. So a malformed file costs one more parse, and
+//! a well-formed one never meets `tobj`.
+//!
+//! Two passes over the text, each in parallel over chunks cut at line ends:
+//! 1. count lines, `v`, `vt` and `vn` statements per chunk (prefix sums give every chunk the
+//!    number of each defined before it, which resolves negative indices and checks the range);
+//! 2. parse: positions and normals go straight into their final arrays (disjoint slices), faces
+//!    become fans of triangles of resolved 0-based indices.
+//!
+//! Then one sequential replay of `o`/`g`/`usemtl`/`mtllib` splits the triangles into the models
+//! `tobj` would make (a new model at `o`/`g`, or at `usemtl` of another material, once the
+//! current one has faces) and merges them as `merge_models` does: a vertex per distinct
+//! `(v, vt, vn)` of a model, numbered by first use in the triangles that are kept.
+
+use glam::Vec3;
+use rayon::prelude::*;
+use std::collections::HashMap;
+
+/// No `vt` or `vn` reference.
+const MISSING: u32 = u32::MAX;
+/// Stands for the default grey material until the number of loaded materials is known.
+const DEFAULT_PENDING: u32 = u32::MAX;
+/// Bytes of text per parallel chunk.
+pub(super) const CHUNK_BYTES: usize = 1 << 22;
+
+/// Why the fast path gave up; only for tests and diagnostics.
+#[derive(Debug, PartialEq, Eq)]
+pub(super) struct Fallback(pub &'static str);
+
+/// A statement that shapes the models, at a triangle offset of its chunk.
+#[derive(Debug)]
+enum Marker {
+    Group,
+    Usemtl { name: String, line: usize },
+    Mtllib(String),
+}
+
+/// What pass 2 gives for one chunk.
+#[derive(Default)]
+struct ChunkFaces {
+    /// Triangles as 0-based position indices.
+    tris: Vec<[u32; 3]>,
+    /// Per triangle corner `(vt, vn)`, only once a corner of the chunk has one.
+    extra: Option<Vec<[[u32; 2]; 3]>>,
+    markers: Vec<(usize, Marker)>,
+}
+
+/// Counts of pass 1.
+#[derive(Clone, Copy, Default)]
+struct Counts {
+    lines: usize,
+    v: usize,
+    vt: usize,
+    vn: usize,
+}
+
+/// The parsed file, before merging.
+pub(super) struct Parsed {
+    positions: Vec<Vec3>,
+    normals: Vec<Vec3>,
+    any_vn: bool,
+    chunks: Vec<ChunkFaces>,
+}
+
+/// What the loader needs from the MTL side: load a library (named as in the `mtllib` line) and
+/// return the map from material name to index in the materials loaded so far, or `None` when it
+/// could not be read (a warning the loader records). A malformed library is a fallback.
+pub(super) trait MtlSource {
+    fn load(&mut self, name: &str) -> Result<Option<HashMap<String, usize>>, Fallback>;
+    fn material_count(&self) -> usize;
+}
+
+/// The merged mesh arrays before the loader's last steps.
+pub(super) struct FastMerged {
+    pub positions: Vec<Vec3>,
+    pub indices: Vec<[u32; 3]>,
+    /// One per vertex when the file has normals (zero where a vertex has none).
+    pub normals: Vec<Vec3>,
+    /// Every non-empty model has a normal at every vertex; some model has one somewhere.
+    pub all_normals: bool,
+    pub some_normals: bool,
+    /// Material per triangle; [`DEFAULT_PENDING`] for the default grey (see [`set_default`]).
+    pub materials: Vec<u32>,
+    pub default_used: bool,
+    /// Every distinct `usemtl` name with its first line.
+    pub usemtl: Vec<(String, usize)>,
+    /// Triangles dropped for a non-finite vertex, and for zero area.
+    pub non_finite: usize,
+    pub zero_area: usize,
+}
+
+/// Gives the triangles of the default grey material its index `id`.
+pub(super) fn set_default(materials: &mut [u32], id: u32) {
+    materials
+        .par_iter_mut()
+        .filter(|m| **m == DEFAULT_PENDING)
+        .for_each(|m| *m = id);
+}
+
+/// Splits `text` into chunks of about `chunk_bytes` ending after a `\n` (the last one at the end).
+fn chunks(text: &str, chunk_bytes: usize) -> Vec<&str> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::with_capacity(text.len() / chunk_bytes.max(1) + 1);
+    let mut start = 0;
+    while start < bytes.len() {
+        let mut end = (start + chunk_bytes.max(1)).min(bytes.len());
+        while end < bytes.len() && bytes[end - 1] != b'\n' {
+            end += 1;
+        }
+        out.push(&text[start..end]);
+        start = end;
+    }
+    out
+}
+
+fn count(chunk: &str) -> Counts {
+    let mut c = Counts::default();
+    for line in chunk.lines() {
+        c.lines += 1;
+        match line.split_whitespace().next() {
+            Some("v") => c.v += 1,
+            Some("vt") => c.vt += 1,
+            Some("vn") => c.vn += 1,
+            _ => {}
+        }
+    }
+    c
+}
+
+fn vec3<'a>(words: &mut impl Iterator<Item = &'a str>) -> Option<Vec3> {
+    let mut v = [0.0f32; 3];
+    for x in &mut v {
+        *x = words.next()?.parse().ok()?;
+    }
+    Some(Vec3::from(v))
+}
+
+/// A face index (1-based, or negative relative to the `defined` elements so far) as 0-based;
+/// `checked` applies the range check of the `tobj` path (else only what `tobj` would compute).
+fn resolve(word: &str, defined: usize, checked: bool) -> Result<u32, Fallback> {
+    let x: i64 = word.parse().map_err(|_| Fallback("face index"))?;
+    if checked && (x == 0 || x.unsigned_abs() > defined as u64) {
+        return Err(Fallback("face index out of range"));
+    }
+    let i = if x < 0 { defined as i64 + x } else { x - 1 };
+    u32::try_from(i)
+        .ok()
+        .filter(|&i| i != MISSING)
+        .ok_or(Fallback("face index beyond u32"))
+}
+
+/// Pass 2 over one chunk. `base` counts what precedes the chunk; `any` says which of `vt`, `vn`
+/// the whole file has (the `tobj` path checks those references only then).
+fn parse_chunk(
+    chunk: &str,
+    base: Counts,
+    any_vt: bool,
+    any_vn: bool,
+    positions: &mut [Vec3],
+    normals: &mut [Vec3],
+) -> Result<ChunkFaces, Fallback> {
+    let mut out = ChunkFaces::default();
+    let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
+    let mut corners: Vec<(u32, [u32; 2])> = Vec::new();
+    for (i, line) in chunk.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        match words.next() {
+            Some("v") => {
+                let p = vec3(&mut words).ok_or(Fallback("vertex"))?;
+                if words.next().is_some() {
+                    return Err(Fallback("vertex weight or colour"));
+                }
+                positions[nv] = p;
+                nv += 1;
+            }
+            Some("vn") => {
+                normals[nvn] = vec3(&mut words).ok_or(Fallback("normal"))?;
+                nvn += 1;
+            }
+            Some("vt") => {
+                for _ in 0..2 {
+                    let w = words.next().ok_or(Fallback("texture coordinate"))?;
+                    w.parse::<f32>()
+                        .map_err(|_| Fallback("texture coordinate"))?;
+                }
+                nvt += 1;
+            }
+            Some("f") => {
+                corners.clear();
+                for word in words {
+                    let mut parts = word.split('/');
+                    let v = parts.next().unwrap_or_default();
+                    if v.is_empty() {
+                        return Err(Fallback("face vertex without index"));
+                    }
+                    let v = resolve(v, base.v + nv, true)?;
+                    let mut extra = [MISSING; 2];
+                    for (k, (defined, any)) in [(base.vt + nvt, any_vt), (base.vn + nvn, any_vn)]
+                        .into_iter()
+                        .enumerate()
+                    {
+                        match parts.next() {
+                            Some(s) if !s.is_empty() => extra[k] = resolve(s, defined, any)?,
+                            _ => {}
+                        }
+                    }
+                    if parts.next().is_some() {
+                        return Err(Fallback("face vertex with more than v/vt/vn"));
+                    }
+                    corners.push((v, extra));
+                }
+                if corners.len() < 3 {
+                    return Err(Fallback("face with fewer than three vertices"));
+                }
+                let has_extra = corners.iter().any(|c| c.1 != [MISSING; 2]);
+                if has_extra && out.extra.is_none() {
+                    out.extra = Some(vec![[[MISSING; 2]; 3]; out.tris.len()]);
+                }
+                let (a, rest) = corners.split_first().expect("three corners");
+                for pair in rest.windows(2) {
+                    out.tris.push([a.0, pair[0].0, pair[1].0]);
+                    if let Some(extra) = &mut out.extra {
+                        extra.push([a.1, pair[0].1, pair[1].1]);
+                    }
+                }
+            }
+            Some("o") | Some("g") => out.markers.push((out.tris.len(), Marker::Group)),
+            Some("usemtl") => {
+                let name = line
+                    .split_once(' ')
+                    .map(|(_, n)| n.trim())
+                    .unwrap_or_default();
+                if name.is_empty() {
+                    return Err(Fallback("usemtl without a name"));
+                }
+                let line = base.lines + i + 1;
+                out.markers.push((
+                    out.tris.len(),
+                    Marker::Usemtl {
+                        name: name.to_string(),
+                        line,
+                    },
+                ));
+            }
+            Some("mtllib") => {
+                let name = line.split_once(' ').unwrap_or_default().1.trim();
+                out.markers
+                    .push((out.tris.len(), Marker::Mtllib(name.to_string())));
+            }
+            Some("l") => return Err(Fallback("line element")),
+            _ => {}
+        }
+    }
+    Ok(out)
+}
+
+/// Both passes over `text`.
+pub(super) fn parse(text: &str, chunk_bytes: usize) -> Result<Parsed, Fallback> {
+    let pieces = chunks(text, chunk_bytes);
+    let counts: Vec<Counts> = pieces.par_iter().map(|c| count(c)).collect();
+    let mut bases = Vec::with_capacity(counts.len());
+    let mut total = Counts::default();
+    for c in &counts {
+        bases.push(total);
+        total.lines += c.lines;
+        total.v += c.v;
+        total.vt += c.vt;
+        total.vn += c.vn;
+    }
+    let (any_vt, any_vn) = (total.vt > 0, total.vn > 0);
+    let mut positions = vec![Vec3::ZERO; total.v];
+    let mut normals = vec![Vec3::ZERO; total.vn];
+    // Disjoint slices of the final arrays, one per chunk.
+    let mut jobs = Vec::with_capacity(pieces.len());
+    let (mut pos_rest, mut nrm_rest) = (positions.as_mut_slice(), normals.as_mut_slice());
+    for ((piece, c), base) in pieces.iter().zip(&counts).zip(&bases) {
+        let (p, pr) = pos_rest.split_at_mut(c.v);
+        let (n, nr) = nrm_rest.split_at_mut(c.vn);
+        pos_rest = pr;
+        nrm_rest = nr;
+        jobs.push((*piece, *base, p, n));
+    }
+    let chunks = jobs
+        .into_par_iter()
+        .map(|(piece, base, p, n)| parse_chunk(piece, base, any_vt, any_vn, p, n))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok(Parsed {
+        positions,
+        normals,
+        any_vn,
+        chunks,
+    })
+}
+
+/// The current model while replaying.
+struct Model {
+    /// Number of this model (1-based; the vertex stamps use it).
+    id: u32,
+    triangles: usize,
+    material: u32,
+    all_vn: bool,
+    some_vn: bool,
+    /// Vertices of this model whose `(vt, vn)` differs from the first seen for its position.
+    others: HashMap<[u32; 3], u32>,
+}
+
+/// Ends a model: its normals count towards the file's.
+fn finish(model: &mut Model, all_normals: &mut bool, some_normals: &mut bool) {
+    if model.triangles > 0 {
+        *all_normals &= model.all_vn;
+        *some_normals |= model.some_vn;
+    }
+    model.id += 1;
+    model.triangles = 0;
+    model.all_vn = true;
+    model.some_vn = false;
+    model.others.clear();
+}
+
+/// Replays the model statements and merges the triangles (see the module doc).
+pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerged, Fallback> {
+    let Parsed {
+        positions: raw_pos,
+        normals: raw_nrm,
+        any_vn,
+        chunks,
+    } = parsed;
+    let total_tris: usize = chunks.iter().map(|c| c.tris.len()).sum();
+    // Per position: (model stamp, vt, vn, new index) of its first vertex in the current model.
+    let mut first: Vec<(u32, [u32; 2], u32)> = vec![(0, [MISSING; 2], 0); raw_pos.len()];
+    let mut positions: Vec<Vec3> = Vec::with_capacity(raw_pos.len() + 1);
+    let mut normals: Vec<Vec3> = Vec::with_capacity(if any_vn { raw_pos.len() + 1 } else { 0 });
+    let mut indices: Vec<[u32; 3]> = Vec::with_capacity(total_tris);
+    let mut tri_mats: Vec<u32> = Vec::with_capacity(total_tris);
+    let mut usemtl: Vec<(String, usize)> = Vec::new();
+    let mut map: HashMap<String, usize> = HashMap::new();
+    let mut current: Option<usize> = None;
+    let (mut all_normals, mut some_normals, mut default_used) = (true, false, false);
+    let (mut non_finite, mut zero_area) = (0usize, 0usize);
+    let mut model = Model {
+        id: 1,
+        triangles: 0,
+        material: 0,
+        all_vn: true,
+        some_vn: false,
+        others: HashMap::new(),
+    };
+    let no_extra = [[MISSING; 2]; 3];
+    for chunk in &chunks {
+        let mut next = 0;
+        let mut markers = chunk.markers.iter().peekable();
+        loop {
+            let end = markers.peek().map_or(chunk.tris.len(), |m| m.0);
+            for t in next..end {
+                let tri = chunk.tris[t];
+                let extra = chunk.extra.as_ref().map_or(&no_extra, |e| &e[t]);
+                if model.triangles == 0 {
+                    model.material = match current {
+                        Some(id) if id < mtl.material_count() => id as u32,
+                        _ => {
+                            default_used = true;
+                            DEFAULT_PENDING
+                        }
+                    };
+                }
+                model.triangles += 1;
+                for e in extra {
+                    let has = any_vn && e[1] != MISSING;
+                    model.all_vn &= has;
+                    model.some_vn |= has;
+                }
+                let p = tri.map(|i| raw_pos[i as usize]);
+                if p.iter().any(|v| !v.is_finite()) {
+                    non_finite += 1;
+                    continue;
+                }
+                let [a, b, c] = p.map(|v| v.as_dvec3());
+                if (b - a).cross(c - a) == glam::DVec3::ZERO {
+                    zero_area += 1;
+                    continue;
+                }
+                let mut out = [0u32; 3];
+                for k in 0..3 {
+                    let (v, e) = (tri[k], extra[k]);
+                    let slot = &mut first[v as usize];
+                    let known = if slot.0 == model.id {
+                        if slot.1 == e {
+                            Some(slot.2)
+                        } else {
+                            model.others.get(&[v, e[0], e[1]]).copied()
+                        }
+                    } else {
+                        None
+                    };
+                    out[k] = match known {
+                        Some(i) => i,
+                        None => {
+                            let n = u32::try_from(positions.len())
+                                .ok()
+                                .filter(|&n| n < u32::MAX - 1)
+                                .ok_or(Fallback("more than 2^32 - 2 vertices"))?;
+                            if slot.0 == model.id {
+                                model.others.insert([v, e[0], e[1]], n);
+                            } else {
+                                *slot = (model.id, e, n);
+                            }
+                            positions.push(p[k]);
+                            if any_vn {
+                                normals.push(if e[1] != MISSING {
+                                    raw_nrm[e[1] as usize]
+                                } else {
+                                    Vec3::ZERO
+                                });
+                            }
+                            n
+                        }
+                    };
+                }
+                indices.push(out);
+                tri_mats.push(model.material);
+            }
+            next = end;
+            let Some((_, marker)) = markers.next() else {
+                break;
+            };
+            match marker {
+                Marker::Group => {
+                    if model.triangles > 0 {
+                        finish(&mut model, &mut all_normals, &mut some_normals);
+                    }
+                }
+                Marker::Usemtl { name, line } => {
+                    let new = map.get(name).copied();
+                    if new != current && model.triangles > 0 {
+                        finish(&mut model, &mut all_normals, &mut some_normals);
+                    }
+                    current = new;
+                    if !usemtl.iter().any(|(n, _)| n == name) {
+                        usemtl.push((name.clone(), *line));
+                    }
+                }
+                Marker::Mtllib(name) => {
+                    if let Some(lib) = mtl.load(name)? {
+                        map.extend(lib);
+                    }
+                }
+            }
+        }
+    }
+    finish(&mut model, &mut all_normals, &mut some_normals);
+    Ok(FastMerged {
+        positions,
+        indices,
+        normals,
+        all_normals: all_normals && any_vn,
+        some_normals,
+        materials: tri_mats,
+        default_used,
+        usemtl,
+        non_finite,
+        zero_area,
+    })
+}
