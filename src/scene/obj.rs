@@ -1110,4 +1110,254 @@ mod tests {
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(s.bounds_max, Vec3::new(2.0, 2.0, 0.0));
     }
+
+    // ---- The fast path against the tobj path ----
+
+    /// Loads `text` (as if from `path`) through both parsers; the fast one with chunks of
+    /// `chunk` bytes must not fall back.
+    fn both(
+        text: &str,
+        path: &Path,
+        chunk: usize,
+    ) -> (Result<Scene, SceneError>, Result<Scene, SceneError>) {
+        let opts = LoadOptions::default();
+        let fast = load_fast(text, path, &opts, Vec::new(), chunk)
+            .unwrap_or_else(|f| panic!("fast path fell back ({f:?}) on\n{text}"));
+        (fast, load_obj_text(text, path, &opts, Vec::new()))
+    }
+
+    /// Exactly the same scene: vertices (bit for bit, in order), triangles, normals, materials,
+    /// lights and warnings.
+    fn assert_same(fast: &Result<Scene, SceneError>, slow: &Result<Scene, SceneError>, what: &str) {
+        let (a, b) = match (fast, slow) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(a), Err(b)) => {
+                assert_eq!(a.to_string(), b.to_string(), "{what}");
+                return;
+            }
+            _ => panic!("{what}: fast {fast:?}\ntobj {slow:?}"),
+        };
+        let bits = |v: &[Vec3]| -> Vec<[u32; 3]> {
+            v.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+        };
+        assert_eq!(
+            bits(a.mesh.positions()),
+            bits(b.mesh.positions()),
+            "{what}: positions"
+        );
+        assert_eq!(a.mesh.indices(), b.mesh.indices(), "{what}: indices");
+        assert_eq!(
+            a.mesh.normals().map(bits),
+            b.mesh.normals().map(bits),
+            "{what}: normals"
+        );
+        assert_eq!(
+            a.mesh.materials(),
+            b.mesh.materials(),
+            "{what}: triangle materials"
+        );
+        assert_eq!(a.materials, b.materials, "{what}: materials");
+        assert_eq!(a.emitters, b.emitters, "{what}: emitters");
+        assert_eq!(a.emitter_of_prim, b.emitter_of_prim, "{what}");
+        assert_eq!(a.point_lights, b.point_lights, "{what}");
+        assert_eq!(a.warnings, b.warnings, "{what}: warnings");
+        assert_eq!(
+            (a.bounds_min, a.bounds_max),
+            (b.bounds_min, b.bounds_max),
+            "{what}"
+        );
+    }
+
+    #[test]
+    fn fast_path_gives_the_tobj_mesh_of_the_cornell_box() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+        let text = fs::read_to_string(&path).unwrap();
+        for chunk in [obj_fast::CHUNK_BYTES, 1, 37, 500] {
+            let (fast, slow) = both(&text, &path, chunk);
+            assert_same(
+                &fast,
+                &slow,
+                &format!("cornell box, chunks of {chunk} bytes"),
+            );
+            assert_eq!(fast.unwrap().triangle_count(), 32);
+        }
+        // And through the public entry point (which takes the fast path).
+        let auto = load_obj(&path, &LoadOptions::default());
+        let tobj = load_obj(
+            &path,
+            &LoadOptions {
+                parser: ObjParser::Tobj,
+                ..Default::default()
+            },
+        );
+        assert_same(&auto, &tobj, "cornell box via load_obj");
+    }
+
+    /// A random OBJ file of the fast path's subset: shared and repeated vertices (so zero-area
+    /// triangles), NaN and infinite coordinates, optional texture coordinates and normals (some
+    /// zero), polygons of 3 to 5 corners in every index form, positive and negative indices,
+    /// objects, groups, known, repeated and unknown materials, a missing library, comments,
+    /// unknown statements, tabs and CRLF line ends.
+    fn random_obj(seed: u64) -> String {
+        let mut rng = crate::sampling::Rng::new(seed, 7, 0);
+        let mut pick = |n: u32| rng.next_u32() % n;
+        let eol = if pick(4) == 0 { "\r\n" } else { "\n" };
+        let sep = if pick(5) == 0 { "\t" } else { " " };
+        let coords = ["0", "1", "-1", "0.5", "2.25", "1e-3", "3"];
+        let mut out = String::new();
+        // `usemtl` needs a space before its name (tobj's rule; with a tab it is an error).
+        let mut line = |s: String| {
+            let s = if s.starts_with("usemtl") {
+                s
+            } else {
+                s.replace(' ', sep)
+            };
+            out.push_str(&s);
+            out.push_str(eol);
+        };
+        if pick(3) > 0 {
+            line("mtllib m.mtl".into());
+        }
+        if pick(4) == 0 {
+            line("mtllib missing.mtl".into());
+        }
+        let with_vt = pick(3) == 0;
+        let with_vn = pick(2) == 0;
+        // Per file, how corners reference vt/vn: 0 none, 1 always, 2 sometimes.
+        let vn_style = pick(3);
+        let (mut nv, mut nvt, mut nvn) = (0u32, 0u32, 0u32);
+        for _ in 0..(5 + pick(60)) {
+            match pick(20) {
+                0..=5 => {
+                    let c: Vec<String> = (0..3)
+                        .map(|_| match pick(40) {
+                            0 => "nan".to_string(),
+                            1 => "inf".to_string(),
+                            _ => coords[pick(coords.len() as u32) as usize].to_string(),
+                        })
+                        .collect();
+                    line(format!("v {}", c.join(" ")));
+                    nv += 1;
+                }
+                6 if with_vt => {
+                    line(format!("vt 0.{} 0.{}", pick(10), pick(10)));
+                    nvt += 1;
+                }
+                7 if with_vn => {
+                    let n = if pick(15) == 0 {
+                        "0 0 0"
+                    } else {
+                        ["0 0 1", "1 0 0", "0 2 1", "-1 -1 0"][pick(4) as usize]
+                    };
+                    line(format!("vn {n}"));
+                    nvn += 1;
+                }
+                8..=14 if nv > 0 => {
+                    let corners: Vec<String> = (0..3 + pick(3))
+                        .map(|_| {
+                            let idx = |n: u32, p: u32| {
+                                let i = 1 + p % n;
+                                if p.is_multiple_of(3) {
+                                    format!("-{}", n + 1 - i)
+                                } else {
+                                    i.to_string()
+                                }
+                            };
+                            let v = idx(nv, pick(1000));
+                            let vt = (nvt > 0 && pick(2) == 0).then(|| idx(nvt, pick(1000)));
+                            let vn = (nvn > 0
+                                && (vn_style == 1 || (vn_style == 2 && pick(2) == 0)))
+                                .then(|| idx(nvn, pick(1000)))
+                                // Normal references in a file without normals are ignored.
+                                .or_else(|| (!with_vn && vn_style == 1).then(|| "7".to_string()));
+                            match (vt, vn) {
+                                (None, None) => v,
+                                (Some(t), None) => format!("{v}/{t}"),
+                                (None, Some(n)) => format!("{v}//{n}"),
+                                (Some(t), Some(n)) => format!("{v}/{t}/{n}"),
+                            }
+                        })
+                        .collect();
+                    line(format!("f {}", corners.join(" ")));
+                }
+                15 => line(format!("o part{}", pick(3))),
+                16 => line(["g", "g wall", "g  floor "][pick(3) as usize].into()),
+                17 => line(format!(
+                    "usemtl {}",
+                    ["grey", "lamp", "glass", "grey"][pick(4) as usize]
+                )),
+                18 => line(["# comment", "", "s 1", "s off", "vp 0.5"][pick(5) as usize].into()),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_path_gives_the_tobj_mesh_of_random_files() {
+        let dir = TempDir::new("fastrandom");
+        dir.write("m.mtl", QUAD_MTL);
+        let path = dir.path().join("r.obj");
+        let mut fast_ok = 0;
+        for seed in 0..300 {
+            let text = random_obj(seed);
+            for chunk in [obj_fast::CHUNK_BYTES, 1 + seed as usize % 97] {
+                let (fast, slow) = both(&text, &path, chunk);
+                assert_same(
+                    &fast,
+                    &slow,
+                    &format!("seed {seed}, chunks of {chunk}:\n{text}"),
+                );
+                fast_ok += usize::from(fast.is_ok());
+            }
+        }
+        // Most files have triangles (the others must fail the same way in both paths).
+        assert!(fast_ok > 400, "{fast_ok}");
+    }
+
+    #[test]
+    fn outside_the_subset_the_fast_path_falls_back_and_the_result_is_the_tobj_one() {
+        let dir = TempDir::new("fastfallback");
+        let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let cases = [
+            "v 0 0 1 1 0 0\nf 1 2 3\n", // vertex colour
+            "v 0 0 1 2\nf 1 2 4\n",     // vertex weight
+            "l 1 2\nf 1 2 3\n",         // line element
+            "f 1 2 4\n",                // out of range
+            "f 1 2 -4\n",
+            "f 1 2\n",
+            "f 1 2 x\n",
+            "usemtl\nf 1 2 3\n",
+        ];
+        for bad in cases {
+            let text = format!("{head}{bad}");
+            assert!(
+                obj_fast::parse(&text, obj_fast::CHUNK_BYTES).is_err(),
+                "{bad:?} is outside the subset"
+            );
+            let auto = load(&dir, &text, None, &LoadOptions::default());
+            let tobj = load(
+                &dir,
+                &text,
+                None,
+                &LoadOptions {
+                    parser: ObjParser::Tobj,
+                    ..Default::default()
+                },
+            );
+            assert_same(&auto, &tobj, bad);
+        }
+        // A malformed library is found while merging: the error is the tobj path's.
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        let auto = load(
+            &dir,
+            obj,
+            Some("newmtl grey\nKd 0.5 0.5\n"),
+            &LoadOptions::default(),
+        );
+        assert!(
+            matches!(auto, Err(SceneError::Obj { line: Some(2), .. })),
+            "{auto:?}"
+        );
+    }
 }
