@@ -138,6 +138,9 @@ struct BenchAccelArgs {
     /// Only these variants (default: all), e.g. embree:medium,embree:low+compact,bvh:medium.
     #[arg(long, value_delimiter = ',')]
     variants: Vec<String>,
+    /// Measure nothing: plot this accel.csv (of an earlier run) into --out-dir.
+    #[arg(long, value_name = "CSV")]
+    plot: Option<PathBuf>,
 }
 
 /// How the acceleration structure is built.
@@ -225,10 +228,23 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::BenchAccel(a) => {
+            if let Some(csv) = &a.plot {
+                let text = std::fs::read_to_string(csv)
+                    .with_context(|| format!("reading {}", csv.display()))?;
+                let rows =
+                    accel::bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
+                std::fs::create_dir_all(&a.out_dir)?;
+                accel::bench::write_plots(&rows, &a.out_dir)?;
+                eprintln!("wrote {}/accel.svg and accel.png", a.out_dir.display());
+                return Ok(());
+            }
             let config = accel::bench::BenchConfig::with_variants(&a.variants)
                 .map_err(|e| anyhow!("--variants: {e}"))?;
             accel::bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
-            eprintln!("wrote {}/accel.csv and accel.md", a.out_dir.display());
+            eprintln!(
+                "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
+                a.out_dir.display()
+            );
             Ok(())
         }
         Command::Version => {

@@ -387,6 +387,55 @@ pub fn write_csv(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
     Ok(())
 }
 
+/// Reads rows back from [`write_csv`]'s text (for plotting a finished run).
+pub fn read_csv(text: &str) -> Result<Vec<BenchRow>, String> {
+    let mut lines = text.lines();
+    if lines.next() != Some(CSV_HEADER) {
+        return Err("not a bench-accel CSV (header differs)".into());
+    }
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            let bad = |what: &str| format!("line {}: bad {what}", i + 2);
+            let f: Vec<&str> = l.split(',').collect();
+            if f.len() != 15 {
+                return Err(bad("field count"));
+            }
+            let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad(f[k]));
+            Ok(BenchRow {
+                backend: f[0].parse().map_err(|_| bad("backend"))?,
+                variant: f[1].to_string(),
+                triangles: f[2].parse().map_err(|_| bad("triangles"))?,
+                build_s: num(3)?,
+                memory_bytes: f[4].parse().map_err(|_| bad("memory"))?,
+                camera_mrays: num(6)?,
+                camera_batch_mrays: num(7)?,
+                random_mrays: num(8)?,
+                random_batch_mrays: num(9)?,
+                shadow_mrays: num(10)?,
+                shadow_batch_mrays: num(11)?,
+                hit_fractions: [num(12)?, num(13)?, num(14)?],
+            })
+        })
+        .collect()
+}
+
+/// Writes `accel.svg` (900×420) and `accel.png` (half size) of the rows into `out_dir`.
+pub fn write_plots(rows: &[BenchRow], out_dir: &Path) -> Result<(), BenchError> {
+    let err = |path: &Path, e: String| BenchError::Io {
+        path: path.display().to_string(),
+        source: io::Error::other(e),
+    };
+    let svg_path = out_dir.join("accel.svg");
+    let svg = super::plot::svg(rows, (900, 420)).map_err(|e| err(&svg_path, e.to_string()))?;
+    std::fs::write(&svg_path, svg).map_err(|e| err(&svg_path, e.to_string()))?;
+    let png_path = out_dir.join("accel.png");
+    let png = super::plot::png(rows, (600, 280)).map_err(|e| err(&png_path, e.to_string()))?;
+    std::fs::write(&png_path, png).map_err(|e| err(&png_path, e.to_string()))?;
+    Ok(())
+}
+
 /// Writes the rows as a Markdown table, then, per size, the ratio of Embree's default build
 /// (`medium`) to the BVH's default (`medium`) for each ray kind.
 pub fn write_markdown(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
@@ -513,6 +562,7 @@ pub fn run_bench_accel_with(
         .map_err(io_err(&md))?;
     }
     std::fs::write(&md, &buf).map_err(io_err(&md))?;
+    write_plots(&rows, out_dir)?;
     Ok(rows)
 }
 
@@ -535,11 +585,14 @@ mod tests {
         let a = process_cpu_seconds().unwrap();
         let mut x = 0u64;
         let start = Instant::now();
-        while start.elapsed().as_secs_f64() < 0.05 {
-            x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+        // Busy until the kernel has counted 30 ms more (ticks are 10 ms), or 20 s have passed.
+        while process_cpu_seconds().unwrap() < a + 0.03 && start.elapsed().as_secs() < 20 {
+            for _ in 0..10_000 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+            }
         }
         let b = process_cpu_seconds().unwrap();
-        assert!(b >= a && a > 0.0, "{a} {b}");
+        assert!(b >= a + 0.03, "{a} {b}");
     }
 
     #[test]
@@ -583,6 +636,13 @@ mod tests {
         assert_eq!(md.matches(&format!("| {n} |")).count(), 3, "{md}");
         let mut csv = Vec::new();
         write_csv(&rows, &mut csv).unwrap();
-        assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 3);
+        let csv = String::from_utf8(csv).unwrap();
+        assert_eq!(csv.lines().count(), 3);
+        // The CSV reads back (to the printed precision).
+        let back = read_csv(&csv).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!((back[1].backend, back[1].triangles), (Backend::Bvh, n));
+        assert!((back[0].camera_mrays - rows[0].camera_mrays).abs() < 1e-3);
+        assert!(read_csv("a,b\n").is_err());
     }
 }

@@ -6,6 +6,7 @@ pub mod bench;
 pub mod bvh;
 mod embree;
 pub mod gen;
+pub mod plot;
 
 pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
 pub use self::embree::{EmbreeOptions, EmbreeTracer};
