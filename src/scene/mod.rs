@@ -1,4 +1,4 @@
-//! Scenes: OBJ/MTL loading (through `tobj`), materials, emitters, point lights, the pinhole camera
+//! Scenes: OBJ/MTL loading (our parallel parser, with `tobj` as the checked fallback), materials, emitters, point lights, the pinhole camera
 //! and `.toml` scene files.
 //!
 //! Everything read from a file is checked here, so the renderer can trust a [`Scene`]: one

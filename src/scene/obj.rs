@@ -1,5 +1,9 @@
 //! Loading a Wavefront OBJ file (with its MTL libraries) into one [`Scene`].
 //!
+//! Files of the common OBJ subset go through our parallel parser (`obj_fast`), which gives the
+//! same scene as the path described below; anything else and every error take that path, so
+//! messages keep their file and line.
+//!
 //! The file is read once and checked line by line before `tobj` parses it, because `tobj` reports
 //! malformed input without line numbers, and a few malformed indices would make it overflow
 //! (a panic in debug builds). Every object and group is kept: the models `tobj` returns are merged
