@@ -165,6 +165,41 @@ impl Default for BenchConfig {
     }
 }
 
+impl BenchConfig {
+    /// The default sweep restricted to the named variants (`embree:medium`, `embree:low+compact`,
+    /// `bvh:fast`, ...), in the default order; an unknown name is an error listing the known ones.
+    /// An empty list keeps every variant.
+    pub fn with_variants(names: &[String]) -> Result<Self, String> {
+        let mut config = Self::default();
+        if names.is_empty() {
+            return Ok(config);
+        }
+        let embree_name = |&(q, compact): &(BuildQuality, bool)| {
+            format!(
+                "embree:{}{}",
+                quality_name(q),
+                if compact { "+compact" } else { "" }
+            )
+        };
+        let bvh_name = |q: &BvhQuality| format!("bvh:{}", q.name());
+        let known: Vec<String> = config
+            .embree
+            .iter()
+            .map(embree_name)
+            .chain(config.bvh.iter().map(bvh_name))
+            .collect();
+        if let Some(bad) = names.iter().find(|n| !known.contains(n)) {
+            return Err(format!(
+                "unknown variant {bad:?}; known: {}",
+                known.join(", ")
+            ));
+        }
+        config.embree.retain(|e| names.contains(&embree_name(e)));
+        config.bvh.retain(|b| names.contains(&bvh_name(b)));
+        Ok(config)
+    }
+}
+
 fn quality_name(q: BuildQuality) -> &'static str {
     match q {
         BuildQuality::Low => "low",
@@ -179,6 +214,18 @@ pub fn thread_cpu_seconds() -> Option<f64> {
     let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
     let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
     Some(ns as f64 * 1e-9)
+}
+
+/// CPU time (user + system) of the whole process so far, every thread, in seconds, from
+/// `/proc/self/stat` (clock ticks of 1/100 s, the Linux user-space ABI).
+pub fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = &s[s.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace();
+    let utime: u64 = fields.nth(11)?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) as f64 / 100.0)
 }
 
 /// Best-of-[`REPEATS`] Mrays/s of `f` over `n` rays, in this thread's CPU time where the
@@ -340,6 +387,55 @@ pub fn write_csv(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
     Ok(())
 }
 
+/// Reads rows back from [`write_csv`]'s text (for plotting a finished run).
+pub fn read_csv(text: &str) -> Result<Vec<BenchRow>, String> {
+    let mut lines = text.lines();
+    if lines.next() != Some(CSV_HEADER) {
+        return Err("not a bench-accel CSV (header differs)".into());
+    }
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            let bad = |what: &str| format!("line {}: bad {what}", i + 2);
+            let f: Vec<&str> = l.split(',').collect();
+            if f.len() != 15 {
+                return Err(bad("field count"));
+            }
+            let num = |k: usize| f[k].parse::<f64>().map_err(|_| bad(f[k]));
+            Ok(BenchRow {
+                backend: f[0].parse().map_err(|_| bad("backend"))?,
+                variant: f[1].to_string(),
+                triangles: f[2].parse().map_err(|_| bad("triangles"))?,
+                build_s: num(3)?,
+                memory_bytes: f[4].parse().map_err(|_| bad("memory"))?,
+                camera_mrays: num(6)?,
+                camera_batch_mrays: num(7)?,
+                random_mrays: num(8)?,
+                random_batch_mrays: num(9)?,
+                shadow_mrays: num(10)?,
+                shadow_batch_mrays: num(11)?,
+                hit_fractions: [num(12)?, num(13)?, num(14)?],
+            })
+        })
+        .collect()
+}
+
+/// Writes `accel.svg` (900×420) and `accel.png` (half size) of the rows into `out_dir`.
+pub fn write_plots(rows: &[BenchRow], out_dir: &Path) -> Result<(), BenchError> {
+    let err = |path: &Path, e: String| BenchError::Io {
+        path: path.display().to_string(),
+        source: io::Error::other(e),
+    };
+    let svg_path = out_dir.join("accel.svg");
+    let svg = super::plot::svg(rows, (900, 420)).map_err(|e| err(&svg_path, e.to_string()))?;
+    std::fs::write(&svg_path, svg).map_err(|e| err(&svg_path, e.to_string()))?;
+    let png_path = out_dir.join("accel.png");
+    let png = super::plot::png(rows, (600, 280)).map_err(|e| err(&png_path, e.to_string()))?;
+    std::fs::write(&png_path, png).map_err(|e| err(&png_path, e.to_string()))?;
+    Ok(())
+}
+
 /// Writes the rows as a Markdown table, then, per size, the ratio of Embree's default build
 /// (`medium`) to the BVH's default (`medium`) for each ray kind.
 pub fn write_markdown(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
@@ -414,12 +510,20 @@ pub fn peak_rss_bytes() -> Option<usize> {
 /// benchmarks every configuration of [`BenchConfig::default`], and writes `accel.csv` and
 /// `accel.md` into `out_dir` (created if missing). Progress goes to stderr.
 pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>, BenchError> {
+    run_bench_accel_with(sizes, out_dir, &BenchConfig::default())
+}
+
+/// [`run_bench_accel`] with another sweep (e.g. [`BenchConfig::with_variants`]).
+pub fn run_bench_accel_with(
+    sizes: &[usize],
+    out_dir: &Path,
+    config: &BenchConfig,
+) -> Result<Vec<BenchRow>, BenchError> {
     let io_err = |path: &Path| {
         let path = path.display().to_string();
         move |source| BenchError::Io { path, source }
     };
     std::fs::create_dir_all(out_dir).map_err(io_err(out_dir))?;
-    let config = BenchConfig::default();
     let mut rows = Vec::new();
     for &n in sizes {
         let start = Instant::now();
@@ -429,7 +533,7 @@ pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>,
             mesh.triangle_count(),
             start.elapsed().as_secs_f64()
         );
-        for row in bench_accel(&mesh, &config)? {
+        for row in bench_accel(&mesh, config)? {
             eprintln!(
                 "bench-accel: {:>6} {:<15} build {:>8.3} s  camera {:>6.2}  random {:>6.2}  shadow {:>6.2} Mrays/s",
                 row.backend.name(),
@@ -458,6 +562,7 @@ pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>,
         .map_err(io_err(&md))?;
     }
     std::fs::write(&md, &buf).map_err(io_err(&md))?;
+    write_plots(&rows, out_dir)?;
     Ok(rows)
 }
 
@@ -473,6 +578,38 @@ mod tests {
         assert_ne!(random_rays(&mesh, 100, 1), random_rays(&mesh, 100, 2));
         let s = shadow_rays(&mesh, 100, 1);
         assert!(s.iter().all(|r| r.tfar < 1.0 && r.d.length() > 1.0));
+    }
+
+    #[test]
+    fn process_cpu_time_grows_with_work() {
+        let a = process_cpu_seconds().unwrap();
+        let mut x = 0u64;
+        let start = Instant::now();
+        // Busy until the kernel has counted 30 ms more (ticks are 10 ms), or 20 s have passed.
+        while process_cpu_seconds().unwrap() < a + 0.03 && start.elapsed().as_secs() < 20 {
+            for _ in 0..10_000 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+            }
+        }
+        let b = process_cpu_seconds().unwrap();
+        assert!(b >= a + 0.03, "{a} {b}");
+    }
+
+    #[test]
+    fn variants_restrict_the_sweep_and_unknown_names_fail() {
+        let all = BenchConfig::with_variants(&[]).unwrap();
+        assert_eq!((all.embree.len(), all.bvh.len()), (6, 2));
+        let names = ["bvh:medium".to_string(), "embree:medium".to_string()];
+        let some = BenchConfig::with_variants(&names).unwrap();
+        assert_eq!(some.embree, vec![(BuildQuality::Medium, false)]);
+        assert_eq!(some.bvh, vec![BvhQuality::Medium]);
+        let c = BenchConfig::with_variants(&["embree:low+compact".to_string()]).unwrap();
+        assert_eq!(
+            (c.embree, c.bvh.len()),
+            (vec![(BuildQuality::Low, true)], 0)
+        );
+        let e = BenchConfig::with_variants(&["embree:ultra".to_string()]).unwrap_err();
+        assert!(e.contains("embree:ultra") && e.contains("bvh:fast"), "{e}");
     }
 
     #[test]
@@ -499,6 +636,13 @@ mod tests {
         assert_eq!(md.matches(&format!("| {n} |")).count(), 3, "{md}");
         let mut csv = Vec::new();
         write_csv(&rows, &mut csv).unwrap();
-        assert_eq!(String::from_utf8(csv).unwrap().lines().count(), 3);
+        let csv = String::from_utf8(csv).unwrap();
+        assert_eq!(csv.lines().count(), 3);
+        // The CSV reads back (to the printed precision).
+        let back = read_csv(&csv).unwrap();
+        assert_eq!(back.len(), 2);
+        assert_eq!((back[1].backend, back[1].triangles), (Backend::Bvh, n));
+        assert!((back[0].camera_mrays - rows[0].camera_mrays).abs() < 1e-3);
+        assert!(read_csv("a,b\n").is_err());
     }
 }

@@ -1,5 +1,9 @@
 //! Loading a Wavefront OBJ file (with its MTL libraries) into one [`Scene`].
 //!
+//! Files of the common OBJ subset go through our parallel parser (`obj_fast`), which gives the
+//! same scene as the path described below; anything else and every error take that path, so
+//! messages keep their file and line.
+//!
 //! The file is read once and checked line by line before `tobj` parses it, because `tobj` reports
 //! malformed input without line numbers, and a few malformed indices would make it overflow
 //! (a panic in debug builds). Every object and group is kept: the models `tobj` returns are merged
@@ -28,6 +32,7 @@ use super::assemble::Scene;
 use super::light::PointLight;
 use super::material::Material;
 use super::mtl::parse_mtl;
+use super::obj_fast;
 use super::SceneError;
 use crate::geometry::TriangleMesh;
 
@@ -38,6 +43,19 @@ pub struct LoadOptions {
     pub emit: Vec<(String, Vec3)>,
     /// `--point-light X,Y,Z,R,G,B`.
     pub point_lights: Vec<PointLight>,
+    /// Which OBJ parser runs (the result is the same; see [`ObjParser`]).
+    pub parser: ObjParser,
+}
+
+/// The OBJ parser: both give the same scene, warnings and errors.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ObjParser {
+    /// Our parallel parser for the common subset (`obj_fast`); anything else, and every error,
+    /// goes to the `tobj` path.
+    #[default]
+    Auto,
+    /// Always the line-checked `tobj` path (slower; for comparisons).
+    Tobj,
 }
 
 /// Loads an OBJ file and the MTL libraries it names (relative to the OBJ file's directory).
@@ -47,12 +65,105 @@ pub struct LoadOptions {
 pub fn load_obj(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
     let mut warnings = Vec::new();
     let text = read_text(path, &mut warnings)?;
+    if opts.parser == ObjParser::Auto {
+        if let Ok(parsed) = obj_fast::parse(&text, obj_fast::CHUNK_BYTES) {
+            // The text is not needed any more: free it before the mesh is assembled.
+            drop(text);
+            match load_parsed(parsed, path, opts, warnings.clone()) {
+                Ok(result) => return result,
+                Err(_) => {
+                    let text = read_text(path, &mut Vec::new())?;
+                    return load_obj_text(&text, path, opts, warnings);
+                }
+            }
+        }
+    }
     load_obj_text(&text, path, opts, warnings)
 }
 
 /// Loads OBJ text as if it had been read from `path` (used for messages and to find MTL files).
 pub fn load_obj_str(text: &str, path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    if opts.parser == ObjParser::Auto {
+        if let Ok(result) = load_fast(text, path, opts, Vec::new(), obj_fast::CHUNK_BYTES) {
+            return result;
+        }
+    }
     load_obj_text(text, path, opts, Vec::new())
+}
+
+/// The fast path on `text` with chunks of `chunk_bytes`, or why it gave up.
+fn load_fast(
+    text: &str,
+    path: &Path,
+    opts: &LoadOptions,
+    warnings: Vec<String>,
+    chunk_bytes: usize,
+) -> Result<Result<Scene, SceneError>, obj_fast::Fallback> {
+    let parsed = obj_fast::parse(text, chunk_bytes)?;
+    load_parsed(parsed, path, opts, warnings)
+}
+
+/// Loads the MTL libraries for the fast path, as the `tobj` path's loader does.
+struct FastMtl {
+    base: std::path::PathBuf,
+    state: MtlState,
+}
+
+impl obj_fast::MtlSource for FastMtl {
+    fn load(
+        &mut self,
+        name: &str,
+    ) -> Result<Option<std::collections::HashMap<String, usize>>, obj_fast::Fallback> {
+        let offset = self.state.materials.len();
+        match load_mtl_lib(&self.base.join(name), &mut self.state) {
+            MtlLoad::Loaded(map) => Ok(Some(
+                map.into_iter().map(|(n, i)| (n, i + offset)).collect(),
+            )),
+            MtlLoad::Unreadable => Ok(None),
+            MtlLoad::Malformed => Err(obj_fast::Fallback("malformed material library")),
+        }
+    }
+
+    fn material_count(&self) -> usize {
+        self.state.materials.len()
+    }
+}
+
+/// The fast path after parsing: merge, then the steps both paths share.
+fn load_parsed(
+    parsed: obj_fast::Parsed,
+    path: &Path,
+    opts: &LoadOptions,
+    mut warnings: Vec<String>,
+) -> Result<Result<Scene, SceneError>, obj_fast::Fallback> {
+    let mut mtl = FastMtl {
+        base: path.parent().map(Path::to_path_buf).unwrap_or_default(),
+        state: MtlState::default(),
+    };
+    let mut merged = obj_fast::merge(parsed, &mut mtl)?;
+    warnings.extend(mtl.state.warnings);
+    let mut materials = mtl.state.materials;
+    warn_unknown_usemtl(&merged.usemtl, &materials, path, &mut warnings);
+    if merged.default_used {
+        obj_fast::set_default(&mut merged.materials, materials.len() as u32);
+        materials.push(Material::default_grey());
+    }
+    warn_dropped(merged.non_finite, merged.zero_area, path, &mut warnings);
+    let normals = final_normals(
+        merged.normals,
+        merged.all_normals,
+        merged.some_normals,
+        merged.indices.is_empty(),
+        path,
+        &mut warnings,
+    );
+    let merged = Merged {
+        positions: merged.positions,
+        indices: merged.indices,
+        normals,
+        materials: merged.materials,
+    };
+    Ok(assemble(merged, materials, path, opts, warnings))
 }
 
 /// Reads a text file; invalid UTF-8 is replaced (with a warning naming the first bad line) and a
@@ -157,8 +268,20 @@ fn load_obj_text(
     warnings.extend(mtl_state.warnings);
     let mut materials = mtl_state.materials;
 
+    warn_unknown_usemtl(&scan.usemtl, &materials, path, &mut warnings);
+    let merged = merge_models(&models, &mut materials, path, &mut warnings)?;
+    assemble(merged, materials, path, opts, warnings)
+}
+
+/// Warns about `usemtl` names (with the first line of each) that no loaded material has.
+fn warn_unknown_usemtl(
+    usemtl: &[(String, usize)],
+    materials: &[Material],
+    path: &Path,
+    warnings: &mut Vec<String>,
+) {
     let mut unknown: Vec<String> = Vec::new();
-    for (name, line) in &scan.usemtl {
+    for (name, line) in usemtl {
         if !materials.iter().any(|m| &m.name == name) {
             unknown.push(format!("{name:?} (line {line})"));
         }
@@ -170,8 +293,16 @@ fn load_obj_text(
             unknown.join(", ")
         ));
     }
+}
 
-    let merged = merge_models(&models, &mut materials, path, &mut warnings)?;
+/// The steps after merging that both parsers share.
+fn assemble(
+    merged: Merged,
+    mut materials: Vec<Material>,
+    path: &Path,
+    opts: &LoadOptions,
+    warnings: Vec<String>,
+) -> Result<Scene, SceneError> {
     if merged.indices.is_empty() {
         return Err(SceneError::NoTriangles(path.to_path_buf()));
     }
@@ -193,8 +324,17 @@ struct MtlState {
     error: Option<SceneError>,
 }
 
-fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadResult {
-    let mut st = state.borrow_mut();
+/// What loading one material library gave.
+enum MtlLoad {
+    /// Its materials were appended to the state; name → index among them (later wins).
+    Loaded(std::collections::HashMap<String, usize>),
+    /// It could not be read (a warning was recorded).
+    Unreadable,
+    /// It is malformed (the error was recorded, if it is the first).
+    Malformed,
+}
+
+fn load_mtl_lib(full: &Path, st: &mut MtlState) -> MtlLoad {
     let mut warnings = Vec::new();
     let parsed = match read_text(full, &mut warnings) {
         Ok(text) => parse_mtl(&text, full),
@@ -204,7 +344,7 @@ fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadRes
                  default grey",
                 full.display()
             ));
-            return Err(tobj::LoadError::OpenFileFailed);
+            return MtlLoad::Unreadable;
         }
         Err(e) => Err(e),
     };
@@ -219,23 +359,34 @@ fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadRes
                 .enumerate()
                 .map(|(i, m)| (m.name.clone(), i))
                 .collect();
-            let names = file
-                .materials
+            st.materials.extend(file.materials);
+            MtlLoad::Loaded(map)
+        }
+        Err(e) => {
+            if st.error.is_none() {
+                st.error = Some(e);
+            }
+            MtlLoad::Malformed
+        }
+    }
+}
+
+fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadResult {
+    let mut st = state.borrow_mut();
+    let before = st.materials.len();
+    match load_mtl_lib(full, &mut st) {
+        MtlLoad::Loaded(map) => {
+            let names = st.materials[before..]
                 .iter()
                 .map(|m| tobj::Material {
                     name: m.name.clone(),
                     ..Default::default()
                 })
                 .collect();
-            st.materials.extend(file.materials);
-            Ok((names, map))
+            Ok((names, map.into_iter().collect()))
         }
-        Err(e) => {
-            if st.error.is_none() {
-                st.error = Some(e);
-            }
-            Err(tobj::LoadError::MaterialParseError)
-        }
+        MtlLoad::Unreadable => Err(tobj::LoadError::OpenFileFailed),
+        MtlLoad::Malformed => Err(tobj::LoadError::MaterialParseError),
     }
 }
 
@@ -354,6 +505,24 @@ fn merge_models(
         }
     }
 
+    warn_dropped(non_finite, zero_area, path, warnings);
+    let normals = final_normals(
+        normals,
+        all_normals,
+        some_normals,
+        indices.is_empty(),
+        path,
+        warnings,
+    );
+    Ok(Merged {
+        positions,
+        indices,
+        normals,
+        materials: tri_materials,
+    })
+}
+
+fn warn_dropped(non_finite: usize, zero_area: usize, path: &Path, warnings: &mut Vec<String>) {
     if non_finite > 0 {
         warnings.push(format!(
             "{}: {non_finite} triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped",
@@ -366,7 +535,18 @@ fn merge_models(
             path.display()
         ));
     }
-    let normals = if all_normals && !indices.is_empty() {
+}
+
+/// The vertex normals kept (normalized), or `None` with the warning that says why.
+fn final_normals(
+    normals: Vec<Vec3>,
+    all_normals: bool,
+    some_normals: bool,
+    no_triangles: bool,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Option<Vec<Vec3>> {
+    if all_normals && !no_triangles {
         let bad = normals
             .iter()
             .filter(|n| !(n.is_finite() && n.length() > 0.0))
@@ -388,13 +568,7 @@ fn merge_models(
             ));
         }
         None
-    };
-    Ok(Merged {
-        positions,
-        indices,
-        normals,
-        materials: tri_materials,
-    })
+    }
 }
 
 /// Checks every statement `tobj` would reject (or overflow on) and reports it with its line.
@@ -965,5 +1139,256 @@ mod tests {
         let s = load_obj_str(text, Path::new("mem.obj"), &LoadOptions::default()).unwrap();
         assert_eq!(s.triangle_count(), 1);
         assert_eq!(s.bounds_max, Vec3::new(2.0, 2.0, 0.0));
+    }
+
+    // ---- The fast path against the tobj path ----
+
+    /// Loads `text` (as if from `path`) through both parsers; the fast one with chunks of
+    /// `chunk` bytes must not fall back.
+    fn both(
+        text: &str,
+        path: &Path,
+        chunk: usize,
+    ) -> (Result<Scene, SceneError>, Result<Scene, SceneError>) {
+        let opts = LoadOptions::default();
+        let fast = load_fast(text, path, &opts, Vec::new(), chunk)
+            .unwrap_or_else(|f| panic!("fast path fell back ({f:?}) on\n{text}"));
+        (fast, load_obj_text(text, path, &opts, Vec::new()))
+    }
+
+    /// Exactly the same scene: vertices (bit for bit, in order), triangles, normals, materials,
+    /// lights and warnings.
+    fn assert_same(fast: &Result<Scene, SceneError>, slow: &Result<Scene, SceneError>, what: &str) {
+        let (a, b) = match (fast, slow) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(a), Err(b)) => {
+                assert_eq!(a.to_string(), b.to_string(), "{what}");
+                return;
+            }
+            _ => panic!("{what}: fast {fast:?}\ntobj {slow:?}"),
+        };
+        let bits = |v: &[Vec3]| -> Vec<[u32; 3]> {
+            v.iter().map(|p| p.to_array().map(f32::to_bits)).collect()
+        };
+        assert_eq!(
+            bits(a.mesh.positions()),
+            bits(b.mesh.positions()),
+            "{what}: positions"
+        );
+        assert_eq!(a.mesh.indices(), b.mesh.indices(), "{what}: indices");
+        assert_eq!(
+            a.mesh.normals().map(bits),
+            b.mesh.normals().map(bits),
+            "{what}: normals"
+        );
+        assert_eq!(
+            a.mesh.materials(),
+            b.mesh.materials(),
+            "{what}: triangle materials"
+        );
+        assert_eq!(a.materials, b.materials, "{what}: materials");
+        assert_eq!(a.emitters, b.emitters, "{what}: emitters");
+        assert_eq!(a.emitter_of_prim, b.emitter_of_prim, "{what}");
+        assert_eq!(a.point_lights, b.point_lights, "{what}");
+        assert_eq!(a.warnings, b.warnings, "{what}: warnings");
+        assert_eq!(
+            (a.bounds_min, a.bounds_max),
+            (b.bounds_min, b.bounds_max),
+            "{what}"
+        );
+    }
+
+    #[test]
+    fn fast_path_gives_the_tobj_mesh_of_the_cornell_box() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.obj");
+        let text = fs::read_to_string(&path).unwrap();
+        for chunk in [obj_fast::CHUNK_BYTES, 1, 37, 500] {
+            let (fast, slow) = both(&text, &path, chunk);
+            assert_same(
+                &fast,
+                &slow,
+                &format!("cornell box, chunks of {chunk} bytes"),
+            );
+            assert_eq!(fast.unwrap().triangle_count(), 32);
+        }
+        // And through the public entry point (which takes the fast path).
+        let auto = load_obj(&path, &LoadOptions::default());
+        let tobj = load_obj(
+            &path,
+            &LoadOptions {
+                parser: ObjParser::Tobj,
+                ..Default::default()
+            },
+        );
+        assert_same(&auto, &tobj, "cornell box via load_obj");
+    }
+
+    /// A random OBJ file of the fast path's subset: shared and repeated vertices (so zero-area
+    /// triangles), NaN and infinite coordinates, optional texture coordinates and normals (some
+    /// zero), polygons of 3 to 5 corners in every index form, positive and negative indices,
+    /// objects, groups, known, repeated and unknown materials, a missing library, comments,
+    /// unknown statements, tabs and CRLF line ends.
+    fn random_obj(seed: u64) -> String {
+        let mut rng = crate::sampling::Rng::new(seed, 7, 0);
+        let mut pick = |n: u32| rng.next_u32() % n;
+        let eol = if pick(4) == 0 { "\r\n" } else { "\n" };
+        let sep = if pick(5) == 0 { "\t" } else { " " };
+        let coords = ["0", "1", "-1", "0.5", "2.25", "1e-3", "3"];
+        let mut out = String::new();
+        // `usemtl` needs a space before its name (tobj's rule; with a tab it is an error).
+        let mut line = |s: String| {
+            let s = if s.starts_with("usemtl") {
+                s
+            } else {
+                s.replace(' ', sep)
+            };
+            out.push_str(&s);
+            out.push_str(eol);
+        };
+        if pick(3) > 0 {
+            line("mtllib m.mtl".into());
+        }
+        if pick(4) == 0 {
+            line("mtllib missing.mtl".into());
+        }
+        let with_vt = pick(3) == 0;
+        let with_vn = pick(2) == 0;
+        // Per file, how corners reference vt/vn: 0 none, 1 always, 2 sometimes.
+        let vn_style = pick(3);
+        let (mut nv, mut nvt, mut nvn) = (0u32, 0u32, 0u32);
+        for _ in 0..(5 + pick(60)) {
+            match pick(20) {
+                0..=5 => {
+                    let c: Vec<String> = (0..3)
+                        .map(|_| match pick(40) {
+                            0 => "nan".to_string(),
+                            1 => "inf".to_string(),
+                            _ => coords[pick(coords.len() as u32) as usize].to_string(),
+                        })
+                        .collect();
+                    line(format!("v {}", c.join(" ")));
+                    nv += 1;
+                }
+                6 if with_vt => {
+                    line(format!("vt 0.{} 0.{}", pick(10), pick(10)));
+                    nvt += 1;
+                }
+                7 if with_vn => {
+                    let n = if pick(15) == 0 {
+                        "0 0 0"
+                    } else {
+                        ["0 0 1", "1 0 0", "0 2 1", "-1 -1 0"][pick(4) as usize]
+                    };
+                    line(format!("vn {n}"));
+                    nvn += 1;
+                }
+                8..=14 if nv > 0 => {
+                    let corners: Vec<String> = (0..3 + pick(3))
+                        .map(|_| {
+                            let idx = |n: u32, p: u32| {
+                                let i = 1 + p % n;
+                                if p.is_multiple_of(3) {
+                                    format!("-{}", n + 1 - i)
+                                } else {
+                                    i.to_string()
+                                }
+                            };
+                            let v = idx(nv, pick(1000));
+                            let vt = (nvt > 0 && pick(2) == 0).then(|| idx(nvt, pick(1000)));
+                            let vn = (nvn > 0
+                                && (vn_style == 1 || (vn_style == 2 && pick(2) == 0)))
+                                .then(|| idx(nvn, pick(1000)))
+                                // Normal references in a file without normals are ignored.
+                                .or_else(|| (!with_vn && vn_style == 1).then(|| "7".to_string()));
+                            match (vt, vn) {
+                                (None, None) => v,
+                                (Some(t), None) => format!("{v}/{t}"),
+                                (None, Some(n)) => format!("{v}//{n}"),
+                                (Some(t), Some(n)) => format!("{v}/{t}/{n}"),
+                            }
+                        })
+                        .collect();
+                    line(format!("f {}", corners.join(" ")));
+                }
+                15 => line(format!("o part{}", pick(3))),
+                16 => line(["g", "g wall", "g  floor "][pick(3) as usize].into()),
+                17 => line(format!(
+                    "usemtl {}",
+                    ["grey", "lamp", "glass", "grey"][pick(4) as usize]
+                )),
+                18 => line(["# comment", "", "s 1", "s off", "p 1"][pick(5) as usize].into()),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn fast_path_gives_the_tobj_mesh_of_random_files() {
+        let dir = TempDir::new("fastrandom");
+        dir.write("m.mtl", QUAD_MTL);
+        let path = dir.path().join("r.obj");
+        let mut fast_ok = 0;
+        for seed in 0..300 {
+            let text = random_obj(seed);
+            for chunk in [obj_fast::CHUNK_BYTES, 1 + seed as usize % 97] {
+                let (fast, slow) = both(&text, &path, chunk);
+                assert_same(
+                    &fast,
+                    &slow,
+                    &format!("seed {seed}, chunks of {chunk}:\n{text}"),
+                );
+                fast_ok += usize::from(fast.is_ok());
+            }
+        }
+        // Most files have triangles (the others must fail the same way in both paths).
+        assert!(fast_ok > 400, "{fast_ok}");
+    }
+
+    #[test]
+    fn outside_the_subset_the_fast_path_falls_back_and_the_result_is_the_tobj_one() {
+        let dir = TempDir::new("fastfallback");
+        let head = "v 0 0 0\nv 1 0 0\nv 0 1 0\n";
+        let cases = [
+            "v 0 0 1 1 0 0\nf 1 2 3\n", // vertex colour
+            "v 0 0 1 2\nf 1 2 4\n",     // vertex weight
+            "l 1 2\nf 1 2 3\n",         // line element
+            "f 1 2 4\n",                // out of range
+            "f 1 2 -4\n",
+            "f 1 2\n",
+            "f 1 2 x\n",
+            "usemtl\nf 1 2 3\n",
+            "vp 0.5\nf 1 2 3\n", // unknown statement: warned with its line
+        ];
+        for bad in cases {
+            let text = format!("{head}{bad}");
+            assert!(
+                obj_fast::parse(&text, obj_fast::CHUNK_BYTES).is_err(),
+                "{bad:?} is outside the subset"
+            );
+            let auto = load(&dir, &text, None, &LoadOptions::default());
+            let tobj = load(
+                &dir,
+                &text,
+                None,
+                &LoadOptions {
+                    parser: ObjParser::Tobj,
+                    ..Default::default()
+                },
+            );
+            assert_same(&auto, &tobj, bad);
+        }
+        // A malformed library is found while merging: the error is the tobj path's.
+        let obj = "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl grey\nf 1 2 3\n";
+        let auto = load(
+            &dir,
+            obj,
+            Some("newmtl grey\nKd 0.5 0.5\n"),
+            &LoadOptions::default(),
+        );
+        assert!(
+            matches!(auto, Err(SceneError::Obj { line: Some(2), .. })),
+            "{auto:?}"
+        );
     }
 }
