@@ -406,6 +406,22 @@ fn cpu_since(start: Option<f64>) -> Option<f64> {
     Some(accel::bench::process_cpu_seconds()? - start?)
 }
 
+/// Refuses an output path whose extension names no format we write.
+fn check_output_format(path: &Path) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !lumiere::film::SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+        bail!(
+            "--out {}: unsupported format (use .png, .exr or .pfm)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 fn cmd_render(a: RenderArgs) -> Result<()> {
     let cancel = split::install_interrupt_handler()?;
     if a.out.is_empty() {
@@ -420,17 +436,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
                 d.display()
             );
         }
-        let ext = o
-            .extension()
-            .and_then(|e| e.to_str())
-            .unwrap_or("")
-            .to_ascii_lowercase();
-        if !lumiere::film::SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
-            bail!(
-                "--out {}: unsupported format (use .png, .exr or .pfm)",
-                o.display()
-            );
-        }
+        check_output_format(o)?;
     }
     let loaded = load_scene(&a.scene)?;
     let spec = loaded

@@ -177,17 +177,7 @@ pub fn write_parts(outs: &[PathBuf], film: &Film, info: &PartInfo, exposure: f32
 
 /// `lumiere merge PART... --out FULL`.
 pub fn cmd_merge(parts: &[PathBuf], out: &Path, exposure: f32) -> Result<()> {
-    let ext = out
-        .extension()
-        .and_then(|e| e.to_str())
-        .unwrap_or("")
-        .to_ascii_lowercase();
-    if !lumiere::film::SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
-        bail!(
-            "--out {}: unsupported format (use .png, .exr or .pfm)",
-            out.display()
-        );
-    }
+    crate::check_output_format(out)?;
     let read: Vec<part::Part> = parts
         .iter()
         .map(|p| part::read_part(p))

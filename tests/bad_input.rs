@@ -2,45 +2,14 @@
 //! there is one) and a non-zero exit, never a panic, a hang or a partial file; or, where the
 //! input is only suspicious, with a warning and an image.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 use std::time::Duration;
 
 /// A fresh directory under the target's temporary directory, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("bad-input-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-    fn write(&self, name: &str, text: &str) -> PathBuf {
-        let p = self.0.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-    /// Names in the directory, sorted.
-    fn entries(&self) -> Vec<String> {
-        let mut v: Vec<String> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        v.sort();
-        v
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[path = "common/temp_dir.rs"]
+mod temp_dir;
+use temp_dir::TempDir;
 
 /// A lit triangle: the default test scene.
 const TRIANGLE: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
@@ -115,7 +84,7 @@ fn assert_warns(dir: &TempDir, o: &Output, needles: &[&str]) {
 }
 
 fn obj_case(tag: &str, obj: &str, needles: &[&str]) {
-    let dir = TempDir::new(tag);
+    let dir = TempDir::new("bad-input", tag);
     let p = dir.write("s.obj", obj);
     let o = render(&dir, &p, &["--point-light", LIGHT]);
     assert_fails(&dir, &o, needles, &["s.obj"]);
@@ -146,7 +115,7 @@ fn truncated_obj_names_file_and_line() {
 
 #[test]
 fn truncated_mtl_names_file_and_line() {
-    let dir = TempDir::new("mtl");
+    let dir = TempDir::new("bad-input", "mtl");
     let p = dir.write("s.obj", &format!("mtllib s.mtl\nusemtl a\n{TRIANGLE}"));
     dir.write("s.mtl", "newmtl a\nKd 0.5 0.");
     let o = render(&dir, &p, &["--point-light", LIGHT]);
@@ -155,7 +124,7 @@ fn truncated_mtl_names_file_and_line() {
 
 #[test]
 fn unknown_statements_are_warned_and_skipped() {
-    let dir = TempDir::new("unknown");
+    let dir = TempDir::new("bad-input", "unknown");
     let p = dir.write(
         "s.obj",
         &format!("mtllib s.mtl\nusemtl a\nfrobnicate 1 2\n{TRIANGLE}cstype bspline\nfrobnicate\n"),
@@ -203,7 +172,7 @@ fn face_index_zero() {
 
 #[test]
 fn nan_and_inf_vertices_are_warned_with_a_count() {
-    let dir = TempDir::new("nan");
+    let dir = TempDir::new("bad-input", "nan");
     let p = dir.write(
         "s.obj",
         &format!("{TRIANGLE}v nan 0 0\nv inf 1 1\nv 0 -inf 1\nf 1 2 4\nf 5 2 3\nf 6 4 5\n"),
@@ -223,7 +192,7 @@ fn only_nan_triangles_is_an_error() {
 
 #[test]
 fn missing_mtl_is_warned() {
-    let dir = TempDir::new("no-mtl");
+    let dir = TempDir::new("bad-input", "no-mtl");
     let p = dir.write("s.obj", &format!("mtllib gone.mtl\nusemtl a\n{TRIANGLE}"));
     let o = render(&dir, &p, &["--point-light", LIGHT]);
     assert_warns(
@@ -235,7 +204,7 @@ fn missing_mtl_is_warned() {
 
 #[test]
 fn missing_texture_is_warned() {
-    let dir = TempDir::new("no-texture");
+    let dir = TempDir::new("bad-input", "no-texture");
     let p = dir.write("s.obj", &format!("mtllib s.mtl\nusemtl a\n{TRIANGLE}"));
     dir.write("s.mtl", "newmtl a\nKd 0.5\nmap_Kd gone.png\n");
     let o = render(&dir, &p, &["--point-light", LIGHT]);
@@ -262,7 +231,7 @@ fn scene_without_triangles() {
 
 #[test]
 fn emitter_of_zero_area_is_dropped_with_a_warning() {
-    let dir = TempDir::new("zero-area");
+    let dir = TempDir::new("bad-input", "zero-area");
     let p = dir.write(
         "s.obj",
         &format!("mtllib s.mtl\nusemtl white\n{TRIANGLE}v 2 0 0\nusemtl lamp\nf 1 2 4\n"),
@@ -277,7 +246,7 @@ fn emitter_of_zero_area_is_dropped_with_a_warning() {
 }
 
 fn flag_case(tag: &str, extra: &[&str], needles: &[&str]) {
-    let dir = TempDir::new(tag);
+    let dir = TempDir::new("bad-input", tag);
     let p = dir.write("s.obj", TRIANGLE);
     let mut args = vec!["--point-light", LIGHT];
     args.extend_from_slice(extra);
@@ -331,7 +300,7 @@ fn unknown_direct_and_onb_values() {
 }
 
 fn toml_case(tag: &str, toml: &str, needles: &[&str]) {
-    let dir = TempDir::new(tag);
+    let dir = TempDir::new("bad-input", tag);
     dir.write("s.obj", TRIANGLE);
     let p = dir.write("s.toml", toml);
     let o = render(&dir, &p, &["--point-light", LIGHT]);
@@ -370,7 +339,7 @@ fn toml_errors_name_the_key() {
 
 #[test]
 fn missing_scene_file() {
-    let dir = TempDir::new("missing");
+    let dir = TempDir::new("bad-input", "missing");
     let o = render(&dir, &dir.path("nothere.obj"), &[]);
     assert_fails(&dir, &o, &["nothere.obj", "No such file"], &[]);
     let once = stderr(&o).matches("No such file").count();
@@ -379,7 +348,7 @@ fn missing_scene_file() {
 
 #[test]
 fn output_to_a_nonexistent_directory() {
-    let dir = TempDir::new("nodir");
+    let dir = TempDir::new("bad-input", "nodir");
     let p = dir.write("s.obj", TRIANGLE);
     let out = dir.path("nodir").join("out.png");
     let o = render(
@@ -392,7 +361,7 @@ fn output_to_a_nonexistent_directory() {
 
 #[test]
 fn unknown_output_extension() {
-    let dir = TempDir::new("ext");
+    let dir = TempDir::new("bad-input", "ext");
     let p = dir.write("s.obj", TRIANGLE);
     let out = dir.path("out.jpg");
     let o = render(

@@ -1,30 +1,13 @@
 //! Faults: the Embree memory limit (`--max-memory`) and Ctrl-C (a real SIGINT to a child
 //! process) during a render.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("faults-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[path = "common/temp_dir.rs"]
+mod temp_dir;
+use temp_dir::TempDir;
 
 fn scene() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -46,7 +29,7 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn max_memory_is_a_clean_error() {
-    let dir = TempDir::new("mem");
+    let dir = TempDir::new("faults", "mem");
     let out = dir.path("m.png");
     let (scene, out_s) = (scene(), out.display().to_string());
     let base = [
@@ -122,7 +105,7 @@ fn spawn_long_render(out: &Path) -> std::process::Child {
 
 #[test]
 fn sigint_stops_the_render_and_writes_the_samples_done() {
-    let dir = TempDir::new("sigint");
+    let dir = TempDir::new("faults", "sigint");
     let out = dir.path("big.exr");
     std::fs::write(&out, b"old").unwrap();
     let mut child = spawn_long_render(&out);
@@ -175,7 +158,7 @@ fn sigint_stops_the_render_and_writes_the_samples_done() {
 
 #[test]
 fn sigint_at_once_leaves_the_old_file_untouched() {
-    let dir = TempDir::new("sigint-early");
+    let dir = TempDir::new("faults", "sigint-early");
     let out = dir.path("big.exr");
     std::fs::write(&out, b"old").unwrap();
     let mut child = spawn_long_render(&out);

@@ -8,26 +8,9 @@ const SIZE: &str = "64x48";
 const SPP: &str = "4";
 
 /// A fresh directory under the target's temporary directory, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-            .join(format!("split-merge-{tag}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-    fn path(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+#[path = "common/temp_dir.rs"]
+mod temp_dir;
+use temp_dir::TempDir;
 
 fn scene() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml")
@@ -106,7 +89,7 @@ fn exr_bits(path: &Path) -> (u32, u32, Vec<u32>) {
 
 #[test]
 fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
-    let dir = TempDir::new("exact");
+    let dir = TempDir::new("split-merge", "exact");
     let parts = render_parts(&dir);
     // A crop part's image holds its window only.
     let (w, h, _) = exr_bits(&parts[2]);
@@ -159,7 +142,7 @@ fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
 
 #[test]
 fn missing_overlapping_and_incompatible_parts_are_refused() {
-    let dir = TempDir::new("refuse");
+    let dir = TempDir::new("split-merge", "refuse");
     let parts = render_parts(&dir);
     let out = dir.path("merged.exr");
 
@@ -242,7 +225,7 @@ fn missing_overlapping_and_incompatible_parts_are_refused() {
 
 #[test]
 fn crop_and_sample_range_are_validated() {
-    let dir = TempDir::new("validate");
+    let dir = TempDir::new("split-merge", "validate");
     let out = dir.path("p.exr");
     let scene = scene();
     let scene = scene.to_str().unwrap();
