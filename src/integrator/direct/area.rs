@@ -8,28 +8,27 @@ use super::connect::{prepare, visible, LightPoint};
 use super::{geometry_weight, mean_radiance};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, Rng};
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 /// One light sample: the point and its density (area measure for emitters, the selection
 /// probability alone for point lights).
 #[inline]
 pub fn sample_light_point(ctx: &Context, rng: &mut Rng) -> Option<(LightPoint, f32)> {
     let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
-    let u = rng.next_2d();
-    Some(match light {
+    Some(light_point(ctx, light, pmf, rng.next_2d()))
+}
+
+/// The point `u` picks on the chosen `light` (selected with probability `pmf`), and its density:
+/// uniform in the emitter's area, p_A = P(e)/A_e; a point light is its own position (density
+/// `pmf`, a delta in position).
+#[inline]
+pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightPoint, f32) {
+    match light {
         LightRef::Emitter(i) => {
             let e = &ctx.scene.emitters[i as usize];
             let (b, g) = sample_uniform_triangle(u);
             let y = triangle_point(e.p[0], e.p[1], e.p[2], b, g);
-            (
-                LightPoint {
-                    y,
-                    n: Some(e.n),
-                    emission: e.le,
-                    prim: Some(e.prim),
-                },
-                pmf / e.area,
-            )
+            (LightPoint::on_emitter(e, y), pmf / e.area)
         }
         LightRef::Point(i) => {
             let l = &ctx.scene.point_lights[i as usize];
@@ -43,7 +42,7 @@ pub fn sample_light_point(ctx: &Context, rng: &mut Rng) -> Option<(LightPoint, f
                 pmf,
             )
         }
-    })
+    }
 }
 
 pub fn estimate(

@@ -6,7 +6,7 @@
 
 use crate::geometry::{offset_ray_origin_scaled, triangle_scale, Ray};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::scene::Scene;
+use crate::scene::{Emitter, Scene};
 use glam::Vec3;
 
 /// Shadow rays stop this fraction of the distance short of the light point, so that the light's
@@ -23,6 +23,19 @@ pub struct LightPoint {
     pub emission: Vec3,
     /// The emitter's triangle, to skip samples on the receiver's own triangle.
     pub prim: Option<u32>,
+}
+
+impl LightPoint {
+    /// The point `y` on emitter triangle `e`.
+    #[inline]
+    pub fn on_emitter(e: &Emitter, y: Vec3) -> Self {
+        Self {
+            y,
+            n: Some(e.n),
+            emission: e.le,
+            prim: Some(e.prim),
+        }
+    }
 }
 
 /// The geometry of a connection that can carry light.

@@ -9,12 +9,10 @@
 //! spherical triangle is within 1% of a hemisphere, its edges approach a great circle and the
 //! inversion in Arvo's method loses precision, so area sampling is the safer choice.
 
+use super::area;
 use super::connect::LightPoint;
 use crate::integrator::{Context, LightRef, Surface};
-use crate::sampling::{
-    sample_spherical_triangle, sample_uniform_triangle, spherical_triangle_solid_angle,
-    triangle_point, Rng,
-};
+use crate::sampling::{sample_spherical_triangle, spherical_triangle_solid_angle, Rng};
 use crate::scene::Emitter;
 use glam::Vec3;
 
@@ -50,57 +48,33 @@ fn spherical_solid_angle(e: &Emitter, p: Vec3) -> Option<(Vec3, Vec3, Vec3, f32)
 pub fn sample(ctx: &Context, s: &Surface, rng: &mut Rng) -> Option<LightSample> {
     let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
     let u = rng.next_2d();
-    match light {
-        LightRef::Point(i) => {
-            let l = &ctx.scene.point_lights[i as usize];
-            let light = LightPoint {
-                y: l.position,
-                n: None,
-                emission: l.intensity,
-                prim: None,
-            };
-            Some(LightSample {
-                light,
-                pdf: pmf,
-                delta: true,
-            })
-        }
-        LightRef::Emitter(i) => {
-            let e = &ctx.scene.emitters[i as usize];
-            if let Some((a, b, c, _)) = spherical_solid_angle(e, s.p) {
-                let (wi, pdf_dir) = sample_spherical_triangle(a, b, c, u)?;
-                // The point where the sampled direction meets the emitter's plane.
-                let denom = wi.dot(e.n);
-                let t = (e.p[0] - s.p).dot(e.n) / denom;
-                if !(t > 0.0 && t.is_finite()) {
-                    return None;
-                }
-                let light = LightPoint {
-                    y: s.p + t * wi,
-                    n: Some(e.n),
-                    emission: e.le,
-                    prim: Some(e.prim),
-                };
-                return Some(LightSample {
-                    light,
-                    pdf: pmf * pdf_dir,
-                    delta: false,
-                });
+    if let LightRef::Emitter(i) = light {
+        let e = &ctx.scene.emitters[i as usize];
+        if let Some((a, b, c, _)) = spherical_solid_angle(e, s.p) {
+            let (wi, pdf_dir) = sample_spherical_triangle(a, b, c, u)?;
+            // The point where the sampled direction meets the emitter's plane.
+            let t = (e.p[0] - s.p).dot(e.n) / wi.dot(e.n);
+            if !(t > 0.0 && t.is_finite()) {
+                return None;
             }
-            let (bb, gg) = sample_uniform_triangle(u);
-            let y = triangle_point(e.p[0], e.p[1], e.p[2], bb, gg);
-            let v = y - s.p;
-            let d2 = v.length_squared();
-            let cos_y = (-e.n.dot(v / d2.sqrt())).abs();
-            let pdf = pmf / e.area * d2 / cos_y;
-            let light = LightPoint {
-                y,
-                n: Some(e.n),
-                emission: e.le,
-                prim: Some(e.prim),
-            };
+            return Some(LightSample {
+                light: LightPoint::on_emitter(e, s.p + t * wi),
+                pdf: pmf * pdf_dir,
+                delta: false,
+            });
+        }
+    }
+    let (light_point, pdf) = area::light_point(ctx, light, pmf, u);
+    match light_point.n {
+        None => Some(LightSample {
+            light: light_point,
+            pdf,
+            delta: true,
+        }),
+        Some(n) => {
+            let pdf = area_to_solid_angle(pdf, n, s.p, light_point.y);
             (pdf.is_finite() && pdf > 0.0).then_some(LightSample {
-                light,
+                light: light_point,
                 pdf,
                 delta: false,
             })
@@ -108,19 +82,26 @@ pub fn sample(ctx: &Context, s: &Surface, rng: &mut Rng) -> Option<LightSample> 
     }
 }
 
+/// An area density at `y` (unit normal `n`) seen from `p`, in solid angle: p_A d² / |cos θ_y|
+/// (0 when the light is seen edge-on).
+#[inline]
+fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
+    let v = y - p;
+    let d2 = v.length_squared();
+    let cos_y = (-n.dot(v / d2.sqrt())).abs();
+    if cos_y <= 0.0 {
+        return 0.0;
+    }
+    pdf_area * d2 / cos_y
+}
+
 /// The density with which [`sample`] would produce the point `y` on emitter `index` from `p`
 /// (used to weigh a BSDF-sampled ray that hit that emitter).
 pub fn pdf(ctx: &Context, p: Vec3, index: usize, y: Vec3) -> f32 {
     let e = &ctx.scene.emitters[index];
     let pmf = ctx.lights.emitter_pmf(index);
-    if let Some((_, _, _, omega)) = spherical_solid_angle(e, p) {
-        return pmf / omega;
+    match spherical_solid_angle(e, p) {
+        Some((_, _, _, omega)) => pmf / omega,
+        None => area_to_solid_angle(pmf / e.area, e.n, p, y),
     }
-    let v = y - p;
-    let d2 = v.length_squared();
-    let cos_y = (-e.n.dot(v / d2.sqrt())).abs();
-    if cos_y <= 0.0 {
-        return 0.0;
-    }
-    pmf / e.area * d2 / cos_y
 }
