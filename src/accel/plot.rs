@@ -2,43 +2,15 @@
 //! against the triangle count, both axes logarithmic, one colour per backend and variant, one
 //! marker shape per ray kind. SVG as text and a small PNG (an RGB buffer the `image` crate
 //! encodes). Text needs a TrueType font (plotters lays it out through ab_glyph, for SVG too): a
-//! DejaVu or Liberation font in the usual Debian places, or `LUMIERE_FONT`; without one both
-//! plots are drawn without text.
+//! font found as for `lumiere bench`'s plots (`bench::font`: `LUMIERE_FONT`, or the usual Debian
+//! places); without one both plots are drawn without text.
 
 #![forbid(unsafe_code)]
 
 use super::bench::BenchRow;
+use crate::bench::font::{available as font_available, FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::register_font;
-use std::sync::OnceLock;
-
-/// Font family plot text asks for.
-const FAMILY: &str = "sans-serif";
-const FONTS: [&str; 3] = [
-    "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-    "/usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf",
-    "/usr/share/fonts/TTF/DejaVuSans.ttf",
-];
-
-/// Registers a font for [`FAMILY`] once; whether one is available.
-fn font_available() -> bool {
-    static FOUND: OnceLock<bool> = OnceLock::new();
-    *FOUND.get_or_init(|| {
-        let env = std::env::var("LUMIERE_FONT").ok();
-        let candidates = env.iter().map(String::as_str).chain(FONTS);
-        for path in candidates {
-            if let Ok(bytes) = std::fs::read(path) {
-                // plotters keeps the font for the process: one file, leaked once.
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if register_font(FAMILY, FontStyle::Normal, bytes).is_ok() {
-                    return true;
-                }
-            }
-        }
-        false
-    })
-}
 
 /// A ray kind (or the build) and how to read its value from a row.
 type Quantity = (&'static str, fn(&BenchRow) -> f64);

@@ -29,7 +29,7 @@
 pub mod capture;
 mod config;
 mod csv;
-mod font;
+pub mod font;
 pub mod plot;
 mod run;
 pub mod sheet;
