@@ -188,6 +188,10 @@ struct AccelArgs {
     /// Embree's robust mode (watertight on shared edges): on (default) or off (faster).
     #[arg(long = "embree-robust", default_value = "on")]
     embree_robust: String,
+    /// Rays per packet of batched queries: 8, or 16 (the default where Embree and the CPU
+    /// support it natively).
+    #[arg(long = "embree-packet", value_name = "WIDTH")]
+    embree_packet: Option<usize>,
 }
 
 impl AccelArgs {
@@ -213,6 +217,7 @@ impl AccelArgs {
                 robust,
             },
             max_memory,
+            packet_width: self.embree_packet,
             ..EmbreeOptions::default()
         };
         Ok(accel::build(backend, mesh, &options)?)
@@ -302,6 +307,11 @@ fn run(cli: Cli) -> Result<()> {
                 env!("CARGO_PKG_VERSION"),
                 lumiere::embree::version()
             );
+            match lumiere::embree::Device::new() {
+                Ok(d) if d.native_ray16() => println!("ray packets: 16 wide (native)"),
+                Ok(_) => println!("ray packets: 8 wide"),
+                Err(e) => println!("ray packets: unknown ({e})"),
+            }
             Ok(())
         }
     }

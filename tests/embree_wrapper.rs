@@ -214,13 +214,23 @@ fn many_threads_agree_with_one() {
 
 #[test]
 fn batched_queries_agree_with_single_rays() {
-    let s = commit(grid_mesh(32), BuildQuality::Medium);
+    let mut s = commit(grid_mesh(32), BuildQuality::Medium);
     // 1003 rays: the last packet is partial. Some rays start below the plane and miss.
     let mut rays = random_rays(1003, 11);
     for r in rays.iter_mut().step_by(5) {
         r.d = -r.d;
     }
-    for coherent in [false, true] {
+    // Both packet widths where the CPU has 16-wide packets; 16 must be refused where it has not.
+    let widths: &[usize] = if s.device().native_ray16() {
+        &[8, 16]
+    } else {
+        assert!(s.set_packet_width(16).is_err());
+        &[8]
+    };
+    assert!(s.set_packet_width(4).is_err(), "only 8 and 16 exist");
+    for (&width, coherent) in widths.iter().flat_map(|w| [(w, false), (w, true)]) {
+        s.set_packet_width(width).unwrap();
+        assert_eq!(s.packet_width(), width);
         let mut hits = vec![None; rays.len()];
         s.intersect_batch(&rays, &mut hits, coherent);
         let mut occ = vec![false; rays.len()];

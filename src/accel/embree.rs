@@ -14,6 +14,8 @@ pub struct EmbreeOptions {
     pub flags: SceneFlags,
     /// Refuse builds that need more than this many bytes (Embree's memory monitor).
     pub max_memory: Option<usize>,
+    /// Rays per packet of the batched queries (8 or 16); the widest native one when `None`.
+    pub packet_width: Option<usize>,
 }
 
 /// Embree behind the [`Tracer`] interface.
@@ -30,9 +32,11 @@ impl EmbreeTracer {
         };
         let mut builder = SceneBuilder::with_options(&device, options.quality, options.flags)?;
         builder.attach_triangles(mesh)?;
-        Ok(Self {
-            scene: builder.commit()?,
-        })
+        let mut scene = builder.commit()?;
+        if let Some(w) = options.packet_width {
+            scene.set_packet_width(w)?;
+        }
+        Ok(Self { scene })
     }
 
     /// Bytes Embree reports for the built scene (BVH and internal buffers).

@@ -178,6 +178,19 @@ impl Device {
         self.inner.raw
     }
 
+    /// Whether Embree traces 16-wide packets natively here (`RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED`:
+    /// an AVX-512 CPU and a library built with AVX-512 kernels); else it emulates them.
+    pub fn native_ray16(&self) -> bool {
+        // SAFETY: the device is alive; reading a property has no side effect.
+        let v = unsafe {
+            sys::rtcGetDeviceProperty(
+                self.inner.raw,
+                sys::RTCDeviceProperty::RTC_DEVICE_PROPERTY_NATIVE_RAY16_SUPPORTED,
+            )
+        };
+        v == 1
+    }
+
     /// Bytes Embree currently reports in use on this device.
     pub fn memory_in_use(&self) -> usize {
         self.inner.memory.in_use.load(Ordering::Relaxed).max(0) as usize

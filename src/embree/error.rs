@@ -74,4 +74,7 @@ pub enum Error {
     /// A mesh the wrapper refused to hand to Embree.
     #[error("invalid mesh: {0}")]
     InvalidMesh(String),
+    /// A query form this Embree build or CPU does not provide.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
 }

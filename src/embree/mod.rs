@@ -16,7 +16,7 @@ mod scene;
 pub use device::Device;
 pub use error::{Error, ErrorCode};
 pub use ftz::{enable_flush_to_zero, flush_to_zero_enabled};
-pub use scene::{BuildQuality, Scene, SceneBuilder, SceneFlags, TriangleSource, PACKET_WIDTH};
+pub use scene::{BuildQuality, Scene, SceneBuilder, SceneFlags, TriangleSource};
 
 /// The Embree version the bindings were generated from, e.g. `"3.13.5"`.
 pub fn version() -> &'static str {

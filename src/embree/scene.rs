@@ -1,6 +1,6 @@
 //! Scenes: a builder that attaches triangle meshes Embree reads in place (shared buffers), and
 //! the committed, query-only [`Scene`] that answers closest-hit and occlusion queries, one ray at
-//! a time or in packets of [`PACKET_WIDTH`].
+//! a time or in packets of 8 or 16 rays.
 
 use super::device::Device;
 use super::error::Error;
@@ -8,9 +8,6 @@ use crate::geometry::{Hit, Ray, TriangleMesh};
 use embree_sys as sys;
 use glam::Vec3;
 use std::sync::Arc;
-
-/// Rays per packet in the batched queries (`rtcIntersect8` / `rtcOccluded8`): the AVX width.
-pub const PACKET_WIDTH: usize = 8;
 
 /// Embree's BVH build quality.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -212,7 +209,9 @@ impl SceneBuilder {
         let mut bounds = sys::RTCBounds::default();
         // SAFETY: committed scene; `bounds` is a valid out pointer.
         unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut bounds) };
+        let packet_width = if self.device.native_ray16() { 16 } else { 8 };
         Ok(Scene {
+            packet_width,
             device: self.device,
             handle: self.handle,
             _sources: self.sources,
@@ -231,6 +230,8 @@ pub struct Scene {
     _sources: Vec<Arc<dyn TriangleSource>>,
     device: Device,
     bounds: (Vec3, Vec3),
+    /// Rays per packet of the batched queries: 8 or 16.
+    packet_width: usize,
 }
 
 // SAFETY: a committed Embree scene may be queried from any number of threads at once (Embree's
@@ -276,16 +277,20 @@ fn empty_hit() -> sys::RTCHit {
     }
 }
 
-/// Lane masks for a packet: -1 for active lanes, 0 for inactive (Embree's `valid` array).
+/// Lane masks for a packet of 8: -1 for active lanes, 0 for inactive (Embree's `valid` array).
 #[repr(C, align(32))]
-struct Valid([i32; PACKET_WIDTH]);
+struct Valid8([i32; 8]);
 
-impl Valid {
-    fn first(n: usize) -> Self {
-        let mut v = [0; PACKET_WIDTH];
-        v[..n].fill(-1);
-        Self(v)
-    }
+/// Lane masks for a packet of 16 (64-byte aligned, as `rtcIntersect16` requires).
+#[repr(C, align(64))]
+struct Valid16([i32; 16]);
+
+macro_rules! valid_first {
+    ($ty:ident, $w:expr, $n:expr) => {{
+        let mut v = [0; $w];
+        v[..$n].fill(-1);
+        $ty(v)
+    }};
 }
 
 macro_rules! fill_packet {
@@ -304,6 +309,54 @@ macro_rules! fill_packet {
         p.id[i] = i as u32;
         p.flags[i] = 0;
     }};
+}
+
+/// Traces `$rays` in packets of `$w` through `call::$f`, writing each lane's hit.
+macro_rules! intersect_packets {
+    ($scene:expr, $rays:expr, $hits:expr, $coherent:expr, $w:expr, $ty:ident, $valid:ident, $f:ident) => {
+        for (rays, hits) in $rays.chunks($w).zip($hits.chunks_mut($w)) {
+            let mut p = sys::$ty::default();
+            for (i, r) in rays.iter().enumerate() {
+                fill_packet!(p.ray, i, r);
+            }
+            p.hit.geomID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; $w];
+            p.hit.primID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; $w];
+            let valid = valid_first!($valid, $w, rays.len());
+            // SAFETY: committed scene; `valid` has the alignment the packet call requires;
+            // inactive lanes are ignored.
+            unsafe { call::$f(&valid.0, $scene.handle.0, &mut p, $coherent) };
+            for (i, h) in hits.iter_mut().enumerate() {
+                *h = (p.hit.geomID[i] != sys::LUMIERE_RTC_INVALID_GEOMETRY_ID).then(|| Hit {
+                    t: p.ray.tfar[i],
+                    u: p.hit.u[i],
+                    v: p.hit.v[i],
+                    geom_id: p.hit.geomID[i],
+                    prim_id: p.hit.primID[i],
+                    ng: Vec3::new(p.hit.Ng_x[i], p.hit.Ng_y[i], p.hit.Ng_z[i]),
+                });
+            }
+        }
+    };
+}
+
+/// Occlusion of `$rays` in packets of `$w` through `call::$f`.
+macro_rules! occluded_packets {
+    ($scene:expr, $rays:expr, $out:expr, $coherent:expr, $w:expr, $ty:ident, $valid:ident, $f:ident) => {
+        for (rays, out) in $rays.chunks($w).zip($out.chunks_mut($w)) {
+            let mut p = sys::$ty::default();
+            for (i, r) in rays.iter().enumerate() {
+                fill_packet!(p, i, r);
+            }
+            let valid = valid_first!($valid, $w, rays.len());
+            // SAFETY: committed scene; `valid` has the alignment the packet call requires;
+            // inactive lanes are ignored.
+            unsafe { call::$f(&valid.0, $scene.handle.0, &mut p, $coherent) };
+            for (i, o) in out.iter_mut().enumerate() {
+                // Embree sets tfar to -inf when the ray is occluded.
+                *o = p.tfar[i] == f32::NEG_INFINITY;
+            }
+        }
+    };
 }
 
 /// The Embree 3 call forms: every query takes an `RTCIntersectContext`.
@@ -365,6 +418,32 @@ mod call {
         let mut ctx = context(coherent);
         // SAFETY: as above.
         unsafe { sys::rtcOccluded8(valid.as_ptr(), scene, &mut ctx, r) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 64-byte aligned.
+    pub unsafe fn intersect16(
+        valid: &[i32; 16],
+        scene: sys::RTCScene,
+        rh: &mut sys::RTCRayHit16,
+        coherent: bool,
+    ) {
+        let mut ctx = context(coherent);
+        // SAFETY: as above; RTCRayHit16 is 64-byte aligned by its bindgen repr.
+        unsafe { sys::rtcIntersect16(valid.as_ptr(), scene, &mut ctx, rh) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 64-byte aligned.
+    pub unsafe fn occluded16(
+        valid: &[i32; 16],
+        scene: sys::RTCScene,
+        r: &mut sys::RTCRay16,
+        coherent: bool,
+    ) {
+        let mut ctx = context(coherent);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded16(valid.as_ptr(), scene, &mut ctx, r) }
     }
 }
 
@@ -434,6 +513,32 @@ mod call {
         // SAFETY: as above.
         unsafe { sys::rtcOccluded8(valid.as_ptr(), scene, r, &mut args) }
     }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 64-byte aligned.
+    pub unsafe fn intersect16(
+        valid: &[i32; 16],
+        scene: sys::RTCScene,
+        rh: &mut sys::RTCRayHit16,
+        coherent: bool,
+    ) {
+        let mut args = intersect_args(coherent);
+        // SAFETY: as above; RTCRayHit16 is 64-byte aligned by its bindgen repr.
+        unsafe { sys::rtcIntersect16(valid.as_ptr(), scene, rh, &mut args) }
+    }
+
+    /// # Safety
+    /// `scene` must be committed; `valid` 64-byte aligned.
+    pub unsafe fn occluded16(
+        valid: &[i32; 16],
+        scene: sys::RTCScene,
+        r: &mut sys::RTCRay16,
+        coherent: bool,
+    ) {
+        let mut args = occluded_args(coherent);
+        // SAFETY: as above.
+        unsafe { sys::rtcOccluded16(valid.as_ptr(), scene, r, &mut args) }
+    }
 }
 
 impl Scene {
@@ -469,50 +574,60 @@ impl Scene {
         r.tfar == f32::NEG_INFINITY
     }
 
-    /// Closest hits for many rays, traced in packets of [`PACKET_WIDTH`]. `coherent` tells
-    /// Embree the rays of a packet are similar (camera rays of a tile).
+    /// Closest hits for many rays, traced in packets of [`Scene::packet_width`]. `coherent`
+    /// tells Embree the rays of a packet are similar (camera rays of a tile).
     pub fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
         assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
-        for (rays, hits) in rays.chunks(PACKET_WIDTH).zip(hits.chunks_mut(PACKET_WIDTH)) {
-            let mut p = sys::RTCRayHit8::default();
-            for (i, r) in rays.iter().enumerate() {
-                fill_packet!(p.ray, i, r);
-            }
-            p.hit.geomID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; PACKET_WIDTH];
-            p.hit.primID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; PACKET_WIDTH];
-            let valid = Valid::first(rays.len());
-            // SAFETY: committed scene; `valid` is 32-byte aligned; inactive lanes are ignored.
-            unsafe { call::intersect8(&valid.0, self.handle.0, &mut p, coherent) };
-            for (i, h) in hits.iter_mut().enumerate() {
-                *h = (p.hit.geomID[i] != sys::LUMIERE_RTC_INVALID_GEOMETRY_ID).then(|| Hit {
-                    t: p.ray.tfar[i],
-                    u: p.hit.u[i],
-                    v: p.hit.v[i],
-                    geom_id: p.hit.geomID[i],
-                    prim_id: p.hit.primID[i],
-                    ng: Vec3::new(p.hit.Ng_x[i], p.hit.Ng_y[i], p.hit.Ng_z[i]),
-                });
-            }
+        if self.packet_width == 16 {
+            intersect_packets!(
+                self,
+                rays,
+                hits,
+                coherent,
+                16,
+                RTCRayHit16,
+                Valid16,
+                intersect16
+            );
+        } else {
+            intersect_packets!(self, rays, hits, coherent, 8, RTCRayHit8, Valid8, intersect8);
         }
     }
 
-    /// Occlusion for many rays, traced in packets of [`PACKET_WIDTH`].
+    /// Occlusion for many rays, traced in packets of [`Scene::packet_width`].
     pub fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
         assert_eq!(rays.len(), occluded.len(), "one answer slot per ray");
-        for (rays, out) in rays
-            .chunks(PACKET_WIDTH)
-            .zip(occluded.chunks_mut(PACKET_WIDTH))
-        {
-            let mut p = sys::RTCRay8::default();
-            for (i, r) in rays.iter().enumerate() {
-                fill_packet!(p, i, r);
-            }
-            let valid = Valid::first(rays.len());
-            // SAFETY: committed scene; `valid` is 32-byte aligned; inactive lanes are ignored.
-            unsafe { call::occluded8(&valid.0, self.handle.0, &mut p, coherent) };
-            for (i, o) in out.iter_mut().enumerate() {
-                *o = p.tfar[i] == f32::NEG_INFINITY;
+        if self.packet_width == 16 {
+            occluded_packets!(self, rays, occluded, coherent, 16, RTCRay16, Valid16, occluded16);
+        } else {
+            occluded_packets!(self, rays, occluded, coherent, 8, RTCRay8, Valid8, occluded8);
+        }
+    }
+
+    /// Rays per packet of the batched queries: 16 where the CPU and this Embree trace 16-wide
+    /// packets natively (AVX-512), else 8.
+    pub fn packet_width(&self) -> usize {
+        self.packet_width
+    }
+
+    /// Chooses the packet width of the batched queries: 8, or 16 where
+    /// [`Device::native_ray16`] says Embree supports it. Any other width is refused.
+    pub fn set_packet_width(&mut self, width: usize) -> Result<(), Error> {
+        match width {
+            8 => {}
+            16 if self.device.native_ray16() => {}
+            _ => {
+                return Err(Error::Unsupported(format!(
+                    "packet width {width} (this Embree and CPU trace 8{})",
+                    if self.device.native_ray16() {
+                        " or 16"
+                    } else {
+                        ""
+                    }
+                )))
             }
         }
+        self.packet_width = width;
+        Ok(())
     }
 }

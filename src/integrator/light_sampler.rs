@@ -73,18 +73,12 @@ impl LightSampler {
 
     /// Whether any light can lie above the plane through `p` with normal `n`: false when every
     /// corner of the lights' bounding box is on or below it, so no light sample or light-seeking
-    /// direction can carry light there.
+    /// direction can carry light there. Only the corner farthest along `n` needs testing.
     #[inline]
     pub fn any_above(&self, p: Vec3, n: Vec3) -> bool {
         let (lo, hi) = self.bounds;
-        (0..8).any(|i| {
-            let c = Vec3::new(
-                if i & 1 == 0 { lo.x } else { hi.x },
-                if i & 2 == 0 { lo.y } else { hi.y },
-                if i & 4 == 0 { lo.z } else { hi.z },
-            );
-            (c - p).dot(n) > 0.0
-        })
+        let corner = Vec3::select(n.cmpgt(Vec3::ZERO), hi, lo);
+        (corner - p).dot(n) > 0.0
     }
 
     /// The probability of choosing emitter triangle `emitter`.

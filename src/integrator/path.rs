@@ -8,7 +8,9 @@
 //! survives with probability q = min(1, max channel of the throughput) and is reweighted by 1/q.
 
 use super::direct::connect::spawn_origin;
-use super::{direct, Bsdf, Context, Stats, Surface};
+use super::direct::mis;
+use super::direct::shadow::{ShadowSink, TraceNow};
+use super::{direct, Bsdf, Context, DirectMethod, Stats, Surface};
 use crate::geometry::{Hit, Ray};
 use crate::sampling::Rng;
 use glam::Vec3;
@@ -23,8 +25,9 @@ pub fn li(ctx: &Context, ray: &Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     li_from_hit(ctx, ray, hit, rng, stats)
 }
 
-/// [`li`] for a camera ray already traced (the render loop traces a tile's camera rays in
-/// packets): `hit` is the closest hit of `ray`.
+/// [`li`] for a camera ray already traced: `hit` is the closest hit of `ray`. Every ray is traced
+/// at once, one at a time; the render loop runs the same [`Path::step`] over a tile's paths
+/// together instead.
 pub fn li_from_hit(
     ctx: &Context,
     ray: &Ray,
@@ -32,52 +35,123 @@ pub fn li_from_hit(
     rng: &mut Rng,
     stats: &mut Stats,
 ) -> Vec3 {
-    stats.camera_rays += 1;
-    let Some(hit) = hit else {
-        stats.camera_misses += 1;
-        return Vec3::ZERO;
-    };
-    let mut s = Surface::new(ctx.scene, ray, &hit);
-    let mut l = s.le(ctx.scene);
-    let mut beta = Vec3::ONE;
-    let max_depth = ctx.settings.max_depth;
-    for depth in 0..max_depth {
+    let mut path = Path::default();
+    let mut now = TraceNow::new(ctx.tracer);
+    let (mut ray, mut hit) = (*ray, hit);
+    while let Some(next) = path.step(ctx, &ray, hit, rng, stats, &mut now) {
+        hit = ctx.tracer.intersect(&next);
+        ray = next;
+    }
+    path.l + now.sum
+}
+
+/// A camera path being traced: the radiance gathered so far (without the occlusion tests still
+/// queued in a sink), the throughput β of its current vertex and that vertex's depth.
+#[derive(Clone, Copy, Debug)]
+pub struct Path {
+    pub l: Vec3,
+    pub beta: Vec3,
+    pub depth: u32,
+    /// Set when the ray that reaches the current vertex doubles as the MIS estimator's BSDF
+    /// sample at the previous one: that vertex's position and the sample's density.
+    mis_bsdf: Option<(Vec3, f32)>,
+}
+
+impl Default for Path {
+    fn default() -> Self {
+        Self {
+            l: Vec3::ZERO,
+            beta: Vec3::ONE,
+            depth: 0,
+            mis_bsdf: None,
+        }
+    }
+}
+
+impl Path {
+    /// Shades the vertex where `ray` (the camera ray at depth 0, then the previous continuation)
+    /// ended, `hit`: emission seen by the camera, the direct-light estimate (its occlusion tests,
+    /// scaled by β, go to `sink`) and, below the depth limit, a BSDF sample. Returns the
+    /// continuation ray, or `None` when the path ends here.
+    pub fn step<S: ShadowSink>(
+        &mut self,
+        ctx: &Context,
+        ray: &Ray,
+        hit: Option<Hit>,
+        rng: &mut Rng,
+        stats: &mut Stats,
+        sink: &mut S,
+    ) -> Option<Ray> {
+        let depth = self.depth;
+        if depth == 0 {
+            stats.camera_rays += 1;
+        }
+        let Some(hit) = hit else {
+            if depth == 0 {
+                stats.camera_misses += 1;
+            }
+            return None;
+        };
+        let s = Surface::new(ctx.scene, ray, &hit);
+        if depth == 0 {
+            self.l += s.le(ctx.scene);
+        } else if let Some((p, pdf)) = self.mis_bsdf.take() {
+            // MIS's BSDF strategy at the previous vertex: β already holds f |cos θ| / pdf.
+            if let Some(index) = ctx.scene.emitter_index(s.prim) {
+                let e = &ctx.scene.emitters[index];
+                if e.n.dot(ray.d) < 0.0 {
+                    let n = ctx.settings.samples;
+                    let w = mis::bsdf_weight(ctx, p, pdf, n, index, s.p);
+                    self.l += self.beta * e.le * (w / n as f32);
+                }
+            }
+        }
+        let max_depth = ctx.settings.max_depth;
+        if depth >= max_depth {
+            return None;
+        }
         let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
         if bsdf.is_black() {
             stats.skipped_shading_points += 1;
             stats.paths_ended_black += 1;
-            break;
+            return None;
         }
-        l += beta * direct::estimate(ctx, &s, rng, stats);
+        // With MIS, the continuation below is also the estimator's first BSDF sample when the
+        // estimator runs at all (lights above the horizon, N > 0) and a next vertex will follow.
+        let share = ctx.settings.direct == DirectMethod::Mis
+            && depth + 1 < max_depth
+            && ctx.settings.samples > 0
+            && !ctx.lights.is_empty()
+            && ctx.lights.any_above(s.p, s.ng);
+        self.l += direct::estimate_with(ctx, &s, &bsdf, rng, stats, self.beta, sink, share);
         if depth + 1 == max_depth {
-            break;
+            return None;
         }
         let u_lobe = rng.next_f32();
         let u = rng.next_2d();
         let Some(bs) = bsdf.sample(s.wo, u_lobe, u, ctx.settings.onb) else {
             stats.paths_ended_zero_throughput += 1;
-            break;
+            return None;
         };
         let cos = bs.wi.dot(s.ns);
         if bs.wi.dot(s.ng) <= 0.0 || cos <= 0.0 || bs.f == Vec3::ZERO {
             stats.paths_ended_zero_throughput += 1;
-            break;
+            return None;
         }
-        beta *= bs.f * (cos / bs.pdf);
+        self.beta *= bs.f * (cos / bs.pdf);
         if depth + 1 >= RR_START_DEPTH && ctx.settings.russian_roulette {
-            let q = beta.max_element().min(1.0);
+            let q = self.beta.max_element().min(1.0);
             if rng.next_f32() >= q {
                 stats.paths_ended_roulette += 1;
-                break;
+                return None;
             }
-            beta /= q;
+            self.beta /= q;
         }
         stats.bounce_rays += 1;
-        let next = Ray::new(spawn_origin(ctx.scene, &s), bs.wi);
-        let Some(hit): Option<Hit> = ctx.tracer.intersect(&next) else {
-            break;
-        };
-        s = Surface::new(ctx.scene, &next, &hit);
+        self.depth += 1;
+        if share {
+            self.mis_bsdf = Some((s.p, bs.pdf));
+        }
+        Some(Ray::new(spawn_origin(&s), bs.wi))
     }
-    l
 }

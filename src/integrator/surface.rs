@@ -1,7 +1,8 @@
 //! What an integrator knows about the point a ray hit: position, normals oriented towards the
 //! viewer, the outgoing direction and the material.
 
-use crate::geometry::{Hit, Ray};
+use crate::geometry::{triangle_scale, Hit, Ray};
+use crate::scene::geometric_normal;
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -17,16 +18,19 @@ pub struct Surface {
     /// Unit direction towards the viewer (−ray direction).
     pub wo: Vec3,
     pub prim: u32,
+    /// The triangle's scale (largest vertex coordinate magnitude), for ray-origin offsets.
+    pub scale: f32,
     /// Whether the hit side is the front of the triangle (the side its winding normal points to).
     pub front: bool,
 }
 
 impl Surface {
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
-        let [a, b, c] = scene.mesh.triangle(hit.prim_id);
+        let tri = scene.mesh.triangle(hit.prim_id);
+        let [a, b, c] = tri;
         let p = (1.0 - hit.u - hit.v) * a + hit.u * b + hit.v * c;
         let wo = -ray.d.normalize();
-        let ng_raw = scene.geometric_normal(hit.prim_id);
+        let ng_raw = geometric_normal(tri);
         let front = ng_raw.dot(wo) >= 0.0;
         let ng = if front { ng_raw } else { -ng_raw };
         // Without vertex normals the shading normal is the geometric one: reuse it.
@@ -44,6 +48,7 @@ impl Surface {
             ns,
             wo,
             prim: hit.prim_id,
+            scale: triangle_scale(tri),
             front,
         }
     }

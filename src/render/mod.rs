@@ -8,7 +8,8 @@
 use crate::embree::enable_flush_to_zero;
 use crate::film::{Film, FilmTile};
 use crate::geometry::{Hit, Ray};
-use crate::integrator::path::li_from_hit;
+use crate::integrator::direct::shadow::ShadowQueue;
+use crate::integrator::path::Path;
 use crate::integrator::{Context, Stats};
 use crate::sampling::Rng;
 use crate::scene::Camera;
@@ -127,12 +128,16 @@ pub fn render(
 /// Pixels of a full tile: the size of the per-tile ray, hit and random-stream buffers.
 const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 
-/// Renders one tile, a sample index at a time: the tile's camera rays for that index are generated
-/// together and traced as coherent packets ([`crate::accel::Tracer::intersect_batch`], 8 rays of
-/// a tile row per packet), then each is shaded with its own random stream. Each pixel still
-/// receives its samples in index order and each sample's stream is keyed by (seed, pixel,
-/// sample), so the image is the same whatever the tile order or thread count. The buffers live
-/// on the stack: nothing is allocated per sample.
+/// Renders one tile as a wavefront, a sample index at a time (pbrt-v4 §15.1): the tile's camera
+/// rays for that index are generated together and traced as coherent packets
+/// ([`crate::accel::Tracer::intersect_batch`], 8 rays of a tile row per packet); then, one path
+/// vertex at a time, every live path is shaded by [`Path::step`], which queues its light samples'
+/// occlusion rays, and the tile's queued shadow rays are traced together in packets
+/// ([`ShadowQueue::flush`]) before the continuation rays are traced. Each sample keeps its random
+/// stream keyed by (seed, pixel, sample) and draws from it in the same order as a path traced
+/// alone, and each pixel receives its samples in index order, so the image does not depend on
+/// tile order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
+/// allocated once per tile.
 fn render_tile(
     ctx: &Context,
     camera: &Camera,
@@ -148,6 +153,11 @@ fn render_tile(
     let mut rngs: [Rng; TILE_PIXELS] = std::array::from_fn(|_| Rng::from_state_and_stream(0, 0));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
     let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
+    let mut paths = [Path::default(); TILE_PIXELS];
+    let mut radiance = [Vec3::ZERO; TILE_PIXELS];
+    // Indices of the paths still alive, in pixel order.
+    let mut live = [0u16; TILE_PIXELS];
+    let mut shadows = ShadowQueue::default();
     for s in samples.clone() {
         for i in 0..n {
             let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
@@ -156,6 +166,9 @@ fn render_tile(
             let j = rng.next_2d();
             rays[i] = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
             rngs[i] = rng;
+            paths[i] = Path::default();
+            radiance[i] = Vec3::ZERO;
+            live[i] = i as u16;
         }
         // Packets never straddle tile rows, so they stay coherent for narrow (cropped) tiles.
         for row in 0..th {
@@ -163,10 +176,29 @@ fn render_tile(
             ctx.tracer
                 .intersect_batch(&rays[r.clone()], &mut hits[r], true);
         }
+        let mut n_live = n;
+        while n_live > 0 {
+            let mut next_live = 0;
+            for k in 0..n_live {
+                let i = live[k] as usize;
+                shadows.slot = i as u32;
+                let next = paths[i].step(ctx, &rays[i], hits[i], &mut rngs[i], stats, &mut shadows);
+                if let Some(ray) = next {
+                    rays[i] = ray;
+                    live[next_live] = i as u16;
+                    next_live += 1;
+                }
+            }
+            shadows.flush(ctx.tracer, &mut radiance);
+            // Continuation rays go in every direction: single queries beat packets on them.
+            for &i in &live[..next_live] {
+                hits[i as usize] = ctx.tracer.intersect(&rays[i as usize]);
+            }
+            n_live = next_live;
+        }
         for i in 0..n {
             let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
-            let l = li_from_hit(ctx, &rays[i], hits[i], &mut rngs[i], stats);
-            tile.add_sample(x, y, l);
+            tile.add_sample(x, y, paths[i].l + radiance[i]);
         }
     }
 }

@@ -154,18 +154,7 @@ impl Scene {
     /// in double precision when single precision underflows; `+z` for a degenerate triangle, which
     /// `load_obj` never keeps).
     pub fn geometric_normal(&self, prim: u32) -> Vec3 {
-        let [a, b, c] = self.mesh.triangle(prim);
-        let n = (b - a).cross(c - a);
-        let len = n.length();
-        if len > 0.0 && len.is_finite() {
-            return n / len;
-        }
-        let [a, b, c] = [a, b, c].map(|v| v.as_dvec3());
-        (b - a)
-            .cross(c - a)
-            .normalize_or_zero()
-            .as_vec3()
-            .normalize_or(Vec3::Z)
+        geometric_normal(self.mesh.triangle(prim))
     }
 
     /// The shading normal at barycentrics `(u, v)` (the weights of vertices 1 and 2, as in
@@ -190,6 +179,23 @@ impl Scene {
     pub fn triangle_count(&self) -> usize {
         self.mesh.triangle_count()
     }
+}
+
+/// The unit geometric normal of the triangle `[p0, p1, p2]`, `(p1 - p0) × (p2 - p0)` normalized:
+/// in double precision when single precision underflows or overflows, `+z` when degenerate.
+#[inline]
+pub fn geometric_normal([a, b, c]: [Vec3; 3]) -> Vec3 {
+    let n = (b - a).cross(c - a);
+    let len2 = n.length_squared();
+    if len2 > f32::MIN_POSITIVE && len2.is_finite() {
+        return n * len2.sqrt().recip();
+    }
+    let [a, b, c] = [a, b, c].map(|v| v.as_dvec3());
+    (b - a)
+        .cross(c - a)
+        .normalize_or_zero()
+        .as_vec3()
+        .normalize_or(Vec3::Z)
 }
 
 #[cfg(test)]

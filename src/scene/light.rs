@@ -22,6 +22,8 @@ pub struct Emitter {
     pub area: f32,
     /// Emitted radiance (RGB), the same at every point and in every direction on the emitting side.
     pub le: Vec3,
+    /// The triangle's scale (largest corner coordinate magnitude), for offsets off its surface.
+    pub scale: f32,
 }
 
 impl Emitter {
@@ -43,6 +45,7 @@ impl Emitter {
             n,
             area,
             le,
+            scale: crate::geometry::triangle_scale(p),
         })
     }
 

@@ -24,7 +24,7 @@ mod test_util;
 
 use std::path::PathBuf;
 
-pub use assemble::{Scene, NO_EMITTER};
+pub use assemble::{geometric_normal, Scene, NO_EMITTER};
 pub use camera::Camera;
 pub use file::{CameraSpec, EmitSpec, PointLightSpec, RenderSpec, SceneFile};
 pub use light::{Emitter, PointLight};

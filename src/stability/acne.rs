@@ -209,7 +209,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     };
                     r.light_samples += 1;
                     r.shadow_rays += 1;
-                    let sray = shadow_ray(scene, &sp, &light);
+                    let sray = shadow_ray(&sp, &light);
                     if !ctx.tracer.occluded(&sray) {
                         continue;
                     }
@@ -233,7 +233,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     continue;
                 }
                 r.direction_rays += 1;
-                let dray = Ray::new(spawn_origin(scene, &sp), wi);
+                let dray = Ray::new(spawn_origin(&sp), wi);
                 if let Some(h) = ctx.tracer.intersect(&dray) {
                     if coplanar(scene, h.prim_id, sp.prim) || h.t < TINY_T * diag {
                         r.direction_self_hits += 1;

@@ -4,11 +4,12 @@
 //! L ≈ (1/N) Σ L_e f_r V |cos θ| |cos θ_y| / d² / p_A(y).
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
-use super::connect::{prepare, visible, LightPoint};
-use super::{geometry_weight, mean_radiance};
+use super::connect::{prepare, LightPoint};
+use super::geometry_weight;
+use super::shadow::{Occlusion, ShadowSink};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, Rng};
-use glam::{DVec3, Vec2, Vec3};
+use glam::{Vec2, Vec3};
 
 /// One light sample: the point and its density (area measure for emitters, the selection
 /// probability alone for point lights).
@@ -38,6 +39,7 @@ pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightP
                     n: None,
                     emission: l.intensity,
                     prim: None,
+                    scale: 0.0,
                 },
                 pmf,
             )
@@ -45,28 +47,24 @@ pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightP
     }
 }
 
-pub fn estimate(
+/// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray.
+pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    n: u32,
     rng: &mut Rng,
     stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
-    if n == 0 {
-        return Vec3::ZERO;
-    }
-    let mut sum = DVec3::ZERO;
-    for _ in 0..n {
+    for _ in 0..vis.n {
         let Some((light, pdf)) = sample_light_point(ctx, rng) else {
             break;
         };
         let Some(c) = prepare(s, bsdf, &light, stats) else {
             continue;
         };
-        if visible(ctx, s, &light, stats) {
-            sum += geometry_weight(c.le_f, c.cos_theta, c.cos_light, c.dist2, pdf);
-        }
+        let w = geometry_weight(c.le_f, c.cos_theta, c.cos_light, c.dist2, pdf);
+        vis.test(s, &light, w, stats);
     }
-    mean_radiance(sum, n)
+    Vec3::ZERO
 }

@@ -4,9 +4,9 @@
 //! the occlusion ray, and counted: the light faces away, the receiver faces away, the point is
 //! on the receiver's own triangle, or L_e f_r is zero.
 
-use crate::geometry::{offset_ray_origin_scaled, triangle_scale, Ray};
-use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::scene::{Emitter, Scene};
+use crate::geometry::{offset_ray_origin_scaled, Ray};
+use crate::integrator::{Bsdf, Stats, Surface};
+use crate::scene::Emitter;
 use glam::Vec3;
 
 /// Shadow rays stop this fraction of the distance short of the light point, so that the light's
@@ -23,6 +23,9 @@ pub struct LightPoint {
     pub emission: Vec3,
     /// The emitter's triangle, to skip samples on the receiver's own triangle.
     pub prim: Option<u32>,
+    /// Scale of the emitter's triangle, to offset the shadow ray's end off it (unused for a
+    /// point light).
+    pub scale: f32,
 }
 
 impl LightPoint {
@@ -34,6 +37,7 @@ impl LightPoint {
             n: Some(e.n),
             emission: e.le,
             prim: Some(e.prim),
+            scale: e.scale,
         }
     }
 }
@@ -103,28 +107,18 @@ pub fn prepare(
 /// The origin of every ray leaving the shading point `s`: p offset off its surface, relative to
 /// the scale of its triangle (see [`offset_ray_origin_scaled`]).
 #[inline]
-pub fn spawn_origin(scene: &Scene, s: &Surface) -> Vec3 {
-    offset_ray_origin_scaled(s.p, s.ng, triangle_scale(scene.mesh.triangle(s.prim)))
+pub fn spawn_origin(s: &Surface) -> Vec3 {
+    offset_ray_origin_scaled(s.p, s.ng, s.scale)
 }
 
 /// The occlusion ray of V(p, y): from p (offset off its surface) to y (offset off the light),
 /// stopping [`SHADOW_MARGIN`] short; `d` spans the whole segment, so `t` is a fraction of it.
 #[inline]
-pub fn shadow_ray(scene: &Scene, s: &Surface, light: &LightPoint) -> Ray {
-    let o = spawn_origin(scene, s);
-    let target = match (light.n, light.prim) {
-        (Some(n), Some(prim)) => {
-            offset_ray_origin_scaled(light.y, n, triangle_scale(scene.mesh.triangle(prim)))
-        }
-        (Some(n), None) => offset_ray_origin_scaled(light.y, n, light.y.abs().max_element()),
-        (None, _) => light.y,
+pub fn shadow_ray(s: &Surface, light: &LightPoint) -> Ray {
+    let o = spawn_origin(s);
+    let target = match light.n {
+        Some(n) => offset_ray_origin_scaled(light.y, n, light.scale),
+        None => light.y,
     };
     Ray::segment(o, target - o, 0.0, 1.0 - SHADOW_MARGIN)
-}
-
-/// V(p, y): one occlusion query along [`shadow_ray`].
-#[inline]
-pub fn visible(ctx: &Context, s: &Surface, light: &LightPoint, stats: &mut Stats) -> bool {
-    stats.shadow_rays += 1;
-    !ctx.tracer.occluded(&shadow_ray(ctx.scene, s, light))
 }

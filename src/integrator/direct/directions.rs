@@ -38,7 +38,7 @@ pub fn sample_direction(
         return Vec3::ZERO;
     }
     stats.direction_rays += 1;
-    let ray = Ray::new(spawn_origin(ctx.scene, s), wi);
+    let ray = Ray::new(spawn_origin(s), wi);
     let Some(hit) = ctx.tracer.intersect(&ray) else {
         return Vec3::ZERO;
     };

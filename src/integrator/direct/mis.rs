@@ -4,25 +4,33 @@
 //! bright lights for the light samples, glossy lobes for the BSDF samples) without double
 //! counting. Point lights can only be reached by light samples: their weight is 1.
 
-use super::connect::{prepare, spawn_origin, visible};
+use super::connect::{prepare, spawn_origin};
 use super::light_sample;
+use super::shadow::{Occlusion, ShadowSink};
 use super::{geometry_weight, mean_radiance};
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{power_heuristic, Rng};
 use glam::{DVec3, Vec3};
 
-pub fn estimate(
+/// The light strategy's occlusion tests go to `vis`; the BSDF strategy's rays are traced here
+/// and their mean is returned. With `shared`, a path tracer continues the path with a BSDF
+/// sample of its own and weighs the emitter that sample hits by [`bsdf_weight`] (pbrt-v4's
+/// path integrator does the same): the first BSDF sample is then left to it, which saves a
+/// closest-hit ray per path vertex.
+pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    n: u32,
     rng: &mut Rng,
     stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+    shared: bool,
 ) -> Vec3 {
+    let n = vis.n;
     let nf = n as f32;
     let mut sum = DVec3::ZERO;
-    for _ in 0..n {
+    for k in 0..n {
         // Light strategy.
         if let Some(ls) = light_sample::sample(ctx, s, rng) {
             if let Some(c) = prepare(s, bsdf, &ls.light, stats) {
@@ -37,12 +45,15 @@ pub fn estimate(
                         geometry_weight(c.le_f, w * c.cos_theta, 1.0, 1.0, ls.pdf),
                     )
                 };
-                if w > 0.0 && visible(ctx, s, &ls.light, stats) {
-                    sum += contribution;
+                if w > 0.0 {
+                    vis.test(s, &ls.light, contribution, stats);
                 }
             }
         }
         // BSDF strategy.
+        if shared && k == 0 {
+            continue;
+        }
         let u_lobe = rng.next_f32();
         let u = rng.next_2d();
         let Some(bs) = bsdf.sample(s.wo, u_lobe, u, ctx.settings.onb) else {
@@ -53,7 +64,7 @@ pub fn estimate(
             continue;
         }
         stats.direction_rays += 1;
-        let ray = Ray::new(spawn_origin(ctx.scene, s), bs.wi);
+        let ray = Ray::new(spawn_origin(s), bs.wi);
         let Some(hit) = ctx.tracer.intersect(&ray) else {
             continue;
         };
@@ -65,9 +76,17 @@ pub fn estimate(
             continue;
         }
         let y = ray.at(hit.t);
-        let w = power_heuristic(nf, bs.pdf, nf, light_sample::pdf(ctx, s.p, index, y));
+        let w = bsdf_weight(ctx, s.p, bs.pdf, n, index, y);
         let cos = bs.wi.dot(s.ns).max(0.0);
         sum += e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf);
     }
     mean_radiance(sum, n)
+}
+
+/// The power-heuristic weight of a BSDF sample (density `pdf_bsdf`) from `p` that reached the
+/// point `y` of emitter `index`, against the N light samples that could have drawn it.
+#[inline]
+pub fn bsdf_weight(ctx: &Context, p: Vec3, pdf_bsdf: f32, n: u32, index: usize, y: Vec3) -> f32 {
+    let nf = n as f32;
+    power_heuristic(nf, pdf_bsdf, nf, light_sample::pdf(ctx, p, index, y))
 }

@@ -12,12 +12,14 @@ pub mod fibonacci;
 pub mod grid;
 pub mod light_sample;
 pub mod mis;
+pub mod shadow;
 pub mod solid_angle;
 pub mod uniform;
 
 use super::{Bsdf, Context, DirectMethod, Stats, Surface};
 use crate::sampling::Rng;
 use glam::{DVec3, Vec3};
+use shadow::{Occlusion, ShadowSink, TraceNow};
 
 /// An estimator's mean (1/n) Σ contributions, summed in f64, as f32 radiance: a channel beyond
 /// f32's range saturates at `f32::MAX` instead of becoming ∞ (and ∞ · 0 = NaN further on).
@@ -38,24 +40,49 @@ pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVe
     le_f.as_dvec3() * (f64::from(a) * f64::from(b) / (f64::from(c) * f64::from(d)))
 }
 
-/// The reflected direct light at `s` towards `s.wo`, by the estimator the settings name.
+/// The reflected direct light at `s` towards `s.wo`, by the estimator the settings name, with
+/// every occlusion ray traced at once.
 pub fn estimate(ctx: &Context, s: &Surface, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+    let mut now = TraceNow::new(ctx.tracer);
     let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
+    let l = estimate_with(ctx, s, &bsdf, rng, stats, Vec3::ONE, &mut now, false);
+    l + now.sum
+}
+
+/// [`estimate`] for a path vertex of throughput `beta` with BSDF `bsdf`: returns β times the part
+/// of the estimate that needs no occlusion ray (traced here, or nothing), and sends the light
+/// samples' occlusion tests, already scaled by β, to `sink`. `shared_bsdf_sample`: the caller
+/// continues the path with a BSDF sample and counts it as [`mis`]'s first BSDF sample.
+pub fn estimate_with<S: ShadowSink>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    rng: &mut Rng,
+    stats: &mut Stats,
+    beta: Vec3,
+    sink: &mut S,
+    shared_bsdf_sample: bool,
+) -> Vec3 {
     if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng) {
         stats.skipped_shading_points += 1;
         return Vec3::ZERO;
     }
     let n = ctx.settings.samples;
-    match ctx.settings.direct {
-        DirectMethod::Grid => grid::estimate(ctx, s, &bsdf, n, stats),
-        DirectMethod::Fibonacci => fibonacci::estimate(ctx, s, &bsdf, n, 0.0, stats),
-        DirectMethod::FibonacciRotated => {
-            fibonacci::estimate(ctx, s, &bsdf, n, rng.next_f64(), stats)
-        }
-        DirectMethod::Uniform => uniform::estimate(ctx, s, &bsdf, n, rng, stats),
-        DirectMethod::Cosine => cosine::estimate(ctx, s, &bsdf, n, rng, stats),
-        DirectMethod::Area => area::estimate(ctx, s, &bsdf, n, rng, stats),
-        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, &bsdf, n, rng, stats),
-        DirectMethod::Mis => mis::estimate(ctx, s, &bsdf, n, rng, stats),
+    if n == 0 {
+        return Vec3::ZERO;
     }
+    let mut vis = Occlusion { sink, beta, n };
+    let l = match ctx.settings.direct {
+        DirectMethod::Grid => grid::estimate(ctx, s, bsdf, n, stats),
+        DirectMethod::Fibonacci => fibonacci::estimate(ctx, s, bsdf, n, 0.0, stats),
+        DirectMethod::FibonacciRotated => {
+            fibonacci::estimate(ctx, s, bsdf, n, rng.next_f64(), stats)
+        }
+        DirectMethod::Uniform => uniform::estimate(ctx, s, bsdf, n, rng, stats),
+        DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, rng, stats),
+        DirectMethod::Area => area::estimate(ctx, s, bsdf, rng, stats, &mut vis),
+        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, rng, stats, &mut vis),
+        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, &mut vis, shared_bsdf_sample),
+    };
+    beta * l
 }

@@ -4,23 +4,24 @@
 //! so receivers close to a large light keep a low variance. Tiny and near-hemispherical
 //! solid angles fall back to area sampling (see `light_sample`).
 
-use super::connect::{prepare, visible};
+use super::connect::prepare;
+use super::geometry_weight;
 use super::light_sample;
-use super::{geometry_weight, mean_radiance};
+use super::shadow::{Occlusion, ShadowSink};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::Rng;
-use glam::{DVec3, Vec3};
+use glam::Vec3;
 
-pub fn estimate(
+/// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray.
+pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    n: u32,
     rng: &mut Rng,
     stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
-    let mut sum = DVec3::ZERO;
-    for _ in 0..n {
+    for _ in 0..vis.n {
         let Some(ls) = light_sample::sample(ctx, s, rng) else {
             continue;
         };
@@ -34,9 +35,7 @@ pub fn estimate(
         } else {
             geometry_weight(c.le_f, c.cos_theta, 1.0, 1.0, ls.pdf)
         };
-        if visible(ctx, s, &ls.light, stats) {
-            sum += weight;
-        }
+        vis.test(s, &ls.light, weight, stats);
     }
-    mean_radiance(sum, n)
+    Vec3::ZERO
 }

@@ -1,0 +1,113 @@
+//! Where the light-sample estimators send V(p, y). The direct integral's light samples are linear
+//! in visibility: each adds its weight when its segment is unoccluded and nothing otherwise, and
+//! nothing else in the path depends on the answer. So the occlusion ray can be traced at once
+//! ([`TraceNow`], one query per sample) or queued with the radiance it would add and traced later
+//! with the other samples of the same tile ([`ShadowQueue`], Embree packets), as pbrt-v4's
+//! wavefront integrator defers its shadow rays (pbrt-v4 §15.2). Both give the same estimate.
+
+use super::connect::{shadow_ray, LightPoint};
+use super::mean_radiance;
+use crate::accel::Tracer;
+use crate::geometry::Ray;
+use crate::integrator::{Stats, Surface};
+use glam::{DVec3, Vec3};
+
+/// Receives occlusion tests: `value` counts towards the estimate if `ray` is unoccluded.
+pub trait ShadowSink {
+    fn push(&mut self, ray: Ray, value: Vec3);
+}
+
+/// The occlusion tests of one shading point: each light sample's weight w is scaled to the
+/// radiance it adds to the path, β · (1/N) w, and handed with its shadow ray to the sink.
+pub struct Occlusion<'a, S: ShadowSink> {
+    pub sink: &'a mut S,
+    /// Path throughput up to the shading point.
+    pub beta: Vec3,
+    /// N, the samples of the estimator (the mean's divisor).
+    pub n: u32,
+}
+
+impl<S: ShadowSink> Occlusion<'_, S> {
+    /// V(p, y) for the light point `light` seen from `s`, with the sample's weight `w` (f64, as
+    /// [`super::geometry_weight`] gives it).
+    #[inline]
+    pub fn test(&mut self, s: &Surface, light: &LightPoint, w: DVec3, stats: &mut Stats) {
+        stats.shadow_rays += 1;
+        let value = self.beta * mean_radiance(w, self.n);
+        self.sink.push(shadow_ray(s, light), value);
+    }
+}
+
+/// Traces every occlusion ray when it is pushed and sums what is unoccluded.
+pub struct TraceNow<'a> {
+    pub tracer: &'a dyn Tracer,
+    pub sum: Vec3,
+}
+
+impl<'a> TraceNow<'a> {
+    pub fn new(tracer: &'a dyn Tracer) -> Self {
+        Self {
+            tracer,
+            sum: Vec3::ZERO,
+        }
+    }
+}
+
+impl ShadowSink for TraceNow<'_> {
+    #[inline]
+    fn push(&mut self, ray: Ray, value: Vec3) {
+        if !self.tracer.occluded(&ray) {
+            self.sum += value;
+        }
+    }
+}
+
+/// Occlusion rays of many paths, traced together by [`ShadowQueue::flush`]: each entry adds its
+/// value to the radiance of the path (`slot`) that queued it when its ray is unoccluded.
+#[derive(Default)]
+pub struct ShadowQueue {
+    rays: Vec<Ray>,
+    values: Vec<Vec3>,
+    slots: Vec<u32>,
+    occluded: Vec<bool>,
+    /// The path whose tests are being pushed.
+    pub slot: u32,
+}
+
+impl ShadowSink for ShadowQueue {
+    #[inline]
+    fn push(&mut self, ray: Ray, value: Vec3) {
+        self.rays.push(ray);
+        self.values.push(value);
+        self.slots.push(self.slot);
+    }
+}
+
+impl ShadowQueue {
+    pub fn len(&self) -> usize {
+        self.rays.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.rays.is_empty()
+    }
+
+    /// Traces every queued ray in packets, adds each unoccluded value to `radiance[slot]`, and
+    /// empties the queue (keeping its storage).
+    pub fn flush(&mut self, tracer: &dyn Tracer, radiance: &mut [Vec3]) {
+        if self.rays.is_empty() {
+            return;
+        }
+        self.occluded.clear();
+        self.occluded.resize(self.rays.len(), false);
+        tracer.occluded_batch(&self.rays, &mut self.occluded, true);
+        for ((&blocked, &value), &slot) in self.occluded.iter().zip(&self.values).zip(&self.slots) {
+            if !blocked {
+                radiance[slot as usize] += value;
+            }
+        }
+        self.rays.clear();
+        self.values.clear();
+        self.slots.clear();
+    }
+}
