@@ -9,7 +9,7 @@
 
 use super::direct::connect::spawn_origin;
 use super::direct::mis;
-use super::direct::shadow::{ShadowSink, TraceNow};
+use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
 use super::{direct, Bsdf, Context, DirectMethod, Stats, Surface};
 use crate::geometry::{Hit, Ray};
 use crate::sampling::Rng;
@@ -123,7 +123,8 @@ impl Path {
             && ctx.settings.samples > 0
             && !ctx.lights.is_empty()
             && ctx.lights.any_above(s.p, s.ng);
-        self.l += direct::estimate_with(ctx, &s, &bsdf, rng, stats, self.beta, sink, share);
+        let mut vis = Occlusion::new(sink, self.beta, ctx.settings.samples);
+        self.l += direct::estimate_with(ctx, &s, &bsdf, rng, stats, &mut vis, share);
         if depth + 1 == max_depth {
             return None;
         }

@@ -45,33 +45,34 @@ pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVe
 pub fn estimate(ctx: &Context, s: &Surface, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     let mut now = TraceNow::new(ctx.tracer);
     let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
-    let l = estimate_with(ctx, s, &bsdf, rng, stats, Vec3::ONE, &mut now, false);
+    let mut vis = Occlusion::new(&mut now, Vec3::ONE, ctx.settings.samples);
+    let l = estimate_with(ctx, s, &bsdf, rng, stats, &mut vis, false);
     l + now.sum
 }
 
-/// [`estimate`] for a path vertex of throughput `beta` with BSDF `bsdf`: returns β times the part
-/// of the estimate that needs no occlusion ray (traced here, or nothing), and sends the light
-/// samples' occlusion tests, already scaled by β, to `sink`. `shared_bsdf_sample`: the caller
-/// continues the path with a BSDF sample and counts it as [`mis`]'s first BSDF sample.
+/// [`estimate`] for a path vertex with BSDF `bsdf` whose throughput β is `vis.beta`: returns β
+/// times the part of the estimate that needs no occlusion ray (traced here, or nothing), and
+/// sends the light samples' occlusion tests, already scaled by β, through `vis`.
+/// `shared_bsdf_sample`: the caller continues the path with a BSDF sample and counts it as
+/// [`mis`]'s first BSDF sample.
 pub fn estimate_with<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
     rng: &mut Rng,
     stats: &mut Stats,
-    beta: Vec3,
-    sink: &mut S,
+    vis: &mut Occlusion<'_, S>,
     shared_bsdf_sample: bool,
 ) -> Vec3 {
     if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng) {
         stats.skipped_shading_points += 1;
         return Vec3::ZERO;
     }
-    let n = ctx.settings.samples;
+    let n = vis.n;
     if n == 0 {
         return Vec3::ZERO;
     }
-    let mut vis = Occlusion { sink, beta, n };
+    let beta = vis.beta;
     let l = match ctx.settings.direct {
         DirectMethod::Grid => grid::estimate(ctx, s, bsdf, n, stats),
         DirectMethod::Fibonacci => fibonacci::estimate(ctx, s, bsdf, n, 0.0, stats),
@@ -80,9 +81,9 @@ pub fn estimate_with<S: ShadowSink>(
         }
         DirectMethod::Uniform => uniform::estimate(ctx, s, bsdf, n, rng, stats),
         DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, rng, stats),
-        DirectMethod::Area => area::estimate(ctx, s, bsdf, rng, stats, &mut vis),
-        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, rng, stats, &mut vis),
-        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, &mut vis, shared_bsdf_sample),
+        DirectMethod::Area => area::estimate(ctx, s, bsdf, rng, stats, vis),
+        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, rng, stats, vis),
+        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, vis, shared_bsdf_sample),
     };
     beta * l
 }

@@ -27,7 +27,11 @@ pub struct Occlusion<'a, S: ShadowSink> {
     pub n: u32,
 }
 
-impl<S: ShadowSink> Occlusion<'_, S> {
+impl<'a, S: ShadowSink> Occlusion<'a, S> {
+    pub fn new(sink: &'a mut S, beta: Vec3, n: u32) -> Self {
+        Self { sink, beta, n }
+    }
+
     /// V(p, y) for the light point `light` seen from `s`, with the sample's weight `w` (f64, as
     /// [`super::geometry_weight`] gives it).
     #[inline]
