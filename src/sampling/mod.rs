@@ -40,7 +40,7 @@ pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
 pub use spherical_triangle::{
-    sample_spherical_triangle, spherical_triangle_solid_angle, MIN_SOLID_ANGLE,
+    sample_spherical_triangle, spherical_triangle_solid_angle, SphericalTriangle, MIN_SOLID_ANGLE,
 };
 pub use triangle::{
     invert_uniform_triangle, sample_uniform_triangle, triangle_area, triangle_point,

@@ -49,63 +49,112 @@ fn solid_angle(a: DVec3, b: DVec3, c: DVec3, abs_det: f64) -> f64 {
 /// vertices a, b, c, and its pdf 1/Ω. None if the triangle is degenerate: Ω below
 /// [`MIN_SOLID_ANGLE`], Ω within that of 2π (a great-circle "triangle"), or non-finite input.
 pub fn sample_spherical_triangle(a: Vec3, b: Vec3, c: Vec3, u: Vec2) -> Option<(Vec3, f32)> {
-    let (a, b, c) = (
-        a.as_dvec3().normalize(),
-        b.as_dvec3().normalize(),
-        c.as_dvec3().normalize(),
-    );
-    let abs_det = triple(a, b, c).abs();
-    let omega = solid_angle(a, b, c, abs_det);
-    // Also rejects NaN (non-finite input).
-    if !(MIN_SOLID_ANGLE..=2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE).contains(&omega) {
-        return None;
+    SphericalTriangle::new(a, b, c).sample(u)
+}
+
+/// The spherical triangle spanned by three directions, with what sampling needs computed once:
+/// unit f64 vertices, |a · (b × c)| and Ω. A light sampler can test Ω and then sample without
+/// recomputing it.
+#[derive(Clone, Copy, Debug)]
+pub struct SphericalTriangle {
+    a: DVec3,
+    b: DVec3,
+    c: DVec3,
+    abs_det: f64,
+    omega: f64,
+}
+
+impl SphericalTriangle {
+    /// The triangle of the directions `a`, `b`, `c` (any length; normalized here in f64).
+    #[inline]
+    pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        let (a, b, c) = (
+            a.as_dvec3().normalize(),
+            b.as_dvec3().normalize(),
+            c.as_dvec3().normalize(),
+        );
+        let abs_det = triple(a, b, c).abs();
+        let omega = solid_angle(a, b, c, abs_det);
+        Self {
+            a,
+            b,
+            c,
+            abs_det,
+            omega,
+        }
     }
-    // Angle α at a between the arcs to b and to c: (a × b) × (a × c) = a det, and
-    // (a × b)·(a × c) = b·c − (a·b)(a·c); normalized by their length instead of taking atan2.
-    let (ab, ac) = (b - a, c - a);
-    let cos_num = a.cross(ab).dot(a.cross(ac));
-    let r = abs_det.hypot(cos_num);
-    let (sin_alpha, cos_alpha) = (abs_det / r, cos_num / r);
-    let alpha = sin_alpha.atan2(cos_alpha);
-    let one_minus_cos_c = 0.5 * ab.length_squared();
 
-    let area = f64::from(u.x) * omega;
-    let (sin_half, cos_half) = (0.5 * area).sin_cos();
-    let (s, t) = (area - alpha).sin_cos();
-    let (sin_d, cos_d) = (alpha - 0.5 * area).sin_cos();
-    let uu = 2.0 * sin_half * sin_d;
-    let v = 2.0 * sin_half * cos_d - sin_alpha * one_minus_cos_c;
-    let sin_area = 2.0 * sin_half * cos_half;
-    let one_minus_cos_area = 2.0 * sin_half * sin_half;
-    let den = (v * s + uu * t) * sin_alpha;
-    let one_minus_q = if den != 0.0 {
-        ((v * one_minus_cos_area + uu * sin_area) / den).clamp(0.0, 2.0)
-    } else {
-        0.0 // Â = 0: c′ = a
-    };
-    let q = 1.0 - one_minus_q;
-    let sin_b = (one_minus_q * (2.0 - one_minus_q)).max(0.0).sqrt();
-    // Unit vector ⊥ a in the plane of a and c, towards c.
-    let c_perp = (ac - ac.dot(a) * a).normalize();
-    let c_hat = q * a + sin_b * c_perp;
+    /// Ω in steradians (NaN for non-finite input).
+    #[inline]
+    pub fn solid_angle(&self) -> f64 {
+        self.omega
+    }
 
-    // Along the arc from b to c′: 1 − cos = u.y (1 − c′·b), with 1 − c′·b = |c′ − b|²/2.
-    let d = c_hat - b;
-    let one_minus_cb = 0.5 * d.length_squared();
-    let one_minus_z = f64::from(u.y) * one_minus_cb;
-    let z = 1.0 - one_minus_z;
-    let sin_z = (one_minus_z * (2.0 - one_minus_z)).max(0.0).sqrt();
-    // c′ − (c′·b) b = (c′ − b) + (1 − c′·b) b, without cancellation.
-    let towards = d + one_minus_cb * b;
-    let len = towards.length();
-    let w = if len > 0.0 {
-        z * b + sin_z * (towards / len)
-    } else {
-        b
-    };
-    let w = w.normalize().as_vec3();
-    let pdf = (1.0 / omega) as f32;
-    (w.is_finite() && pdf.is_finite()).then_some((w, pdf))
+    /// [`sample_spherical_triangle`] for this triangle.
+    pub fn sample(&self, u: Vec2) -> Option<(Vec3, f32)> {
+        let Self {
+            a,
+            b,
+            c,
+            abs_det,
+            omega,
+        } = *self;
+        // Also rejects NaN (non-finite input).
+        if !(MIN_SOLID_ANGLE..=2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE).contains(&omega) {
+            return None;
+        }
+        let (ab, ac) = (b - a, c - a);
+        // α, the angle at a: sin α and cos α from the tangent directions of the arcs a b and a c
+        // (|a × (b − a)| |a × (c − a)| sin α = |det|, and the same product times cos α).
+        let cos_num = a.cross(ab).dot(a.cross(ac));
+        let r = (abs_det * abs_det + cos_num * cos_num).sqrt();
+        let (sin_alpha, cos_alpha) = (abs_det / r, cos_num / r);
+        let one_minus_cos_c = 0.5 * ab.length_squared();
+
+        // Step 1: the sub-triangle area Â = u.x Ω. Every angle below is Â/2, Â or α combined by
+        // the angle-sum identities, so a single sin_cos serves (no atan2 for α).
+        let area = f64::from(u.x) * omega;
+        let (sin_half, cos_half) = (0.5 * area).sin_cos();
+        let sin_area = 2.0 * sin_half * cos_half;
+        let one_minus_cos_area = 2.0 * sin_half * sin_half;
+        let cos_area = 1.0 - one_minus_cos_area;
+        // s = sin(Â − α), t = cos(Â − α); sin_d, cos_d of α − Â/2.
+        let s = sin_area * cos_alpha - cos_area * sin_alpha;
+        let t = cos_area * cos_alpha + sin_area * sin_alpha;
+        let sin_d = sin_alpha * cos_half - cos_alpha * sin_half;
+        let cos_d = cos_alpha * cos_half + sin_alpha * sin_half;
+        let uu = 2.0 * sin_half * sin_d;
+        let v = 2.0 * sin_half * cos_d - sin_alpha * one_minus_cos_c;
+        let den = (v * s + uu * t) * sin_alpha;
+        let one_minus_q = if den != 0.0 {
+            ((v * one_minus_cos_area + uu * sin_area) / den).clamp(0.0, 2.0)
+        } else {
+            0.0 // Â = 0: c′ = a
+        };
+        let q = 1.0 - one_minus_q;
+        let sin_b = (one_minus_q * (2.0 - one_minus_q)).max(0.0).sqrt();
+        // Unit vector ⊥ a in the plane of a and c, towards c.
+        let c_perp = (ac - ac.dot(a) * a).normalize();
+        let c_hat = q * a + sin_b * c_perp;
+
+        // Step 2: the point on the arc b c′ at 1 − cos = u.y (1 − c′ · b).
+        let d = c_hat - b;
+        let one_minus_cb = 0.5 * d.length_squared();
+        let one_minus_z = f64::from(u.y) * one_minus_cb;
+        let z = 1.0 - one_minus_z;
+        let sin_z = (one_minus_z * (2.0 - one_minus_z)).max(0.0).sqrt();
+        // c′ − (c′·b) b = (c′ − b) + (1 − c′·b) b, without cancellation.
+        let towards = d + one_minus_cb * b;
+        let len = towards.length();
+        let w = if len > 0.0 {
+            z * b + sin_z * (towards / len)
+        } else {
+            b
+        };
+        let w = w.normalize().as_vec3();
+        let pdf = (1.0 / omega) as f32;
+        (w.is_finite() && pdf.is_finite()).then_some((w, pdf))
+    }
 }
 
 #[cfg(test)]

@@ -183,14 +183,21 @@ impl Scene {
 
 /// The unit geometric normal of the triangle `[p0, p1, p2]`, `(p1 - p0) × (p2 - p0)` normalized:
 /// in double precision when single precision underflows or overflows, `+z` when degenerate.
-#[inline]
+#[inline(always)]
 pub fn geometric_normal([a, b, c]: [Vec3; 3]) -> Vec3 {
     let n = (b - a).cross(c - a);
     let len2 = n.length_squared();
     if len2 > f32::MIN_POSITIVE && len2.is_finite() {
         return n * len2.sqrt().recip();
     }
-    let [a, b, c] = [a, b, c].map(|v| v.as_dvec3());
+    geometric_normal_f64([a, b, c])
+}
+
+/// [`geometric_normal`] where single precision underflows or overflows.
+#[cold]
+#[inline(never)]
+fn geometric_normal_f64(p: [Vec3; 3]) -> Vec3 {
+    let [a, b, c] = p.map(|v| v.as_dvec3());
     (b - a)
         .cross(c - a)
         .normalize_or_zero()

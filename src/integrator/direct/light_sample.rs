@@ -12,7 +12,7 @@
 use super::area;
 use super::connect::LightPoint;
 use crate::integrator::{Context, LightRef, Surface};
-use crate::sampling::{sample_spherical_triangle, spherical_triangle_solid_angle, Rng};
+use crate::sampling::{Rng, SphericalTriangle};
 use crate::scene::Emitter;
 use glam::Vec3;
 
@@ -32,16 +32,14 @@ pub struct LightSample {
     pub delta: bool,
 }
 
-/// The solid angle of emitter `e` seen from `p`, if spherical sampling applies at that size.
+/// Emitter `e`'s spherical triangle seen from `p`, if spherical sampling applies at its size.
 #[inline]
-fn spherical_solid_angle(e: &Emitter, p: Vec3) -> Option<(Vec3, Vec3, Vec3, f32)> {
-    let a = (e.p[0] - p).normalize();
-    let b = (e.p[1] - p).normalize();
-    let c = (e.p[2] - p).normalize();
-    let omega = spherical_triangle_solid_angle(a, b, c);
-    (MIN_SPHERICAL_SOLID_ANGLE..=MAX_SPHERICAL_SOLID_ANGLE)
+fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
+    let st = SphericalTriangle::new(e.p[0] - p, e.p[1] - p, e.p[2] - p);
+    let omega = st.solid_angle();
+    (f64::from(MIN_SPHERICAL_SOLID_ANGLE)..=f64::from(MAX_SPHERICAL_SOLID_ANGLE))
         .contains(&omega)
-        .then_some((a, b, c, omega))
+        .then_some(st)
 }
 
 /// Draws a light sample for the shading point `s` (solid-angle strategy, area fallback).
@@ -50,8 +48,8 @@ pub fn sample(ctx: &Context, s: &Surface, rng: &mut Rng) -> Option<LightSample> 
     let u = rng.next_2d();
     if let LightRef::Emitter(i) = light {
         let e = &ctx.scene.emitters[i as usize];
-        if let Some((a, b, c, _)) = spherical_solid_angle(e, s.p) {
-            let (wi, pdf_dir) = sample_spherical_triangle(a, b, c, u)?;
+        if let Some(st) = spherical_triangle(e, s.p) {
+            let (wi, pdf_dir) = st.sample(u)?;
             // The point where the sampled direction meets the emitter's plane.
             let t = (e.p[0] - s.p).dot(e.n) / wi.dot(e.n);
             if !(t > 0.0 && t.is_finite()) {
@@ -100,8 +98,8 @@ fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
 pub fn pdf(ctx: &Context, p: Vec3, index: usize, y: Vec3) -> f32 {
     let e = &ctx.scene.emitters[index];
     let pmf = ctx.lights.emitter_pmf(index);
-    match spherical_solid_angle(e, p) {
-        Some((_, _, _, omega)) => pmf / omega,
+    match spherical_triangle(e, p) {
+        Some(st) => pmf / st.solid_angle() as f32,
         None => area_to_solid_angle(pmf / e.area, e.n, p, y),
     }
 }
