@@ -15,9 +15,10 @@
 use criterion::{Criterion, Throughput};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer, Tracer};
 use lumiere::bench::{load_bench_scene, BenchScene, CapturedRays, RecordingTracer};
+use lumiere::embree::{BuildQuality, SceneFlags};
 use lumiere::geometry::{Hit, Ray};
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render, RenderOptions};
+use lumiere::render::{render, RenderOptions, TILE_SIZE};
 use lumiere::sampling::{OnbKind, Rng};
 use std::hint::black_box;
 use std::path::Path;
@@ -34,6 +35,7 @@ const REPEATS: usize = 7;
 struct Workload {
     name: &'static str,
     direct: DirectMethod,
+    samples: u32,
     rays: CapturedRays,
 }
 
@@ -43,10 +45,10 @@ struct Fixture {
     work: Vec<Workload>,
 }
 
-fn settings(direct: DirectMethod) -> Settings {
+fn settings(direct: DirectMethod, samples: u32) -> Settings {
     Settings {
         direct,
-        samples: SAMPLES,
+        samples,
         max_depth: 1,
         onb: OnbKind::Duff,
         seed: 1,
@@ -54,8 +56,8 @@ fn settings(direct: DirectMethod) -> Settings {
     }
 }
 
-fn render_once(fx: &Fixture, tracer: &dyn Tracer, direct: DirectMethod) -> f64 {
-    let ctx = Context::new(&fx.bs.scene, tracer, settings(direct));
+fn render_once(fx: &Fixture, tracer: &dyn Tracer, direct: DirectMethod, samples: u32) -> f64 {
+    let ctx = Context::new(&fx.bs.scene, tracer, settings(direct, samples));
     let opts = RenderOptions {
         samples: 0..1,
         crop: None,
@@ -71,22 +73,37 @@ impl Fixture {
     fn new() -> Self {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml");
         let bs = load_bench_scene(&path, Some((SIZE, SIZE))).expect("Cornell box");
-        let tracer = EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &EmbreeOptions::default())
-            .expect("Embree scene");
+        // The renderer's defaults: robust (watertight) traversal, the widest native packets.
+        let options = EmbreeOptions {
+            quality: BuildQuality::High,
+            flags: SceneFlags {
+                robust: true,
+                ..SceneFlags::default()
+            },
+            ..EmbreeOptions::default()
+        };
+        let tracer =
+            EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &options).expect("Embree scene");
         let mut fx = Fixture {
             bs,
             tracer,
             work: Vec::new(),
         };
-        for (name, direct) in [
-            ("area x16 (camera + shadow)", DirectMethod::Area),
-            ("cosine x16 (camera + bounce)", DirectMethod::Cosine),
+        for (name, direct, samples) in [
+            ("area x1 (camera + shadow)", DirectMethod::Area, 1),
+            ("area x16 (camera + shadow)", DirectMethod::Area, SAMPLES),
+            (
+                "cosine x16 (camera + bounce)",
+                DirectMethod::Cosine,
+                SAMPLES,
+            ),
         ] {
             let rec = RecordingTracer::new(&fx.tracer, fx.bs.camera.eye());
-            render_once(&fx, &rec, direct);
+            render_once(&fx, &rec, direct, samples);
             fx.work.push(Workload {
                 name,
                 direct,
+                samples,
                 rays: rec.into_rays(),
             });
         }
@@ -94,16 +111,24 @@ impl Fixture {
     }
 }
 
-/// The bare loop: every captured query straight to Embree, single-threaded, in issue order.
+/// The bare loop: every captured query straight to Embree, single-threaded, in issue order and
+/// in the query forms the renderer uses: camera rays as coherent packets of a tile row
+/// (`TILE_SIZE` rays), shadow rays as packets in the order they were queued, bounce and direction
+/// rays one at a time.
 fn bare(tracer: &EmbreeTracer, rays: &CapturedRays) -> usize {
     let mut n = 0;
-    for r in rays.camera.iter().chain(&rays.bounce) {
+    let row = TILE_SIZE as usize;
+    let mut hits = vec![None; row];
+    for r in rays.camera.chunks(row) {
+        tracer.intersect_batch(black_box(r), &mut hits[..r.len()], true);
+        n += hits[..r.len()].iter().filter(|h| h.is_some()).count();
+    }
+    for r in &rays.bounce {
         n += usize::from(tracer.intersect(black_box(r)).is_some());
     }
-    for r in &rays.shadow {
-        n += usize::from(tracer.occluded(black_box(r)));
-    }
-    n
+    let mut occ = vec![false; rays.shadow.len()];
+    tracer.occluded_batch(black_box(&rays.shadow), &mut occ, true);
+    n + occ.iter().filter(|&&o| o).count()
 }
 
 fn shuffled(rays: &[Ray]) -> Vec<Ray> {
@@ -125,8 +150,8 @@ struct RaySet {
 }
 
 fn ray_sets(fx: &Fixture) -> Vec<RaySet> {
-    let area = &fx.work[0].rays;
-    let cosine = &fx.work[1].rays;
+    let area = &fx.work[1].rays;
+    let cosine = &fx.work[2].rays;
     vec![
         RaySet {
             name: "camera, tile order (coherent)".into(),
@@ -195,11 +220,11 @@ fn median_seconds(mut f: impl FnMut()) -> f64 {
 
 fn criterion_benches(c: &mut Criterion, fx: &Fixture) {
     for w in &fx.work {
-        let mut g = c.benchmark_group(format!("limit/{}", w.direct));
+        let mut g = c.benchmark_group(format!("limit/{}x{}", w.direct, w.samples));
         g.throughput(Throughput::Elements(w.rays.len() as u64));
         g.bench_function("bare-embree", |b| b.iter(|| bare(&fx.tracer, &w.rays)));
         g.bench_function("renderer", |b| {
-            b.iter(|| render_once(fx, &fx.tracer, w.direct))
+            b.iter(|| render_once(fx, &fx.tracer, w.direct, w.samples))
         });
         g.finish();
     }
@@ -211,7 +236,7 @@ fn criterion_benches(c: &mut Criterion, fx: &Fixture) {
         g.bench_function(format!("{} / single", set.name), |b| {
             b.iter(|| single(&fx.tracer, &set))
         });
-        g.bench_function(format!("{} / packet8", set.name), |b| {
+        g.bench_function(format!("{} / packet", set.name), |b| {
             b.iter(|| packets(&fx.tracer, &set, &mut hits, &mut occ))
         });
     }
@@ -229,7 +254,7 @@ fn print_tables(fx: &Fixture) {
         });
         // The renderer's own clock (render loop only), the same one `lumiere bench` uses.
         let mut tr: Vec<f64> = (0..REPEATS)
-            .map(|_| render_once(fx, &fx.tracer, w.direct))
+            .map(|_| render_once(fx, &fx.tracer, w.direct, w.samples))
             .collect();
         tr.sort_by(f64::total_cmp);
         let tr = tr[REPEATS / 2];
@@ -244,8 +269,11 @@ fn print_tables(fx: &Fixture) {
             tr / tb
         );
     }
-    println!("\n## Single rays against 8-wide packets (1 thread, medians of {REPEATS})\n");
-    println!("| ray set | rays | query | single (Mrays/s) | packet8 (Mrays/s) | packet / single |");
+    let width = fx.tracer.packet_width();
+    println!("\n## Single rays against {width}-wide packets (1 thread, medians of {REPEATS})\n");
+    println!(
+        "| ray set | rays | query | single (Mrays/s) | packet{width} (Mrays/s) | packet / single |"
+    );
     println!("|---|---|---|---|---|---|");
     for set in ray_sets(fx) {
         let n = set.rays.len() as f64;

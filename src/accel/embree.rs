@@ -39,6 +39,11 @@ impl EmbreeTracer {
         Ok(Self { scene })
     }
 
+    /// Rays per packet of the batched queries (8 or 16).
+    pub fn packet_width(&self) -> usize {
+        self.scene.packet_width()
+    }
+
     /// Bytes Embree reports for the built scene (BVH and internal buffers).
     pub fn memory_bytes(&self) -> usize {
         self.scene.device().memory_in_use()
