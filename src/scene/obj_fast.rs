@@ -121,11 +121,109 @@ fn chunks(text: &str, chunk_bytes: usize) -> Vec<&str> {
     out
 }
 
+/// The words of a line, as `str::split_whitespace` gives them. For an ASCII line (nearly every
+/// line of a large file) a byte scan gives the same words without decoding characters: in ASCII,
+/// Unicode's white space is exactly tab, line feed, vertical tab, form feed, carriage return and
+/// space.
+enum Words<'a> {
+    Ascii { line: &'a str, pos: usize },
+    Unicode(std::str::SplitWhitespace<'a>),
+}
+
+fn is_space(b: u8) -> bool {
+    matches!(b, b'\t' | b'\n' | 0x0b | 0x0c | b'\r' | b' ')
+}
+
+impl<'a> Words<'a> {
+    fn new(line: &'a str) -> Self {
+        if line.is_ascii() {
+            Words::Ascii { line, pos: 0 }
+        } else {
+            Words::Unicode(line.split_whitespace())
+        }
+    }
+}
+
+impl<'a> Iterator for Words<'a> {
+    type Item = &'a str;
+
+    #[inline]
+    fn next(&mut self) -> Option<&'a str> {
+        match self {
+            Words::Ascii { line, pos } => {
+                let bytes = line.as_bytes();
+                let mut start = *pos;
+                while start < bytes.len() && is_space(bytes[start]) {
+                    start += 1;
+                }
+                if start == bytes.len() {
+                    *pos = start;
+                    return None;
+                }
+                let mut end = start + 1;
+                while end < bytes.len() && !is_space(bytes[end]) {
+                    end += 1;
+                }
+                *pos = end;
+                // ASCII: every byte offset is a character boundary.
+                line.get(start..end)
+            }
+            Words::Unicode(words) => words.next(),
+        }
+    }
+}
+
+/// Splits a face word at `/`: the same pieces as `str::split('/')` (`/` is one byte in UTF-8).
+fn slash_parts(word: &str) -> impl Iterator<Item = &str> {
+    let mut rest = Some(word);
+    std::iter::from_fn(move || {
+        let r = rest?;
+        match r.as_bytes().iter().position(|&b| b == b'/') {
+            Some(i) => {
+                rest = r.get(i + 1..);
+                r.get(..i)
+            }
+            None => {
+                rest = None;
+                Some(r)
+            }
+        }
+    })
+}
+
+/// `word.parse::<i64>().ok()`, without the generic parser's overhead: an optional `+` or `-`,
+/// then one or more ASCII digits, and no overflow.
+fn parse_i64(word: &str) -> Option<i64> {
+    let bytes = word.as_bytes();
+    let (negative, digits) = match bytes.first()? {
+        b'-' => (true, &bytes[1..]),
+        b'+' => (false, &bytes[1..]),
+        _ => (false, bytes),
+    };
+    if digits.is_empty() {
+        return None;
+    }
+    let mut x: i64 = 0;
+    for &b in digits {
+        let d = b.wrapping_sub(b'0');
+        if d > 9 {
+            return None;
+        }
+        x = x.checked_mul(10)?;
+        x = if negative {
+            x.checked_sub(i64::from(d))?
+        } else {
+            x.checked_add(i64::from(d))?
+        };
+    }
+    Some(x)
+}
+
 fn count(chunk: &str) -> Counts {
     let mut c = Counts::default();
     for line in chunk.lines() {
         c.lines += 1;
-        match line.split_whitespace().next() {
+        match Words::new(line).next() {
             Some("v") => c.v += 1,
             Some("vt") => c.vt += 1,
             Some("vn") => c.vn += 1,
@@ -146,7 +244,7 @@ fn vec3<'a>(words: &mut impl Iterator<Item = &'a str>) -> Option<Vec3> {
 /// A face index (1-based, or negative relative to the `defined` elements so far) as 0-based;
 /// `checked` applies the range check of the `tobj` path (else only what `tobj` would compute).
 fn resolve(word: &str, defined: usize, checked: bool) -> Result<u32, Fallback> {
-    let x: i64 = word.parse().map_err(|_| Fallback("face index"))?;
+    let x = parse_i64(word).ok_or(Fallback("face index"))?;
     if checked && (x == 0 || x.unsigned_abs() > defined as u64) {
         return Err(Fallback("face index out of range"));
     }
@@ -171,7 +269,7 @@ fn parse_chunk(
     let (mut nv, mut nvt, mut nvn) = (0usize, 0usize, 0usize);
     let mut corners: Vec<(u32, [u32; 2])> = Vec::new();
     for (i, line) in chunk.lines().enumerate() {
-        let mut words = line.split_whitespace();
+        let mut words = Words::new(line);
         match words.next() {
             Some("v") => {
                 let p = vec3(&mut words).ok_or(Fallback("vertex"))?;
@@ -196,7 +294,7 @@ fn parse_chunk(
             Some("f") => {
                 corners.clear();
                 for word in words {
-                    let mut parts = word.split('/');
+                    let mut parts = slash_parts(word);
                     let v = parts.next().unwrap_or_default();
                     if v.is_empty() {
                         return Err(Fallback("face vertex without index"));
@@ -472,4 +570,93 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
         non_finite,
         zero_area,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Lines that mix every ASCII white-space byte, non-ASCII white space and other characters.
+    fn tricky_lines() -> Vec<String> {
+        let pieces = [
+            "v", "vt", "f", "1/2/3", "-4//5", "+7", "", "/", "//", "a/b/c/d", "1.5e3", "\u{a0}",
+            "\u{3000}", "é", "\u{1c}", "#x", "\t", "\x0b", "\x0c", "\r", " ", "  ",
+        ];
+        let mut out = Vec::new();
+        let mut state = 12345u64;
+        for _ in 0..3000 {
+            let mut line = String::new();
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let n = (state >> 60) as usize;
+            for _ in 0..n {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                line.push_str(pieces[(state >> 33) as usize % pieces.len()]);
+            }
+            out.push(line);
+        }
+        out
+    }
+
+    #[test]
+    fn words_are_split_whitespace() {
+        for line in tricky_lines() {
+            let fast: Vec<&str> = Words::new(&line).collect();
+            let std: Vec<&str> = line.split_whitespace().collect();
+            assert_eq!(fast, std, "{line:?}");
+        }
+    }
+
+    #[test]
+    fn slash_parts_are_split_at_slash() {
+        for line in tricky_lines() {
+            let fast: Vec<&str> = slash_parts(&line).collect();
+            let std: Vec<&str> = line.split('/').collect();
+            assert_eq!(fast, std, "{line:?}");
+        }
+    }
+
+    #[test]
+    fn parse_i64_is_the_standard_parse() {
+        let mut words: Vec<String> = [
+            "0",
+            "-0",
+            "+0",
+            "1",
+            "-1",
+            "+",
+            "-",
+            "",
+            "++1",
+            "+-1",
+            "1-",
+            "12a",
+            " 1",
+            "1 ",
+            "007",
+            "9223372036854775807",
+            "9223372036854775808",
+            "-9223372036854775808",
+            "-9223372036854775809",
+            "99999999999999999999",
+            "1.0",
+            "1e3",
+            "٣",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        words.extend(tricky_lines().into_iter().flat_map(|l| {
+            l.split_whitespace()
+                .flat_map(|w| w.split('/'))
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        }));
+        for w in words {
+            assert_eq!(parse_i64(&w), w.parse::<i64>().ok(), "{w:?}");
+        }
+    }
 }
