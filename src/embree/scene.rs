@@ -92,6 +92,9 @@ impl Drop for GeometryHandle {
 /// before the device, whose callbacks (memory monitor, errors) Embree calls while releasing.
 pub struct SceneBuilder {
     handle: SceneHandle,
+    /// Also each geometry's: at `Low` Embree 3 builds a two-level BVH whose per-mesh builder
+    /// follows the geometry's quality (Morton at `Low`, SAH otherwise).
+    quality: sys::RTCBuildQuality,
     sources: Vec<Arc<dyn TriangleSource>>,
     device: Device,
 }
@@ -134,6 +137,7 @@ impl SceneBuilder {
         Ok(Self {
             device: device.clone(),
             handle,
+            quality,
             sources: Vec::new(),
         })
     }
@@ -169,6 +173,9 @@ impl SceneBuilder {
             ));
         }
         let geometry = GeometryHandle(raw);
+        // SAFETY: `raw` is a live geometry not yet committed.
+        unsafe { sys::rtcSetGeometryBuildQuality(raw, self.quality) };
+        device.check("geometry build quality")?;
         // SAFETY: both buffers live in `mesh`, which `self.sources` (then the Scene) keeps alive
         // for as long as Embree may read them; the vertex array holds a padding vertex past the
         // last one Embree is told about, so its 16-byte loads stay in bounds; strides and
