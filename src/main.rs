@@ -179,44 +179,73 @@ struct AccelArgs {
     /// Acceleration structure: embree or bvh (pure Rust).
     #[arg(long, default_value = "embree")]
     accel: String,
-    /// Embree build quality: low, medium, high.
-    #[arg(long = "embree-quality", default_value = "high")]
+    /// Embree build quality: low (Morton), medium, high, or auto: high, but low from
+    /// 4 000 000 triangles on (a build several times faster, rays about 30 % slower).
+    #[arg(long = "embree-quality", default_value = "auto")]
     embree_quality: String,
-    /// Embree's compact BVH (less memory, slower rays).
-    #[arg(long = "embree-compact")]
-    embree_compact: bool,
+    /// Embree's compact BVH (less memory, slower rays): on (also the bare flag), off, or auto:
+    /// on from 4 000 000 triangles on.
+    #[arg(
+        long = "embree-compact",
+        value_name = "on|off|auto",
+        default_value = "auto",
+        num_args = 0..=1,
+        require_equals = true,
+        default_missing_value = "on"
+    )]
+    embree_compact: String,
     /// Embree's robust mode (watertight on shared edges): on (default) or off (faster).
     #[arg(long = "embree-robust", default_value = "on")]
     embree_robust: String,
 }
 
 impl AccelArgs {
-    fn build(
-        &self,
-        mesh: Arc<lumiere::geometry::TriangleMesh>,
-        max_memory: Option<usize>,
-    ) -> Result<Box<dyn Tracer>> {
-        let backend: Backend = self.accel.parse()?;
-        let quality: BuildQuality = self
-            .embree_quality
-            .parse()
-            .map_err(|e: String| anyhow!("--embree-quality: {e}"))?;
+    /// The Embree build for a mesh of `triangles`, with the `auto` settings resolved.
+    fn embree_options(&self, triangles: usize, max_memory: Option<usize>) -> Result<EmbreeOptions> {
+        let quality = match self.embree_quality.as_str() {
+            "auto" => None,
+            q => Some(
+                q.parse::<BuildQuality>()
+                    .map_err(|e| anyhow!("--embree-quality: {e}"))?,
+            ),
+        };
+        let compact = match self.embree_compact.as_str() {
+            "auto" => None,
+            "on" => Some(true),
+            "off" => Some(false),
+            other => bail!("--embree-compact={other:?}: expected on, off or auto"),
+        };
         let robust = match self.embree_robust.as_str() {
             "on" => true,
             "off" => false,
             other => bail!("--embree-robust {other:?}: expected on or off"),
         };
-        let options = EmbreeOptions {
+        let (quality, compact) = accel::auto_build(triangles, quality, compact);
+        Ok(EmbreeOptions {
             quality,
-            flags: SceneFlags {
-                compact: self.embree_compact,
-                robust,
-            },
+            flags: SceneFlags { compact, robust },
             max_memory,
             ..EmbreeOptions::default()
-        };
-        Ok(accel::build(backend, mesh, &options)?)
+        })
     }
+
+    fn build(
+        &self,
+        mesh: Arc<lumiere::geometry::TriangleMesh>,
+        options: &EmbreeOptions,
+    ) -> Result<Box<dyn Tracer>> {
+        let backend: Backend = self.accel.parse()?;
+        Ok(accel::build(backend, mesh, options)?)
+    }
+}
+
+/// How an Embree build was set up, for `--stats` and `info`.
+fn embree_settings_json(options: &EmbreeOptions) -> serde_json::Value {
+    serde_json::json!({
+        "quality": format!("{:?}", options.quality).to_lowercase(),
+        "compact": options.flags.compact,
+        "robust": options.flags.robust,
+    })
 }
 
 #[derive(Args)]
@@ -237,6 +266,8 @@ struct CompareArgs {
 struct InfoArgs {
     #[command(flatten)]
     scene: SceneArgs,
+    #[command(flatten)]
+    accel: AccelArgs,
 }
 
 fn main() {
@@ -513,21 +544,19 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
         None => 0..spp,
     };
     let is_part = a.crop.is_some() || a.sample_range.is_some();
-    let embree_options = EmbreeOptions {
-        max_memory: a
-            .max_memory
-            .as_deref()
-            .map(split::parse_bytes)
-            .transpose()?,
-        ..EmbreeOptions::default()
-    };
+    let max_memory = a
+        .max_memory
+        .as_deref()
+        .map(split::parse_bytes)
+        .transpose()?;
+    let embree_options = a.accel.embree_options(scene.triangle_count(), max_memory)?;
 
     let peak_after_load = accel::bench::peak_rss_bytes();
     let build_start = Instant::now();
     let build_cpu_start = accel::bench::process_cpu_seconds();
     let tracer = a
         .accel
-        .build(Arc::clone(&scene.mesh), embree_options.max_memory)
+        .build(Arc::clone(&scene.mesh), &embree_options)
         .context("building the BVH")?;
     let tracer: &dyn Tracer = tracer.as_ref();
     let build_seconds = build_start.elapsed().as_secs_f64();
@@ -624,6 +653,7 @@ fn cmd_render(a: RenderArgs) -> Result<()> {
                     peak_after_build,
                     accel::bench::peak_rss_bytes(),
                 ],
+                embree: (a.accel.accel == "embree").then(|| embree_settings_json(&embree_options)),
             },
             out.threads,
             out.film.rejected(),
@@ -656,6 +686,7 @@ fn stats_json(
         "seed": ctx.settings.seed,
         "threads": threads,
         "accel": tracer.name(),
+        "embree_build": phases.embree,
         "triangles": loaded.scene.triangle_count(),
         "emitters": loaded.scene.emitters.len(),
         "seconds": { "load": loaded.seconds, "build": phases.build, "render": phases.render },
@@ -680,6 +711,8 @@ struct Phases {
     cpu: [Option<f64>; 3],
     /// After the load, after the build, at the end.
     peak_rss: [Option<usize>; 3],
+    /// The Embree build settings (`auto` resolved), when Embree traced.
+    embree: Option<serde_json::Value>,
 }
 
 /// Writes text to `path` through a temporary file and a rename, so no partial file is left.
@@ -721,9 +754,12 @@ fn cmd_compare(a: CompareArgs) -> Result<()> {
 fn cmd_info(a: InfoArgs) -> Result<()> {
     let loaded = load_scene(&a.scene)?;
     let s = &loaded.scene;
+    let options = a.accel.embree_options(s.triangle_count(), None)?;
     let start = Instant::now();
-    let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &EmbreeOptions::default())?;
+    let build_cpu_start = accel::bench::process_cpu_seconds();
+    let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &options)?;
     let build = start.elapsed().as_secs_f64();
+    let build_cpu = cpu_since(build_cpu_start);
     println!("scene:      {}", a.scene.scene.display());
     println!("triangles:  {}", s.triangle_count());
     println!("vertices:   {}", s.mesh.vertex_count());
@@ -736,7 +772,19 @@ fn cmd_info(a: InfoArgs) -> Result<()> {
     println!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
     println!("mesh bytes: {}", s.mesh.heap_bytes());
     println!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
-    println!("load:       {:.3} s", loaded.seconds);
-    println!("build:      {build:.3} s");
+    println!(
+        "bvh build:  quality {:?}, compact {}, robust {}",
+        options.quality, options.flags.compact, options.flags.robust
+    );
+    let cpu = |c: Option<f64>| c.map_or(String::new(), |c| format!(" ({c:.2} CPU s)"));
+    println!(
+        "load:       {:.3} s{}",
+        loaded.seconds,
+        cpu(loaded.cpu_seconds)
+    );
+    println!("build:      {build:.3} s{}", cpu(build_cpu));
+    if let Some(peak) = accel::bench::peak_rss_bytes() {
+        println!("peak rss:   {peak} bytes");
+    }
     Ok(())
 }

@@ -16,6 +16,35 @@ pub struct EmbreeOptions {
     pub max_memory: Option<usize>,
 }
 
+/// From this many triangles on, the `auto` build settings switch to the large-mesh build (see
+/// [`auto_build`]).
+pub const LARGE_MESH_TRIANGLES: usize = 4_000_000;
+
+/// The build quality and the compact flag that `auto` means for a mesh of `triangles`, each
+/// unless given (`Some`) explicitly:
+///
+/// - below [`LARGE_MESH_TRIANGLES`]: `high`, not compact (the command line's long-standing
+///   default; with the robust flag Embree 3 builds `high` as `medium`, a binned SAH BVH8);
+/// - from it on: `low` (Embree's Morton builder) and compact (a BVH4 whose leaves hold indices):
+///   at 1.4·10^7 triangles the build takes about a quarter of the CPU time of `medium`'s and
+///   the peak memory drops from 124 to about 85 bytes per triangle, for rays about 30 % slower
+///   (see `docs/large-meshes.md`), which a short render recovers many times over.
+///
+/// The robust flag is not part of the choice: it stays as given (on by default).
+pub fn auto_build(
+    triangles: usize,
+    quality: Option<BuildQuality>,
+    compact: Option<bool>,
+) -> (BuildQuality, bool) {
+    let large = triangles >= LARGE_MESH_TRIANGLES;
+    let default_quality = if large {
+        BuildQuality::Low
+    } else {
+        BuildQuality::High
+    };
+    (quality.unwrap_or(default_quality), compact.unwrap_or(large))
+}
+
 /// Embree behind the [`Tracer`] interface.
 pub struct EmbreeTracer {
     scene: Scene,

@@ -9,7 +9,7 @@ pub mod gen;
 pub mod plot;
 
 pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
-pub use self::embree::{EmbreeOptions, EmbreeTracer};
+pub use self::embree::{auto_build, EmbreeOptions, EmbreeTracer, LARGE_MESH_TRIANGLES};
 
 use crate::geometry::{Hit, Ray, TriangleMesh};
 use std::sync::Arc;
