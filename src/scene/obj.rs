@@ -169,7 +169,7 @@ fn load_parsed(
 /// Reads a text file; invalid UTF-8 is replaced (with a warning naming the first bad line) and a
 /// leading byte-order mark removed.
 pub(crate) fn read_text(path: &Path, warnings: &mut Vec<String>) -> Result<String, SceneError> {
-    let bytes = fs::read(path).map_err(|source| SceneError::Io {
+    let bytes = read_bytes(path).map_err(|source| SceneError::Io {
         path: path.to_path_buf(),
         source,
     })?;
@@ -193,6 +193,51 @@ pub(crate) fn read_text(path: &Path, warnings: &mut Vec<String>) -> Result<Strin
         Some(rest) => rest.to_string(),
         None => text,
     })
+}
+
+/// Files from this size on are read by all of rayon's threads at once.
+const PARALLEL_READ_BYTES: u64 = 64 << 20;
+
+/// `fs::read`, but a large regular file is read in one part per thread (positioned reads into
+/// disjoint parts of one buffer): the copy out of the page cache and the faults of the fresh
+/// buffer are shared out. A file whose size changes meanwhile is read again with `fs::read`.
+fn read_bytes(path: &Path) -> std::io::Result<Vec<u8>> {
+    #[cfg(unix)]
+    {
+        use rayon::prelude::*;
+        use std::os::unix::fs::FileExt;
+        let file = fs::File::open(path)?;
+        let meta = file.metadata()?;
+        let len = meta.len();
+        if meta.is_file() && len >= PARALLEL_READ_BYTES {
+            if let Ok(len) = usize::try_from(len) {
+                let mut bytes = vec![0u8; len];
+                let part = len.div_ceil(rayon::current_num_threads().max(1));
+                let complete = bytes
+                    .par_chunks_mut(part)
+                    .enumerate()
+                    .map(|(i, chunk)| -> std::io::Result<bool> {
+                        let offset = (i * part) as u64;
+                        let mut done = 0;
+                        while done < chunk.len() {
+                            match file.read_at(&mut chunk[done..], offset + done as u64) {
+                                Ok(0) => return Ok(false),
+                                Ok(n) => done += n,
+                                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                                Err(e) => return Err(e),
+                            }
+                        }
+                        Ok(true)
+                    })
+                    .collect::<std::io::Result<Vec<bool>>>()?;
+                let mut probe = [0u8; 1];
+                if complete.iter().all(|&c| c) && file.read_at(&mut probe, len as u64)? == 0 {
+                    return Ok(bytes);
+                }
+            }
+        }
+    }
+    fs::read(path)
 }
 
 /// What the pre-scan learned.
@@ -1343,6 +1388,58 @@ mod tests {
         }
         // Most files have triangles (the others must fail the same way in both paths).
         assert!(fast_ok > 400, "{fast_ok}");
+    }
+
+    /// Vertices first used in file order let the fast path keep its parsed position array; a
+    /// vertex used out of order, a dropped triangle, unused vertices, a second model re-using
+    /// vertices or a `(vt, vn)` variant must each end that (or not break it) exactly as the
+    /// `tobj` path numbers the vertices.
+    #[test]
+    fn fast_path_in_file_order_and_out_of_it() {
+        let dir = TempDir::new("fastorder");
+        let path = dir.path().join("o.obj");
+        let grid = |n: usize| -> String {
+            let mut t = String::new();
+            for j in 0..n {
+                for i in 0..n {
+                    t.push_str(&format!("v {i} {j} {}\n", (i * i * 7 + j * 3) % 11));
+                }
+            }
+            t
+        };
+        // A strip over the first `m` vertices: each triangle's last corner is the next vertex.
+        let in_order = |m: usize| -> String {
+            let mut t = String::new();
+            for a in 1..m - 1 {
+                t.push_str(&format!("f {a} {} {}\n", a + 1, a + 2));
+            }
+            t
+        };
+        let v = grid(6);
+        let cases = [
+            format!("{v}{}", in_order(36)),
+            // In order, then the last vertices are never used.
+            format!("{v}{}", in_order(20)),
+            // In order for a while, then a vertex out of order.
+            format!("{v}{}f 36 1 2\n{}", in_order(10), in_order(36)),
+            // Out of order from the first triangle.
+            format!("{v}f 3 2 1\n{}", in_order(36)),
+            // A zero-area triangle (dropped) whose vertices would have been next.
+            format!("{v}f 1 2 2\n{}", in_order(36)),
+            // A second model uses the same positions again.
+            format!("{v}{}o second\n{}", in_order(36), in_order(36)),
+            // A normal on a vertex already used without one.
+            format!("{v}vn 0 0 1\n{}f 1//1 2//1 7//1\n", in_order(36)),
+            // Negative indices, in order.
+            format!("{v}f -36 -35 -34\nf -35 -34 -33\n"),
+        ];
+        for (k, text) in cases.iter().enumerate() {
+            for chunk in [obj_fast::CHUNK_BYTES, 1 + k * 13] {
+                let (fast, slow) = both(text, &path, chunk);
+                assert_same(&fast, &slow, &format!("case {k}, chunks of {chunk}"));
+                assert!(fast.is_ok(), "case {k}");
+            }
+        }
     }
 
     #[test]

@@ -378,7 +378,9 @@ pub(super) fn parse(text: &str, chunk_bytes: usize) -> Result<Parsed, Fallback> 
         total.vn += c.vn;
     }
     let (any_vt, any_vn) = (total.vt > 0, total.vn > 0);
-    let mut positions = vec![Vec3::ZERO; total.v];
+    // One more for the padding vertex `TriangleMesh` appends, should `merge` keep this array.
+    let mut positions = Vec::with_capacity(total.v + 1);
+    positions.resize(total.v, Vec3::ZERO);
     let mut normals = vec![Vec3::ZERO; total.vn];
     // Disjoint slices of the final arrays, one per chunk.
     let mut jobs = Vec::with_capacity(pieces.len());
@@ -437,8 +439,21 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
     } = parsed;
     let total_tris: usize = chunks.iter().map(|c| c.tris.len()).sum();
     // Per position: (model stamp, vt, vn, new index) of its first vertex in the current model.
-    let mut first: Vec<(u32, [u32; 2], u32)> = vec![(0, [MISSING; 2], 0); raw_pos.len()];
-    let mut positions: Vec<Vec3> = Vec::with_capacity(raw_pos.len() + 1);
+    // Per position: (model stamp, new index) of its first vertex in the current model, and that
+    // vertex's (vt, vn), kept only when some corner of the file has one (else always missing).
+    let any_extra = chunks.iter().any(|c| c.extra.is_some());
+    let mut first: Vec<(u32, u32)> = vec![(0, 0); raw_pos.len()];
+    let mut first_extra: Vec<[u32; 2]> = if any_extra {
+        vec![[MISSING; 2]; raw_pos.len()]
+    } else {
+        Vec::new()
+    };
+    // While every new vertex is the position of the same number (vertices first used in file
+    // order, the common case), the positions are `raw_pos`'s prefix: nothing is copied until
+    // that stops being true.
+    let mut identity = true;
+    let mut vertex_count = 0usize;
+    let mut positions: Vec<Vec3> = Vec::new();
     let mut normals: Vec<Vec3> = Vec::with_capacity(if any_vn { raw_pos.len() + 1 } else { 0 });
     let mut indices: Vec<[u32; 3]> = Vec::with_capacity(total_tris);
     let mut tri_mats: Vec<u32> = Vec::with_capacity(total_tris);
@@ -456,7 +471,8 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
         others: HashMap::new(),
     };
     let no_extra = [[MISSING; 2]; 3];
-    for chunk in &chunks {
+    // Each chunk's triangles are freed once they are merged.
+    for chunk in chunks {
         let mut next = 0;
         let mut markers = chunk.markers.iter().peekable();
         loop {
@@ -493,9 +509,11 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
                 for k in 0..3 {
                     let (v, e) = (tri[k], extra[k]);
                     let slot = &mut first[v as usize];
-                    let known = if slot.0 == model.id {
-                        if slot.1 == e {
-                            Some(slot.2)
+                    let seen = slot.0 == model.id;
+                    let known = if seen {
+                        let slot_extra = first_extra.get(v as usize).unwrap_or(&[MISSING; 2]);
+                        if *slot_extra == e {
+                            Some(slot.1)
                         } else {
                             model.others.get(&[v, e[0], e[1]]).copied()
                         }
@@ -505,16 +523,27 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
                     out[k] = match known {
                         Some(i) => i,
                         None => {
-                            let n = u32::try_from(positions.len())
+                            let n = u32::try_from(vertex_count)
                                 .ok()
                                 .filter(|&n| n < u32::MAX - 1)
                                 .ok_or(Fallback("more than 2^32 - 2 vertices"))?;
-                            if slot.0 == model.id {
+                            if seen {
                                 model.others.insert([v, e[0], e[1]], n);
                             } else {
-                                *slot = (model.id, e, n);
+                                *slot = (model.id, n);
+                                if let Some(x) = first_extra.get_mut(v as usize) {
+                                    *x = e;
+                                }
                             }
-                            positions.push(p[k]);
+                            if identity && v != n {
+                                identity = false;
+                                positions = Vec::with_capacity(raw_pos.len() + 1);
+                                positions.extend_from_slice(&raw_pos[..vertex_count]);
+                            }
+                            if !identity {
+                                positions.push(p[k]);
+                            }
+                            vertex_count += 1;
                             if any_vn {
                                 normals.push(if e[1] != MISSING {
                                     raw_nrm[e[1] as usize]
@@ -558,6 +587,18 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
         }
     }
     finish(&mut model, &mut all_normals, &mut some_normals);
+    drop(first);
+    drop(first_extra);
+    let positions = if identity {
+        let mut kept = raw_pos;
+        kept.truncate(vertex_count);
+        // Room for the padding vertex only (unused trailing positions are given back).
+        kept.shrink_to(vertex_count + 1);
+        kept
+    } else {
+        drop(raw_pos);
+        positions
+    };
     Ok(FastMerged {
         positions,
         indices,
