@@ -390,3 +390,12 @@ fn bad_emit_and_point_light_values() {
         &["--point-light", "6"],
     );
 }
+
+#[test]
+fn impossible_packet_width() {
+    flag_case(
+        "packet",
+        &["--embree-packet", "4"],
+        &["packet width 4", "trace 8"],
+    );
+}
