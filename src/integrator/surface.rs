@@ -25,6 +25,7 @@ pub struct Surface {
 }
 
 impl Surface {
+    #[inline(always)]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         let tri = scene.mesh.triangle(hit.prim_id);
         let [a, b, c] = tri;
@@ -32,16 +33,17 @@ impl Surface {
         let wo = -ray.d.normalize();
         let ng_raw = geometric_normal(tri);
         let front = ng_raw.dot(wo) >= 0.0;
-        let ng = if front { ng_raw } else { -ng_raw };
+        // Flips as multiplications by ±1 keep the normals in registers (a branch made the
+        // compiler store them piecewise and reload them whole: a store-forwarding stall).
+        let ng = ng_raw * if front { 1.0 } else { -1.0 };
         // Without vertex normals the shading normal is the geometric one: reuse it.
-        let mut ns = if scene.mesh.normals().is_some() {
-            scene.shading_normal(hit.prim_id, hit.u, hit.v)
-        } else {
-            ng
+        let ns = match scene.mesh.normals() {
+            Some(_) => {
+                let n = scene.shading_normal(hit.prim_id, hit.u, hit.v);
+                n * if n.dot(ng) < 0.0 { -1.0 } else { 1.0 }
+            }
+            None => ng,
         };
-        if ns.dot(ng) < 0.0 {
-            ns = -ns;
-        }
         Self {
             p,
             ng,

@@ -13,7 +13,7 @@ use glam::{Vec2, Vec3};
 
 /// One light sample: the point and its density (area measure for emitters, the selection
 /// probability alone for point lights).
-#[inline]
+#[inline(always)]
 pub fn sample_light_point(ctx: &Context, rng: &mut Rng) -> Option<(LightPoint, f32)> {
     let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
     Some(light_point(ctx, light, pmf, rng.next_2d()))
@@ -22,7 +22,7 @@ pub fn sample_light_point(ctx: &Context, rng: &mut Rng) -> Option<(LightPoint, f
 /// The point `u` picks on the chosen `light` (selected with probability `pmf`), and its density:
 /// uniform in the emitter's area, p_A = P(e)/A_e; a point light is its own position (density
 /// `pmf`, a delta in position).
-#[inline]
+#[inline(always)]
 pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightPoint, f32) {
     match light {
         LightRef::Emitter(i) => {

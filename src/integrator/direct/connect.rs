@@ -30,7 +30,7 @@ pub struct LightPoint {
 
 impl LightPoint {
     /// The point `y` on emitter triangle `e`.
-    #[inline]
+    #[inline(always)]
     pub fn on_emitter(e: &Emitter, y: Vec3) -> Self {
         Self {
             y,
@@ -56,7 +56,7 @@ pub struct Connection {
 }
 
 /// The checks that need no ray. `None` (with the reason counted) when the sample carries no light.
-#[inline]
+#[inline(always)]
 pub fn prepare(
     s: &Surface,
     bsdf: &Bsdf,
@@ -106,14 +106,14 @@ pub fn prepare(
 
 /// The origin of every ray leaving the shading point `s`: p offset off its surface, relative to
 /// the scale of its triangle (see [`offset_ray_origin_scaled`]).
-#[inline]
+#[inline(always)]
 pub fn spawn_origin(s: &Surface) -> Vec3 {
     offset_ray_origin_scaled(s.p, s.ng, s.scale)
 }
 
 /// The occlusion ray of V(p, y): from p (offset off its surface) to y (offset off the light),
 /// stopping [`SHADOW_MARGIN`] short; `d` spans the whole segment, so `t` is a fraction of it.
-#[inline]
+#[inline(always)]
 pub fn shadow_ray(s: &Surface, light: &LightPoint) -> Ray {
     let o = spawn_origin(s);
     let target = match light.n {

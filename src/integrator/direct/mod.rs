@@ -27,7 +27,7 @@ use shadow::{Occlusion, ShadowSink, TraceNow};
 /// The light estimators divide by d² (area, point lights) and by densities that can be tiny:
 /// a receiver touching a light, a sliver emitter, L_e = 1e30. Each such term is evaluated in f64
 /// (see [`geometry_weight`]), where it cannot overflow, and only the final mean is rounded.
-#[inline]
+#[inline(always)]
 pub(crate) fn mean_radiance(sum: DVec3, n: u32) -> Vec3 {
     let mean = sum / f64::from(n.max(1));
     mean.min(DVec3::splat(f64::from(f32::MAX))).as_vec3()
@@ -35,7 +35,7 @@ pub(crate) fn mean_radiance(sum: DVec3, n: u32) -> Vec3 {
 
 /// L_e f_r · (a b) / (c d) in f64: one sample's contribution with its geometry terms (a b, e.g.
 /// cos θ cos θ_y) and density terms (c d, e.g. d² p_A), whose products can leave f32's range.
-#[inline]
+#[inline(always)]
 pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVec3 {
     le_f.as_dvec3() * (f64::from(a) * f64::from(b) / (f64::from(c) * f64::from(d)))
 }

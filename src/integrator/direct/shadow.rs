@@ -34,7 +34,7 @@ impl<'a, S: ShadowSink> Occlusion<'a, S> {
 
     /// V(p, y) for the light point `light` seen from `s`, with the sample's weight `w` (f64, as
     /// [`super::geometry_weight`] gives it).
-    #[inline]
+    #[inline(always)]
     pub fn test(&mut self, s: &Surface, light: &LightPoint, w: DVec3, stats: &mut Stats) {
         stats.shadow_rays += 1;
         let value = self.beta * mean_radiance(w, self.n);
