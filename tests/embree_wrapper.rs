@@ -274,3 +274,40 @@ fn many_devices_and_scenes_are_created_and_dropped_cleanly() {
         drop(s);
     }
 }
+
+/// Embree 3.13.5's `rtcOccluded16` never returns on a compact and robust scene (found on the
+/// 14M-triangle render): such scenes must fall back to 8-wide packets and answer like single
+/// rays. Traced on a helper thread so that a regression fails here instead of hanging the suite.
+#[test]
+fn compact_robust_scenes_answer_batched_occlusion() {
+    for quality in [BuildQuality::Low, BuildQuality::Medium, BuildQuality::High] {
+        let device = Device::new().unwrap();
+        let flags = SceneFlags {
+            compact: true,
+            robust: true,
+        };
+        let mut b = SceneBuilder::with_options(&device, quality, flags).unwrap();
+        b.attach_triangles(Arc::new(grid_mesh(16))).unwrap();
+        let mut s = b.commit().unwrap();
+        assert_eq!(s.packet_width(), 8, "{quality:?}");
+        if device.native_ray16() {
+            let e = s.set_packet_width(16).unwrap_err();
+            assert!(matches!(e, Error::Unsupported(_)), "{e}");
+        }
+        let s = Arc::new(s);
+        let rays = random_rays(997, 5);
+        let (tx, rx) = std::sync::mpsc::channel();
+        let (s2, r2) = (Arc::clone(&s), rays.clone());
+        std::thread::spawn(move || {
+            let mut occ = vec![false; r2.len()];
+            s2.occluded_batch(&r2, &mut occ, true);
+            let _ = tx.send(occ);
+        });
+        let occ = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .unwrap_or_else(|_| panic!("{quality:?}: batched occlusion did not return in 60 s"));
+        for (i, r) in rays.iter().enumerate() {
+            assert_eq!(occ[i], s.occluded(r), "{quality:?} ray {i}");
+        }
+    }
+}

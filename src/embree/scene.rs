@@ -92,6 +92,7 @@ pub struct SceneBuilder {
     /// Also each geometry's: at `Low` Embree 3 builds a two-level BVH whose per-mesh builder
     /// follows the geometry's quality (Morton at `Low`, SAH otherwise).
     quality: sys::RTCBuildQuality,
+    flags: SceneFlags,
     sources: Vec<Arc<dyn TriangleSource>>,
     device: Device,
 }
@@ -135,6 +136,7 @@ impl SceneBuilder {
             device: device.clone(),
             handle,
             quality,
+            flags,
             sources: Vec::new(),
         })
     }
@@ -216,9 +218,10 @@ impl SceneBuilder {
         let mut bounds = sys::RTCBounds::default();
         // SAFETY: committed scene; `bounds` is a valid out pointer.
         unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut bounds) };
-        let packet_width = if self.device.native_ray16() { 16 } else { 8 };
+        let wide16 = packet16_allowed(&self.device, self.flags);
         Ok(Scene {
-            packet_width,
+            packet_width: if wide16 { 16 } else { 8 },
+            packet16: wide16,
             device: self.device,
             handle: self.handle,
             _sources: self.sources,
@@ -239,6 +242,17 @@ pub struct Scene {
     bounds: (Vec3, Vec3),
     /// Rays per packet of the batched queries: 8 or 16.
     packet_width: usize,
+    /// Whether 16-wide packets may be used (see [`packet16_allowed`]).
+    packet16: bool,
+}
+
+/// Whether this scene may trace 16-wide packets: Embree must support them natively, and the
+/// scene must not be both compact and robust. With `RTC_SCENE_FLAG_COMPACT |
+/// RTC_SCENE_FLAG_ROBUST`, Embree 3.13.5's `rtcOccluded16` never returns (measured here with
+/// AVX-512, at every build quality, on the Cornell box as on 10^7 triangles; `rtcOccluded8`,
+/// `rtcIntersect16` and either flag alone are fine), so such scenes use 8-wide packets.
+fn packet16_allowed(device: &Device, flags: SceneFlags) -> bool {
+    device.native_ray16() && !(flags.compact && flags.robust)
 }
 
 // SAFETY: a committed Embree scene may be queried from any number of threads at once (Embree's
@@ -618,11 +632,17 @@ impl Scene {
     }
 
     /// Chooses the packet width of the batched queries: 8, or 16 where
-    /// [`Device::native_ray16`] says Embree supports it. Any other width is refused.
+    /// [`Device::native_ray16`] says Embree supports it and the scene is not both compact and
+    /// robust (see [`packet16_allowed`]). Any other width is refused.
     pub fn set_packet_width(&mut self, width: usize) -> Result<(), Error> {
         match width {
             8 => {}
-            16 if self.device.native_ray16() => {}
+            16 if self.packet16 => {}
+            16 if self.device.native_ray16() => return Err(Error::Unsupported(
+                "packet width 16 on a compact and robust scene (Embree's rtcOccluded16 does not \
+                     return on such scenes, measured with 3.13.5; 8 works)"
+                    .into(),
+            )),
             _ => {
                 return Err(Error::Unsupported(format!(
                     "packet width {width} (this Embree and CPU trace 8{})",
