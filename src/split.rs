@@ -177,7 +177,7 @@ pub fn write_parts(outs: &[PathBuf], film: &Film, info: &PartInfo, exposure: f32
 
 /// `lumiere merge PART... --out FULL`.
 pub fn cmd_merge(parts: &[PathBuf], out: &Path, exposure: f32) -> Result<()> {
-    crate::check_output_format(out)?;
+    crate::cli::render::check_output_format(out)?;
     let read: Vec<part::Part> = parts
         .iter()
         .map(|p| part::read_part(p))

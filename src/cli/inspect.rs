@@ -1,0 +1,87 @@
+//! `lumiere compare` and `lumiere info`.
+
+use super::accel::AccelArgs;
+use super::scene::{cpu_since, load_scene, SceneArgs};
+use anyhow::Result;
+use clap::Args;
+use lumiere::accel::{self, EmbreeTracer, Tracer};
+use lumiere::film::write_image;
+use lumiere::metrics::{compare_with, diff_image, CompareOptions};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+#[derive(Args)]
+pub(crate) struct CompareArgs {
+    /// The image to judge.
+    pub(crate) image: PathBuf,
+    /// The reference.
+    pub(crate) reference: PathBuf,
+    /// Print the metrics as JSON.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Write a false-colour map of the relative error (PNG).
+    #[arg(long, value_name = "OUT.png")]
+    pub(crate) diff: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub(crate) struct InfoArgs {
+    #[command(flatten)]
+    pub(crate) scene: SceneArgs,
+    #[command(flatten)]
+    pub(crate) accel: AccelArgs,
+}
+
+pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
+    let img = lumiere::film::read_image(&a.image)?;
+    let reference = lumiere::film::read_image(&a.reference)?;
+    let m = compare_with(&img, &reference, &CompareOptions::default())?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&m)?);
+    } else {
+        println!("{m}");
+    }
+    if let Some(d) = &a.diff {
+        write_image(d, &diff_image(&img, &reference)?, 0.0)?;
+    }
+    Ok(())
+}
+
+pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
+    let loaded = load_scene(&a.scene)?;
+    let s = &loaded.scene;
+    let options = a.accel.embree_options(s.triangle_count(), None)?;
+    let start = Instant::now();
+    let build_cpu_start = accel::bench::process_cpu_seconds();
+    let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &options)?;
+    let build = start.elapsed().as_secs_f64();
+    let build_cpu = cpu_since(build_cpu_start);
+    println!("scene:      {}", a.scene.scene.display());
+    println!("triangles:  {}", s.triangle_count());
+    println!("vertices:   {}", s.mesh.vertex_count());
+    println!("materials:  {}", s.materials.len());
+    println!(
+        "emitters:   {} triangles, {} point lights",
+        s.emitters.len(),
+        s.point_lights.len()
+    );
+    println!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
+    println!("mesh bytes: {}", s.mesh.heap_bytes());
+    println!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
+    println!(
+        "bvh build:  quality {:?}, compact {}, robust {}",
+        options.quality, options.flags.compact, options.flags.robust
+    );
+    let cpu = |c: Option<f64>| c.map_or(String::new(), |c| format!(" ({c:.2} CPU s)"));
+    println!(
+        "load:       {:.3} s{}",
+        loaded.seconds,
+        cpu(loaded.cpu_seconds)
+    );
+    println!("build:      {build:.3} s{}", cpu(build_cpu));
+    if let Some(peak) = accel::bench::peak_rss_bytes() {
+        println!("peak rss:   {peak} bytes");
+    }
+    Ok(())
+}

@@ -1,0 +1,8 @@
+//! The subcommands of the `lumiere` binary: their arguments and bodies, a file each; `main.rs`
+//! only parses and dispatches.
+
+pub mod accel;
+pub mod inspect;
+pub mod render;
+pub mod scene;
+pub mod tools;

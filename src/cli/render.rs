@@ -1,0 +1,385 @@
+//! `lumiere render`: load, build, render (whole, cropped or a sample range), write, report.
+
+use super::accel::{embree_settings_json, AccelArgs};
+use super::scene::{cpu_since, floats, load_scene, parse_size, Loaded, SceneArgs};
+use crate::split;
+use anyhow::{anyhow, bail, Context as _, Result};
+use clap::Args;
+use glam::Vec3;
+use lumiere::accel::{self, Tracer};
+use lumiere::film::write_image;
+use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
+use lumiere::render::{render, RenderOptions};
+use lumiere::sampling::OnbKind;
+use lumiere::scene::{Camera, SceneFile};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Without settings a scene renders with MIS path tracing at depth 8.
+pub(crate) const DEFAULT_MAX_DEPTH: u32 = 8;
+pub(crate) const DEFAULT_DIRECT: &str = "mis";
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    #[command(flatten)]
+    pub(crate) scene: SceneArgs,
+    #[command(flatten)]
+    pub(crate) accel: AccelArgs,
+    /// Output image; the format follows the extension (.png, .exr, .pfm). May be repeated.
+    #[arg(long = "out", short = 'o', value_name = "FILE")]
+    pub(crate) out: Vec<PathBuf>,
+    /// Image size WxH (default 512x512).
+    #[arg(long, value_name = "WxH")]
+    pub(crate) size: Option<String>,
+    /// Camera samples per pixel.
+    #[arg(long)]
+    pub(crate) spp: Option<u32>,
+    #[arg(long)]
+    pub(crate) seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    #[arg(long, value_name = "X,Y,Z")]
+    pub(crate) eye: Option<String>,
+    #[arg(long = "look-at", value_name = "X,Y,Z")]
+    pub(crate) look_at: Option<String>,
+    #[arg(long, value_name = "X,Y,Z")]
+    pub(crate) up: Option<String>,
+    /// Vertical field of view in degrees.
+    #[arg(long)]
+    pub(crate) fov: Option<f32>,
+    /// Direct-light estimator: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis.
+    #[arg(long)]
+    pub(crate) direct: Option<String>,
+    /// Directions or light points per shading point (N).
+    #[arg(long)]
+    pub(crate) samples: Option<u32>,
+    /// Path length limit (1 = direct light only).
+    #[arg(long = "max-depth")]
+    pub(crate) max_depth: Option<u32>,
+    /// Russian roulette on long paths: on (default) or off.
+    #[arg(long = "russian-roulette", default_value = "on")]
+    pub(crate) russian_roulette: String,
+    /// Local frame: naive, frisvad, duff.
+    #[arg(long)]
+    pub(crate) onb: Option<String>,
+    /// Exposure in stops for PNG output.
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) exposure: f32,
+    /// Write timings and ray counts as JSON.
+    #[arg(long, value_name = "FILE.json")]
+    pub(crate) stats: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub(crate) quiet: bool,
+    /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
+    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    pub(crate) crop: Option<String>,
+    /// Render only camera samples A..B (of 0..spp) of each pixel, as a mergeable part.
+    #[arg(long = "sample-range", value_name = "A..B")]
+    pub(crate) sample_range: Option<String>,
+    /// Fail cleanly when building the BVH needs more memory than this (e.g. 512M, 2G).
+    #[arg(long = "max-memory", value_name = "BYTES")]
+    pub(crate) max_memory: Option<String>,
+}
+
+/// Refuses an output path whose extension names no format we write.
+pub(crate) fn check_output_format(path: &Path) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("")
+        .to_ascii_lowercase();
+    if !lumiere::film::SUPPORTED_EXTENSIONS.contains(&ext.as_str()) {
+        bail!(
+            "--out {}: unsupported format (use .png, .exr or .pfm)",
+            path.display()
+        );
+    }
+    Ok(())
+}
+
+pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
+    let cancel = split::install_interrupt_handler()?;
+    if a.out.is_empty() {
+        bail!("no output: give --out FILE (.png, .exr or .pfm) at least once");
+    }
+    for o in &a.out {
+        let dir = o.parent().filter(|d| !d.as_os_str().is_empty());
+        if let Some(d) = dir.filter(|d| !d.is_dir()) {
+            bail!(
+                "--out {}: the directory {} does not exist",
+                o.display(),
+                d.display()
+            );
+        }
+        check_output_format(o)?;
+    }
+    let loaded = load_scene(&a.scene)?;
+    let spec = loaded
+        .file
+        .as_ref()
+        .map(|f| (f.camera.clone(), f.render.clone()))
+        .unwrap_or_default();
+    let (cam, rs) = spec;
+    let (width, height) = match &a.size {
+        Some(s) => parse_size(s)?,
+        None => (rs.width.unwrap_or(512), rs.height.unwrap_or(512)),
+    };
+    let v3 = |cli: &Option<String>,
+              file: Option<[f32; 3]>,
+              default: [f32; 3],
+              what: &str|
+     -> Result<Vec3> {
+        Ok(Vec3::from(match cli {
+            Some(s) => floats::<3>(s, what)?,
+            None => file.unwrap_or(default),
+        }))
+    };
+    let (bmin, bmax) = (loaded.scene.bounds_min, loaded.scene.bounds_max);
+    let centre = (bmin + bmax) * 0.5;
+    let default_eye = centre - Vec3::Z * (bmax - bmin).length().max(1e-3) * 1.5;
+    let eye = v3(&a.eye, cam.eye, default_eye.into(), "--eye")?;
+    let look_at = v3(&a.look_at, cam.look_at, centre.into(), "--look-at")?;
+    let up = v3(&a.up, cam.up, [0.0, 1.0, 0.0], "--up")?;
+    let fov = a.fov.or(cam.fov).unwrap_or(40.0);
+    let camera = Camera::look_at(eye, look_at, up, fov, width, height)?;
+
+    let spp = a.spp.or(rs.spp).unwrap_or(16);
+    if spp == 0 {
+        bail!("--spp 0: at least one camera sample per pixel is needed");
+    }
+    let direct: DirectMethod = a
+        .direct
+        .as_deref()
+        .or(rs.direct.as_deref())
+        .unwrap_or(DEFAULT_DIRECT)
+        .parse()?;
+    let samples = a.samples.or(rs.samples).unwrap_or(16);
+    if samples == 0 {
+        bail!("--samples 0: each shading point needs at least one direction or light point");
+    }
+    let max_depth = a.max_depth.or(rs.max_depth).unwrap_or(DEFAULT_MAX_DEPTH);
+    if max_depth == 0 {
+        bail!("--max-depth 0: the depth counts path segments after the camera ray; use 1 for direct light");
+    }
+    if !matches!(a.russian_roulette.as_str(), "on" | "off") {
+        bail!(
+            "--russian-roulette {:?}: expected on or off",
+            a.russian_roulette
+        );
+    }
+    let onb: OnbKind = a
+        .onb
+        .as_deref()
+        .or(rs.onb.as_deref())
+        .unwrap_or("duff")
+        .parse()?;
+    let seed = a.seed.or(rs.seed).unwrap_or(0);
+    let scene = &loaded.scene;
+    if direct.is_direction_only() && scene.emitters.is_empty() && !scene.point_lights.is_empty() {
+        eprintln!("warning: --direct {direct} shoots directions and cannot hit point lights: this scene has only point lights, so the image will be black (use --direct area)");
+    }
+
+    let window = match &a.crop {
+        Some(s) => split::parse_crop(s, width, height)?,
+        None => [0, 0, width, height],
+    };
+    let sample_range = match &a.sample_range {
+        Some(s) => split::parse_sample_range(s, spp)?,
+        None => 0..spp,
+    };
+    let is_part = a.crop.is_some() || a.sample_range.is_some();
+    let max_memory = a
+        .max_memory
+        .as_deref()
+        .map(split::parse_bytes)
+        .transpose()?;
+    let embree_options = a.accel.embree_options(scene.triangle_count(), max_memory)?;
+
+    let peak_after_load = accel::bench::peak_rss_bytes();
+    let build_start = Instant::now();
+    let build_cpu_start = accel::bench::process_cpu_seconds();
+    let tracer = a
+        .accel
+        .build(Arc::clone(&scene.mesh), &embree_options)
+        .context("building the BVH")?;
+    let tracer: &dyn Tracer = tracer.as_ref();
+    let build_seconds = build_start.elapsed().as_secs_f64();
+    let build_cpu = cpu_since(build_cpu_start);
+    let peak_after_build = accel::bench::peak_rss_bytes();
+    let render_cpu_start = accel::bench::process_cpu_seconds();
+    let settings = Settings {
+        direct,
+        samples,
+        max_depth,
+        onb,
+        seed,
+        russian_roulette: a.russian_roulette == "on",
+    };
+    let ctx = Context::new(scene, tracer, settings);
+    let opts = RenderOptions {
+        samples: sample_range.clone(),
+        crop: Some(window),
+        threads: a.threads,
+        progress: !a.quiet && std::io::stderr().is_terminal(),
+    };
+    let out = render(&ctx, &camera, &opts, Some(&cancel))?;
+    let render_cpu = cpu_since(render_cpu_start);
+    if out.cancelled || is_part {
+        let settings = format!(
+            "{width}x{height} eye={eye:?} look_at={look_at:?} up={up:?} fov={fov:?} \
+             direct={direct} samples={samples} max_depth={max_depth} onb={onb} seed={seed} \
+             options={:?}",
+            loaded.options
+        );
+        let obj = loaded
+            .file
+            .as_ref()
+            .map_or_else(|| a.scene.scene.clone(), SceneFile::obj_path);
+        let info = split::PartInfo {
+            window,
+            samples: sample_range.clone(),
+            spp,
+            seed,
+            scene_hash: split::scene_hash(&obj, &settings)?,
+            interrupted: out.cancelled,
+        };
+        let total = u64::from(window[2] - window[0]) * u64::from(window[3] - window[1]);
+        if out.cancelled {
+            if lumiere::film::part::pixels_done(&out.film, window, 0) == total {
+                return Err(split::Interrupted(
+                    "interrupted before any tile was finished: nothing written, existing files left as they were".into(),
+                )
+                .into());
+            }
+            let done = split::write_parts(&a.out, &out.film, &info, a.exposure)?;
+            return Err(split::Interrupted(format!(
+                "interrupted: wrote {done} of {total} pixels ({} samples each; the others are black), see {}.json",
+                sample_range.len(),
+                a.out[0].display()
+            ))
+            .into());
+        }
+        split::write_parts(&a.out, &out.film, &info, a.exposure)?;
+    } else {
+        let image = out.film.to_image();
+        for path in &a.out {
+            write_image(path, &image, a.exposure)
+                .with_context(|| format!("writing {}", path.display()))?;
+        }
+    }
+    let rays = out.stats.rays();
+    let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
+    if !a.quiet {
+        eprintln!(
+            "{width}x{height}, {spp} spp, {direct} x{samples}: {:.3} s render, {rays} rays, {mrays:.2} Mrays/s, {} threads",
+            out.seconds, out.threads
+        );
+    }
+    if out.film.rejected() > 0 {
+        eprintln!(
+            "warning: the film rejected {} non-finite or negative samples",
+            out.film.rejected()
+        );
+    }
+    if let Some(path) = &a.stats {
+        let json = stats_json(
+            &a,
+            &loaded,
+            tracer,
+            &ctx,
+            &out.stats,
+            Phases {
+                build: build_seconds,
+                render: out.seconds,
+                cpu: [loaded.cpu_seconds, build_cpu, render_cpu],
+                peak_rss: [
+                    peak_after_load,
+                    peak_after_build,
+                    accel::bench::peak_rss_bytes(),
+                ],
+                embree: (a.accel.accel == "embree").then(|| embree_settings_json(&embree_options)),
+            },
+            out.threads,
+            out.film.rejected(),
+            (width, height, spp),
+        );
+        write_text_atomic(path, &serde_json::to_string_pretty(&json)?)?;
+    }
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn stats_json(
+    a: &RenderArgs,
+    loaded: &Loaded,
+    tracer: &dyn Tracer,
+    ctx: &Context,
+    stats: &Stats,
+    phases: Phases,
+    threads: usize,
+    rejected: u64,
+    (w, h, spp): (u32, u32, u32),
+) -> serde_json::Value {
+    serde_json::json!({
+        "scene": a.scene.scene.display().to_string(),
+        "width": w, "height": h, "spp": spp,
+        "direct": ctx.settings.direct.name(),
+        "samples": ctx.settings.samples,
+        "max_depth": ctx.settings.max_depth,
+        "onb": ctx.settings.onb.to_string(),
+        "seed": ctx.settings.seed,
+        "threads": threads,
+        "accel": tracer.name(),
+        "embree_build": phases.embree,
+        "triangles": loaded.scene.triangle_count(),
+        "emitters": loaded.scene.emitters.len(),
+        "seconds": { "load": loaded.seconds, "build": phases.build, "render": phases.render },
+        "cpu_seconds": { "load": phases.cpu[0], "build": phases.cpu[1], "render": phases.cpu[2] },
+        "peak_rss_bytes": {
+            "after_load": phases.peak_rss[0],
+            "after_build": phases.peak_rss[1],
+            "end": phases.peak_rss[2],
+        },
+        "rays": stats.rays(),
+        "mrays_per_second": stats.rays() as f64 / phases.render.max(1e-9) / 1e6,
+        "counters": stats,
+        "film_rejected_samples": rejected,
+    })
+}
+
+/// Wall and process CPU seconds and peak resident bytes (`VmHWM`) of the phases of a render.
+pub(crate) struct Phases {
+    pub(crate) build: f64,
+    pub(crate) render: f64,
+    /// Load, build, render.
+    pub(crate) cpu: [Option<f64>; 3],
+    /// After the load, after the build, at the end.
+    pub(crate) peak_rss: [Option<usize>; 3],
+    /// The Embree build settings (`auto` resolved), when Embree traced.
+    pub(crate) embree: Option<serde_json::Value>,
+}
+
+/// Writes text to `path` through a temporary file and a rename, so no partial file is left.
+pub(crate) fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        anyhow!("writing {}: {e}", path.display())
+    })
+}

@@ -1,0 +1,95 @@
+//! `lumiere gen`, `bench-accel`, `merge` and `version`.
+
+use anyhow::{anyhow, Context as _, Result};
+use clap::Args;
+use lumiere::accel;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub(crate) struct MergeArgs {
+    /// The parts: the outputs of `render --crop ... --sample-range ...` (their .json and .film
+    /// sidecars are read).
+    #[arg(required = true)]
+    pub(crate) parts: Vec<PathBuf>,
+    /// The merged image (any supported format); gets .json and .film sidecars too.
+    #[arg(long = "out", short = 'o', value_name = "FILE")]
+    pub(crate) out: PathBuf,
+    /// Exposure in stops for PNG output.
+    #[arg(long, default_value_t = 0.0)]
+    pub(crate) exposure: f32,
+}
+
+#[derive(Args)]
+pub(crate) struct GenArgs {
+    /// Approximate triangle count (10^4 .. 10^7 and beyond).
+    #[arg(long, default_value_t = 100_000)]
+    pub(crate) triangles: usize,
+    /// Output OBJ file.
+    #[arg(long = "out", short = 'o')]
+    pub(crate) out: PathBuf,
+}
+
+#[derive(Args)]
+pub(crate) struct BenchAccelArgs {
+    /// Mesh sizes in triangles.
+    #[arg(long, value_delimiter = ',', default_value = "10000,100000,1000000")]
+    pub(crate) sizes: Vec<usize>,
+    /// Where accel.csv and accel.md go.
+    #[arg(long = "out-dir", default_value = "bench-accel")]
+    pub(crate) out_dir: PathBuf,
+    /// Only these variants (default: all), e.g. embree:medium,embree:low+compact,bvh:medium.
+    #[arg(long, value_delimiter = ',')]
+    pub(crate) variants: Vec<String>,
+    /// Measure nothing: plot this accel.csv (of an earlier run) into --out-dir.
+    #[arg(long, value_name = "CSV")]
+    pub(crate) plot: Option<PathBuf>,
+}
+
+/// `lumiere gen`: a displaced sphere of about `--triangles` triangles as OBJ.
+pub(crate) fn cmd_gen(a: GenArgs) -> Result<()> {
+    let mesh = accel::gen::displaced_sphere(a.triangles);
+    accel::gen::write_obj(&mesh, &a.out)?;
+    eprintln!(
+        "{}: {} triangles, {} vertices",
+        a.out.display(),
+        mesh.triangle_count(),
+        mesh.vertex_count()
+    );
+    Ok(())
+}
+
+/// `lumiere bench-accel`: measure (or, with `--plot`, only plot) Embree against the BVH.
+pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
+    if let Some(csv) = &a.plot {
+        let text =
+            std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
+        let rows = accel::bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
+        std::fs::create_dir_all(&a.out_dir)?;
+        accel::bench::write_plots(&rows, &a.out_dir)?;
+        eprintln!("wrote {}/accel.svg and accel.png", a.out_dir.display());
+        return Ok(());
+    }
+    let config = accel::bench::BenchConfig::with_variants(&a.variants)
+        .map_err(|e| anyhow!("--variants: {e}"))?;
+    accel::bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
+    eprintln!(
+        "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
+        a.out_dir.display()
+    );
+    Ok(())
+}
+
+/// `lumiere version`: this build's version, the Embree it links and its packet width.
+pub(crate) fn cmd_version() -> Result<()> {
+    println!(
+        "lumiere {} (Embree {})",
+        env!("CARGO_PKG_VERSION"),
+        lumiere::embree::version()
+    );
+    match lumiere::embree::Device::new() {
+        Ok(d) if d.native_ray16() => println!("ray packets: 16 wide (native)"),
+        Ok(_) => println!("ray packets: 8 wide"),
+        Err(e) => println!("ray packets: unknown ({e})"),
+    }
+    Ok(())
+}
