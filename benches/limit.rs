@@ -15,7 +15,6 @@
 use criterion::{Criterion, Throughput};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer, Tracer};
 use lumiere::bench::{load_bench_scene, BenchScene, CapturedRays, RecordingTracer};
-use lumiere::embree::{BuildQuality, SceneFlags};
 use lumiere::geometry::{Hit, Ray};
 use lumiere::integrator::{Context, DirectMethod, Settings};
 use lumiere::render::{render, RenderOptions, TILE_SIZE};
@@ -74,14 +73,7 @@ impl Fixture {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml");
         let bs = load_bench_scene(&path, Some((SIZE, SIZE))).expect("Cornell box");
         // The renderer's defaults: robust (watertight) traversal, the widest native packets.
-        let options = EmbreeOptions {
-            quality: BuildQuality::High,
-            flags: SceneFlags {
-                robust: true,
-                ..SceneFlags::default()
-            },
-            ..EmbreeOptions::default()
-        };
+        let options = EmbreeOptions::render_default(bs.scene.mesh.triangle_count());
         let tracer =
             EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &options).expect("Embree scene");
         let mut fx = Fixture {

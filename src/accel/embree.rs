@@ -47,6 +47,23 @@ pub fn auto_build(
     (quality.unwrap_or(default_quality), compact.unwrap_or(large))
 }
 
+impl EmbreeOptions {
+    /// What `lumiere render` builds for a mesh of `triangles` without `--embree-*` options: the
+    /// [`auto_build`] quality and compact flag, robust traversal, the widest native packets.
+    /// Benchmarks use it so that they time the renderer's own configuration.
+    pub fn render_default(triangles: usize) -> Self {
+        let (quality, compact) = auto_build(triangles, None, None);
+        Self {
+            quality,
+            flags: SceneFlags {
+                compact,
+                robust: true,
+            },
+            ..Self::default()
+        }
+    }
+}
+
 /// Embree behind the [`Tracer`] interface.
 pub struct EmbreeTracer {
     scene: Scene,

@@ -142,7 +142,9 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
         say(format!("warning: {w}"));
     }
     let (width, height) = (bs.camera.width(), bs.camera.height());
-    let tracer = EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &EmbreeOptions::default())?;
+    // The renderer's own build (robust, auto quality), so times match `lumiere render`'s.
+    let options = EmbreeOptions::render_default(bs.scene.mesh.triangle_count());
+    let tracer = EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &options)?;
     let r = Renderer {
         scene: &bs.scene,
         camera: &bs.camera,
