@@ -5,6 +5,7 @@ pub mod accel;
 pub mod bench;
 pub mod embree;
 pub mod film;
+pub mod fsutil;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;

@@ -11,7 +11,6 @@
 use crate::geometry::TriangleMesh;
 use glam::Vec3;
 use rayon::prelude::*;
-use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::Path;
 
@@ -87,18 +86,14 @@ pub fn displaced_sphere(triangles_target: usize) -> TriangleMesh {
 /// Writes `mesh` as a Wavefront OBJ (`v` and `f` lines only), buffered, through a temporary
 /// file beside `path` that is renamed into place, so a reader never sees a half-written file.
 pub fn write_obj(mesh: &TriangleMesh, path: &Path) -> io::Result<()> {
-    let context = |e: io::Error| io::Error::new(e.kind(), format!("{}: {e}", path.display()));
-    let file_name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "no file name"))
-        .map_err(context)?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(file_name);
-    tmp_name.push(format!(".tmp-{}", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-
-    let write = || -> io::Result<()> {
-        let mut w = BufWriter::with_capacity(OBJ_BUFFER, File::create(&tmp)?);
+    if path.file_name().is_none() {
+        return Err(io::Error::new(
+            io::ErrorKind::InvalidInput,
+            format!("{}: no file name", path.display()),
+        ));
+    }
+    crate::fsutil::write_atomic_with(path, |file| {
+        let mut w = BufWriter::with_capacity(OBJ_BUFFER, file);
         writeln!(
             w,
             "# lumiere gen: {} vertices, {} triangles",
@@ -111,16 +106,14 @@ pub fn write_obj(mesh: &TriangleMesh, path: &Path) -> io::Result<()> {
         for [a, b, c] in mesh.indices() {
             writeln!(w, "f {} {} {}", a + 1, b + 1, c + 1)?;
         }
-        let file = w.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()
-    };
-    match write() {
-        Ok(()) => std::fs::rename(&tmp, path).map_err(context),
-        Err(e) => {
-            let _ = std::fs::remove_file(&tmp);
-            Err(context(e))
-        }
-    }
+        w.flush()
+    })
+    .map_err(|e| {
+        io::Error::new(
+            e.source.kind(),
+            format!("{}: {}: {}", path.display(), e.step.action(), e.source),
+        )
+    })
 }
 
 #[cfg(test)]

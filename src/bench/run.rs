@@ -72,19 +72,7 @@ pub fn load_bench_scene(path: &Path, size: Option<(u32, u32)>) -> Result<BenchSc
 
 /// Writes bytes through a temporary file in the same directory and a rename.
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BenchError> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::write(&tmp, bytes).map_err(|e| BenchError::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        BenchError::io(path, e)
-    })
+    crate::fsutil::write_atomic(path, bytes).map_err(|e| BenchError::io(path, e.source))
 }
 
 struct Renderer<'a> {

@@ -365,21 +365,12 @@ pub(crate) struct Phases {
 
 /// Writes text to `path` through a temporary file and a rename, so no partial file is left.
 pub(crate) fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| anyhow!("{}: not a file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        anyhow!("writing {}: {e}", path.display())
+    lumiere::fsutil::write_atomic(path, text.as_bytes()).map_err(|e| {
+        anyhow!(
+            "writing {}: {}: {}",
+            path.display(),
+            e.step.action(),
+            e.source
+        )
     })
 }

@@ -11,9 +11,8 @@
 //! error the temporary file is removed and the target is left as it was.
 
 use std::fs;
-use std::io::{Cursor, Write};
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::io::Cursor;
+use std::path::Path;
 
 use glam::Vec3;
 
@@ -21,9 +20,6 @@ use super::{pfm, tonemap, FilmError, Image};
 
 /// The extensions [`write_image`] and [`read_image`] understand.
 pub const SUPPORTED_EXTENSIONS: &[&str] = &["png", "exr", "pfm"];
-
-/// Distinguishes temporary files of concurrent writes from one process.
-static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Format {
@@ -147,51 +143,23 @@ fn length_error(image: &Image) -> FilmError {
     }
 }
 
-/// The temporary file for `path`: `.NAME.tmp-PID-N` in the same directory, so that the final
-/// `rename` stays on one file system and is atomic.
-fn temp_path(path: &Path) -> PathBuf {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let n = TEMP_COUNTER.fetch_add(1, Ordering::Relaxed);
-    path.with_file_name(format!(".{name}.tmp-{}-{n}", std::process::id()))
-}
-
 /// Writes `bytes` to a temporary file beside `path` and renames it over `path`.
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), FilmError> {
-    let temp = temp_path(path);
-    let io_error = |action| {
-        move |source| FilmError::Io {
-            path: path.to_path_buf(),
-            action,
-            source,
-        }
-    };
-    // create_new: never follow or clobber something already at the temporary name.
-    let mut file = fs::OpenOptions::new()
-        .write(true)
-        .create_new(true)
-        .open(&temp)
-        .map_err(io_error("creating temporary file"))?;
-    let result = file
-        .write_all(bytes)
-        .and_then(|()| file.sync_all())
-        .map_err(io_error("writing temporary file"))
-        .and_then(|()| {
-            drop(file);
-            fs::rename(&temp, path).map_err(io_error("renaming temporary file over the target"))
-        });
-    if result.is_err() {
-        // Best effort: the original error is the one worth reporting.
-        let _ = fs::remove_file(&temp);
-    }
-    result
+    crate::fsutil::write_atomic(path, bytes).map_err(|e| FilmError::Io {
+        path: path.to_path_buf(),
+        action: e.step.action(),
+        source: e.source,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::path::PathBuf;
+    use std::sync::atomic::{AtomicU64, Ordering};
+
+    /// Distinguishes the scratch directories of these tests.
+    static TEMP_COUNTER: AtomicU64 = AtomicU64::new(0);
     use crate::film::tonemap::srgb_oetf;
 
     /// A fresh empty directory under the system temp dir, removed on drop.

@@ -253,22 +253,10 @@ pub fn pixels_done(film: &Film, window: [u32; 4], per_pixel: u64) -> u64 {
 }
 
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PartError> {
-    let name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let io = |action| {
-        move |source| PartError::Io {
-            path: path.to_path_buf(),
-            action,
-            source,
-        }
-    };
-    fs::write(&tmp, bytes).map_err(io("writing temporary file"))?;
-    fs::rename(&tmp, path).map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        io("renaming temporary file over the target")(e)
+    crate::fsutil::write_atomic(path, bytes).map_err(|e| PartError::Io {
+        path: path.to_path_buf(),
+        action: e.step.action(),
+        source: e.source,
     })
 }
 
