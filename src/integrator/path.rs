@@ -10,7 +10,7 @@
 use super::direct::connect::spawn_origin;
 use super::direct::mis;
 use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
-use super::{direct, Bsdf, Context, DirectMethod, Stats, Surface};
+use super::{direct, Bsdf, Context, Stats, Surface};
 use crate::geometry::{Hit, Ray};
 use crate::sampling::Rng;
 use glam::Vec3;
@@ -116,15 +116,12 @@ impl Path {
             stats.paths_ended_black += 1;
             return None;
         }
-        // With MIS, the continuation below is also the estimator's first BSDF sample when the
-        // estimator runs at all (lights above the horizon, N > 0) and a next vertex will follow.
-        let share = ctx.settings.direct == DirectMethod::Mis
-            && depth + 1 < max_depth
-            && ctx.settings.samples > 0
-            && !ctx.lights.is_empty()
-            && ctx.lights.any_above(s.p, s.ng);
+        // With MIS, the continuation below is also the estimator's first BSDF sample when a next
+        // vertex will follow and the estimator runs at all (it says whether it did).
         let mut vis = Occlusion::new(sink, self.beta, ctx.settings.samples);
-        self.l += direct::estimate_with(ctx, &s, &bsdf, rng, stats, &mut vis, share);
+        let (ld, share) =
+            direct::estimate_with(ctx, &s, &bsdf, rng, stats, &mut vis, depth + 1 < max_depth);
+        self.l += ld;
         if depth + 1 == max_depth {
             return None;
         }

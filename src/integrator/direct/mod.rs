@@ -46,15 +46,16 @@ pub fn estimate(ctx: &Context, s: &Surface, rng: &mut Rng, stats: &mut Stats) ->
     let mut now = TraceNow::new(ctx.tracer);
     let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
     let mut vis = Occlusion::new(&mut now, Vec3::ONE, ctx.settings.samples);
-    let l = estimate_with(ctx, s, &bsdf, rng, stats, &mut vis, false);
+    let (l, _) = estimate_with(ctx, s, &bsdf, rng, stats, &mut vis, false);
     l + now.sum
 }
 
 /// [`estimate`] for a path vertex with BSDF `bsdf` whose throughput β is `vis.beta`: returns β
 /// times the part of the estimate that needs no occlusion ray (traced here, or nothing), and
 /// sends the light samples' occlusion tests, already scaled by β, through `vis`.
-/// `shared_bsdf_sample`: the caller continues the path with a BSDF sample and counts it as
-/// [`mis`]'s first BSDF sample.
+/// `share_bsdf_sample`: the caller will continue the path with a BSDF sample and asks [`mis`] to
+/// count it as its first BSDF sample; the returned flag says whether it did (the estimator ran
+/// and is MIS), i.e. whether the caller must weigh the emitter that sample reaches.
 pub fn estimate_with<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
@@ -62,16 +63,17 @@ pub fn estimate_with<S: ShadowSink>(
     rng: &mut Rng,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
-    shared_bsdf_sample: bool,
-) -> Vec3 {
+    share_bsdf_sample: bool,
+) -> (Vec3, bool) {
     if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng) {
         stats.skipped_shading_points += 1;
-        return Vec3::ZERO;
+        return (Vec3::ZERO, false);
     }
     let n = vis.n;
     if n == 0 {
-        return Vec3::ZERO;
+        return (Vec3::ZERO, false);
     }
+    let shared = share_bsdf_sample && ctx.settings.direct == DirectMethod::Mis;
     let beta = vis.beta;
     let l = match ctx.settings.direct {
         DirectMethod::Grid => grid::estimate(ctx, s, bsdf, n, stats),
@@ -83,7 +85,7 @@ pub fn estimate_with<S: ShadowSink>(
         DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, rng, stats),
         DirectMethod::Area => area::estimate(ctx, s, bsdf, rng, stats, vis),
         DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, rng, stats, vis),
-        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, vis, shared_bsdf_sample),
+        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, vis, shared),
     };
-    beta * l
+    (beta * l, shared)
 }
