@@ -148,7 +148,7 @@ fn load_parsed(
         obj_fast::set_default(&mut merged.materials, materials.len() as u32);
         materials.push(Material::default_grey());
     }
-    warn_dropped(merged.non_finite, merged.zero_area, path, &mut warnings);
+    merged.dropped.warn(path, &mut warnings);
     let normals = final_normals(
         merged.normals,
         merged.all_normals,
@@ -484,7 +484,7 @@ fn merge_models(
     let mut all_normals = true;
     let mut some_normals = false;
     let mut default_material: Option<u32> = None;
-    let (mut non_finite, mut zero_area) = (0usize, 0usize);
+    let mut dropped = Dropped::default();
 
     for model in models {
         let mesh = &model.mesh;
@@ -519,13 +519,7 @@ fn merge_models(
                 )));
             }
             let p = idx.map(|i| vec3(&mesh.positions, i));
-            if p.iter().any(|v| !v.is_finite()) {
-                non_finite += 1;
-                continue;
-            }
-            let [a, b, c] = p.map(|v| v.as_dvec3());
-            if (b - a).cross(c - a) == glam::DVec3::ZERO {
-                zero_area += 1;
+            if !dropped.keep(p) {
                 continue;
             }
             let mut out = [0u32; 3];
@@ -550,7 +544,7 @@ fn merge_models(
         }
     }
 
-    warn_dropped(non_finite, zero_area, path, warnings);
+    dropped.warn(path, warnings);
     let normals = final_normals(
         normals,
         all_normals,
@@ -567,18 +561,49 @@ fn merge_models(
     })
 }
 
-fn warn_dropped(non_finite: usize, zero_area: usize, path: &Path, warnings: &mut Vec<String>) {
-    if non_finite > 0 {
-        warnings.push(format!(
-            "{}: {non_finite} triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped",
-            path.display()
-        ));
+/// Triangles dropped before they reach the mesh, by reason; both OBJ paths keep and drop the same
+/// triangles through [`Dropped::keep`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(super) struct Dropped {
+    /// A corner with a NaN or infinite coordinate.
+    pub non_finite: usize,
+    /// Zero area in double precision (collinear or coincident corners).
+    pub zero_area: usize,
+}
+
+impl Dropped {
+    /// Whether the triangle with corners `p` is kept; a dropped one is counted by its reason.
+    pub(super) fn keep(&mut self, p: [Vec3; 3]) -> bool {
+        if p.iter().any(|v| !v.is_finite()) {
+            self.non_finite += 1;
+            return false;
+        }
+        let [a, b, c] = p.map(|v| v.as_dvec3());
+        if (b - a).cross(c - a) == glam::DVec3::ZERO {
+            self.zero_area += 1;
+            return false;
+        }
+        true
     }
-    if zero_area > 0 {
-        warnings.push(format!(
-            "{}: {zero_area} zero-area triangle(s) dropped (collinear or coincident corners)",
-            path.display()
-        ));
+
+    /// One warning per reason that dropped any triangle of `path`.
+    fn warn(&self, path: &Path, warnings: &mut Vec<String>) {
+        let Self {
+            non_finite,
+            zero_area,
+        } = *self;
+        if non_finite > 0 {
+            warnings.push(format!(
+                "{}: {non_finite} triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped",
+                path.display()
+            ));
+        }
+        if zero_area > 0 {
+            warnings.push(format!(
+                "{}: {zero_area} zero-area triangle(s) dropped (collinear or coincident corners)",
+                path.display()
+            ));
+        }
     }
 }
 

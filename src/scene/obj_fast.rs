@@ -20,6 +20,7 @@
 //! current one has faces) and merges them as `merge_models` does: a vertex per distinct
 //! `(v, vt, vn)` of a model, numbered by first use in the triangles that are kept.
 
+use super::obj::Dropped;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
@@ -93,8 +94,7 @@ pub(super) struct FastMerged {
     /// Every distinct `usemtl` name with its first line.
     pub usemtl: Vec<(String, usize)>,
     /// Triangles dropped for a non-finite vertex, and for zero area.
-    pub non_finite: usize,
-    pub zero_area: usize,
+    pub dropped: Dropped,
 }
 
 /// Gives the triangles of the default grey material its index `id`.
@@ -461,7 +461,7 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
     let mut map: HashMap<String, usize> = HashMap::new();
     let mut current: Option<usize> = None;
     let (mut all_normals, mut some_normals, mut default_used) = (true, false, false);
-    let (mut non_finite, mut zero_area) = (0usize, 0usize);
+    let mut dropped = Dropped::default();
     let mut model = Model {
         id: 1,
         triangles: 0,
@@ -496,13 +496,7 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
                     model.some_vn |= has;
                 }
                 let p = tri.map(|i| raw_pos[i as usize]);
-                if p.iter().any(|v| !v.is_finite()) {
-                    non_finite += 1;
-                    continue;
-                }
-                let [a, b, c] = p.map(|v| v.as_dvec3());
-                if (b - a).cross(c - a) == glam::DVec3::ZERO {
-                    zero_area += 1;
+                if !dropped.keep(p) {
                     continue;
                 }
                 let mut out = [0u32; 3];
@@ -608,8 +602,7 @@ pub(super) fn merge(parsed: Parsed, mtl: &mut dyn MtlSource) -> Result<FastMerge
         materials: tri_mats,
         default_used,
         usemtl,
-        non_finite,
-        zero_area,
+        dropped,
     })
 }
 
