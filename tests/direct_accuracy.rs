@@ -126,7 +126,7 @@ fn check_random(a: &Analytic, points: &[Vec3], name: &str) {
 #[test]
 fn random_estimators_match_lambert() {
     let a = Analytic::standard(&[]);
-    for name in ALL {
+    for name in all() {
         if method(name).is_deterministic() {
             continue;
         }
@@ -137,7 +137,7 @@ fn random_estimators_match_lambert() {
 #[test]
 fn random_estimators_match_lambert_with_the_light_partly_below_the_horizon() {
     let a = horizon_scene();
-    for name in ALL {
+    for name in all() {
         if method(name).is_deterministic() {
             continue;
         }

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
-use lumiere::integrator::{Context, DirectMethod, Settings};
+use lumiere::integrator::{Context, DirectMethod, Settings, ALL_METHODS};
 use lumiere::render::{render, RenderOptions};
 use lumiere::scene::{load_obj, Camera, LoadOptions};
 use std::path::Path;
@@ -158,16 +158,7 @@ fn cli_rejects_an_unknown_estimator_and_lists_the_names() {
         .unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    for name in [
-        "grid",
-        "fibonacci",
-        "fibonacci-rotated",
-        "uniform",
-        "cosine",
-        "area",
-        "solid-angle",
-        "mis",
-    ] {
+    for name in ALL_METHODS.map(DirectMethod::name) {
         assert!(err.contains(name), "stderr does not list {name}: {err}");
     }
     assert!(!dir.join("bad.png").exists());

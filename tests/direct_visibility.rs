@@ -22,7 +22,7 @@ fn occluder_gives_exactly_zero_for_every_estimator() {
     let occluder = square(Vec3::new(0.0, 0.0, 0.5), Vec3::NEG_Z, 3.0);
     let a = Analytic::standard(&[occluder]);
     let open = Analytic::standard(&[]);
-    for name in ALL {
+    for name in all() {
         for samples in [1u32, 16, 256] {
             let ctx = a.context(method(name), samples, 5);
             let open_ctx = open.context(method(name), samples, 5);
@@ -57,7 +57,7 @@ fn check_no_shadow_rays(a: &Analytic, what: &str) {
 }
 
 fn check_no_rays(a: &Analytic, what: &str, below_horizon: bool) {
-    for name in ALL {
+    for name in all() {
         let ctx = a.context(method(name), 64, 1);
         let mut stats = Stats::default();
         for p in points() {

@@ -4,7 +4,7 @@
 //! rejects nothing; and the image matches the unit-scale one (same seed) far below the
 //! difference of two independent seeds.
 
-use lumiere::integrator::{Context, DirectMethod, Settings};
+use lumiere::integrator::{Context, DirectMethod, Settings, ALL_METHODS};
 use lumiere::metrics::{compare_with, CompareOptions};
 use lumiere::render::{render, RenderOptions};
 use lumiere::stability::acne::{embree_tracer, measure_acne, placed_scene, Placement};
@@ -88,16 +88,7 @@ fn cornell_box_film_rejects_nothing_with_any_estimator() {
     )
     .unwrap();
     let tracer = embree_tracer(&scene).unwrap();
-    for name in [
-        "grid",
-        "fibonacci",
-        "fibonacci-rotated",
-        "uniform",
-        "cosine",
-        "area",
-        "solid-angle",
-        "mis",
-    ] {
+    for name in ALL_METHODS.map(DirectMethod::name) {
         for max_depth in [1, 8] {
             let ctx = Context::new(
                 &scene,

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{square, ALL};
+use common::{all, square};
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
 use lumiere::embree::enable_flush_to_zero;
@@ -251,7 +251,7 @@ fn nothing_non_finite_reaches_the_film() {
             enable_flush_to_zero();
         }
         for case in cases() {
-            for method in ALL {
+            for method in all() {
                 check(&case, method, 1);
             }
             check(&case, "mis", 4);

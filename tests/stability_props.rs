@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::ALL;
+use common::all;
 use glam::{Vec2, Vec3};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
 use lumiere::geometry::{Ray, TriangleMesh};
@@ -157,7 +157,7 @@ proptest! {
         // Aim at a random triangle's centroid from o when possible, so rays do hit something.
         let [a, b, c] = scene.mesh.triangle(seed as u32 % scene.triangle_count() as u32);
         let dir = ((a + b + c) / 3.0 - o).try_normalize().unwrap_or(d);
-        for method in ALL {
+        for method in all() {
             for max_depth in [1, 3] {
                 let ctx = Context::new(&scene, &tracer, Settings {
                     direct: method.parse().unwrap(),

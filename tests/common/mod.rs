@@ -8,7 +8,7 @@
 use glam::{DVec3, Vec3};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
 use lumiere::geometry::{Ray, TriangleMesh};
-use lumiere::integrator::{li, Context, DirectMethod, Settings, Stats};
+use lumiere::integrator::{li, Context, DirectMethod, Settings, Stats, ALL_METHODS};
 use lumiere::sampling::Rng;
 use lumiere::scene::{Material, Scene};
 use std::f64::consts::PI;
@@ -19,17 +19,10 @@ pub const PLANE_HALF: f32 = 50.0;
 /// Height above the receiver of the camera ray's origin: below every light and occluder we build.
 pub const EYE_HEIGHT: f32 = 0.01;
 
-/// Every estimator, by the names the command line uses.
-pub const ALL: [&str; 8] = [
-    "grid",
-    "fibonacci",
-    "fibonacci-rotated",
-    "uniform",
-    "cosine",
-    "area",
-    "solid-angle",
-    "mis",
-];
+/// Every estimator, by the names the command line uses (the library's own list).
+pub fn all() -> [&'static str; 8] {
+    ALL_METHODS.map(DirectMethod::name)
+}
 
 pub fn method(name: &str) -> DirectMethod {
     name.parse().unwrap()
