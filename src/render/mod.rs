@@ -130,13 +130,13 @@ const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 
 /// Renders one tile as a wavefront, a sample index at a time (pbrt-v4 §15.1): the tile's camera
 /// rays for that index are generated together and traced as coherent packets
-/// ([`crate::accel::Tracer::intersect_batch`], 8 rays of a tile row per packet); then, one path
-/// vertex at a time, every live path is shaded by [`Path::step`], which queues its light samples'
-/// occlusion rays, and the tile's queued shadow rays are traced together in packets
+/// ([`crate::accel::Tracer::intersect_batch`], a tile row per call, in Embree packets of 16 or 8);
+/// then, one path vertex at a time, every live path is shaded by [`Path::step`], which queues its
+/// light samples' occlusion rays, and the tile's queued shadow rays are traced together in packets
 /// ([`ShadowQueue::flush`]) before the continuation rays are traced. Each sample keeps its random
 /// stream keyed by (seed, pixel, sample) and draws from it in the same order as a path traced
-/// alone, and each pixel receives its samples in index order, so the image does not depend on
-/// tile order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
+/// alone, and each pixel receives its samples in index order, so the image does not depend on tile
+/// order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
 /// allocated once per tile.
 fn render_tile(
     ctx: &Context,
