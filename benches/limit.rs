@@ -59,6 +59,7 @@ fn render_once(fx: &Fixture, tracer: &dyn Tracer, direct: DirectMethod, samples:
     let ctx = Context::new(&fx.bs.scene, tracer, settings(direct, samples));
     let opts = RenderOptions {
         samples: 0..1,
+        spp: 1,
         crop: None,
         threads: Some(1),
         progress: false,

@@ -239,6 +239,7 @@ fn acne(side: u32) -> anyhow::Result<()> {
         let ctx = Context::new(&scene, &tracer, settings(seed));
         let opts = RenderOptions {
             samples: 0..spp,
+            spp,
             crop: None,
             threads: None,
             progress: false,

@@ -399,3 +399,12 @@ fn impossible_packet_width() {
         &["packet width 4", "trace 8"],
     );
 }
+
+#[test]
+fn unknown_sampler() {
+    flag_case(
+        "sampler",
+        &["--sampler", "halton"],
+        &["unknown sampler \"halton\"", "independent, sobol or zsobol"],
+    );
+}

@@ -7,7 +7,8 @@ mod common;
 
 use common::*;
 use glam::{DVec3, Vec3};
-use lumiere::integrator::{DirectMethod, Stats};
+use lumiere::integrator::{Context, DirectMethod, Stats};
+use lumiere::sampling::ALL_SAMPLERS;
 use std::f64::consts::PI;
 
 /// Light points or directions per shading point for the random estimators.
@@ -97,9 +98,29 @@ fn lambert_formula_matches_the_parallel_rectangle_view_factor() {
     assert!(full > 0.0 && (full - half).abs() < 1e-15);
 }
 
-/// Checks a random estimator at every point: |mean − exact| < Z σ/√M + floor, per channel.
+/// Checks a random estimator at every point, with every sampler: |mean − exact| < Z σ/√M +
+/// floor, per channel. The M estimates come from M keys (independent scrambles for the Sobol
+/// sampler; neighbours of one sequence for zsobol, whose mean is then closer than σ/√M says).
+///
+/// The rotated Fibonacci set is not unbiased: its rotation moves each point over 1/Φ of a turn,
+/// not a whole one, and cos θ stays on the midpoint grid. At N = 64 its mean at the origin is
+/// 0.8 % high (0.19319 against 0.19157, 24 standard errors over 40 000 rotations), at N = 256
+/// within 5e-5 of the integral (0.2 standard errors), so it is checked at 4N, where its bias is
+/// far below the tolerance.
 fn check_random(a: &Analytic, points: &[Vec3], name: &str) {
-    let ctx = a.context(method(name), N_RANDOM, 7);
+    let n = if method(name) == DirectMethod::FibonacciRotated {
+        4 * N_RANDOM
+    } else {
+        N_RANDOM
+    };
+    for sampler in ALL_SAMPLERS {
+        let mut ctx = a.context(method(name), n, 7);
+        ctx.settings.sampler = sampler;
+        check_random_with(&ctx, a, points, &format!("{name} ({sampler})"));
+    }
+}
+
+fn check_random_with(ctx: &Context, a: &Analytic, points: &[Vec3], name: &str) {
     let mut stats = Stats::default();
     for &p in points {
         let exact = a.exact(p);
@@ -107,12 +128,12 @@ fn check_random(a: &Analytic, points: &[Vec3], name: &str) {
             exact.min_element() > 0.0,
             "{p}: the light must reach the point"
         );
-        let (mean, sd) = mean_and_sd(&ctx, p, M_SEEDS, &mut stats);
+        let (mean, sd) = mean_and_sd(ctx, p, M_SEEDS, &mut stats);
         let tol = sd * (Z / (M_SEEDS as f64).sqrt()) + exact * FLOAT_FLOOR;
         let err = (mean - exact).abs();
         eprintln!(
-            "{name:>18} N={N_RANDOM} p={p}: mean {:.6} exact {:.6} err {:.2e} tol {:.2e} (σ {:.3e})",
-            mean.x, exact.x, err.x, tol.x, sd.x
+            "{name:>18} N={} p={p}: mean {:.6} exact {:.6} err {:.2e} tol {:.2e} (σ {:.3e})",
+            ctx.settings.samples, mean.x, exact.x, err.x, tol.x, sd.x
         );
         assert!(
             err.cmplt(tol).all(),
@@ -276,19 +297,23 @@ fn fibonacci_error_is_within_the_rotated_spread() {
                     radiance(&ctx, p, 99, &mut stats),
                     "fibonacci is not deterministic"
                 );
-                let rot = a.context(DirectMethod::FibonacciRotated, n, 3);
-                let (mean, sd) = mean_and_sd(&rot, p, 500, &mut stats);
-                let err = (l - exact).abs();
-                let bound = sd * Z + (mean - exact).abs() + exact * FLOAT_FLOOR;
-                eprintln!(
+                // The rotation u comes from the sampler: every sampler's family.
+                for sampler in ALL_SAMPLERS {
+                    let mut rot = a.context(DirectMethod::FibonacciRotated, n, 3);
+                    rot.settings.sampler = sampler;
+                    let (mean, sd) = mean_and_sd(&rot, p, 500, &mut stats);
+                    let err = (l - exact).abs();
+                    let bound = sd * Z + (mean - exact).abs() + exact * FLOAT_FLOOR;
+                    eprintln!(
                     "fibonacci N={n:>4} p={p}: got {:.6} exact {:.6} err {:.2e} ({:.2}%) bound {:.2e} ({:.1}%)",
                     l.x, exact.x, err.x, 100.0 * err.x / exact.x, bound.x, 100.0 * bound.x / exact.x
                 );
-                assert!(
+                    assert!(
                     err.cmplt(bound).all(),
-                    "fibonacci N={n} at {p}: {l} vs {exact}, error {err} above 5 σ_rot = {bound}"
+                    "fibonacci N={n} at {p}: {l} vs {exact}, error {err} above 5 σ_rot({sampler}) = {bound}"
                 );
-                errors.push(err.x / exact.x);
+                }
+                errors.push((l - exact).abs().x / exact.x);
             }
             assert!(errors[2] < errors[0], "fibonacci at {p}: {errors:?}");
         }

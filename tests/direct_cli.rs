@@ -41,6 +41,7 @@ fn same_seed_same_image_with_one_and_two_threads() {
         let run = |threads| {
             let opts = RenderOptions {
                 samples: 0..3,
+                spp: 3,
                 crop: None,
                 threads: Some(threads),
                 progress: false,
@@ -74,6 +75,7 @@ fn same_seed_same_image_with_one_and_two_threads() {
         );
         let opts = RenderOptions {
             samples: 0..3,
+            spp: 3,
             crop: None,
             threads: Some(2),
             progress: false,

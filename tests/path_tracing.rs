@@ -10,7 +10,7 @@ use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
 use lumiere::geometry::{Ray, TriangleMesh};
 use lumiere::integrator::{li, Bsdf, Context, DirectMethod, Settings, Stats, ALL_METHODS};
-use lumiere::sampling::{chi2::chi2_test, OnbKind, Rng};
+use lumiere::sampling::{chi2::chi2_test, OnbKind, Rng, Sampler, SamplerKind, ALL_SAMPLERS};
 use lumiere::scene::{Material, Scene};
 use std::f32::consts::PI;
 use std::sync::Arc;
@@ -72,17 +72,18 @@ fn furnace(rho: f32, le: f32) -> Scene {
     Scene::new(mesh, vec![m], vec![], vec![]).unwrap()
 }
 
-/// `count` independent radiance samples along `ray` (luminance: all channels are equal here,
-/// so the red channel is used).
-fn samples(scene: &Scene, settings: Settings, ray: Ray, count: u64) -> (Vec<f64>, Stats) {
+/// `count` radiance samples along `ray`: samples 0..count of one pixel of the settings'
+/// sampler (luminance: all channels are equal here, so the red channel is used). Independent
+/// for the independent sampler; for the Sobol samplers one scrambled sequence, whose mean is
+/// closer to the integral than the iid standard error of [`mean_se`] says, so the tolerances
+/// below hold for it too.
+fn samples(scene: &Scene, settings: Settings, ray: Ray, count: u32) -> (Vec<f64>, Stats) {
     let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default()).unwrap();
     let ctx = Context::new(scene, &tracer, settings);
+    let sampler = Sampler::new(ctx.settings.sampler, ctx.settings.seed, (1, 1), count, 1).unwrap();
     let mut stats = Stats::default();
     let v = (0..count)
-        .map(|i| {
-            let mut rng = Rng::new(ctx.settings.seed, 0, i);
-            li(&ctx, &ray, &mut rng, &mut stats).x as f64
-        })
+        .map(|i| li(&ctx, &ray, &mut sampler.stream(0, 0, i), &mut stats).x as f64)
         .collect();
     (v, stats)
 }
@@ -95,7 +96,13 @@ fn settings(direct: DirectMethod, samples: u32, max_depth: u32) -> Settings {
         onb: OnbKind::Duff,
         seed: 1,
         russian_roulette: true,
+        sampler: SamplerKind::Independent,
     }
+}
+
+/// `s` with another sampler.
+fn with(sampler: SamplerKind, s: Settings) -> Settings {
+    Settings { sampler, ..s }
 }
 
 /// The rectangle rule's bias for a constant integrand: the grid integrates cos θ sin θ over
@@ -123,9 +130,13 @@ fn white_furnace_every_estimator_every_depth() {
                     .map(|k| le as f64 * (rho as f64).powi(k as i32))
                     .sum()
             };
-            for method in ALL_METHODS {
+            for (method, sampler) in ALL_METHODS
+                .into_iter()
+                .flat_map(|m| ALL_SAMPLERS.map(|s| (m, s)))
+            {
                 let n = if method.is_deterministic() { 64 } else { 4 };
-                let (v, _) = samples(&scene, settings(method, n, depth), ray, 4000);
+                let s = with(sampler, settings(method, n, depth));
+                let (v, _) = samples(&scene, s, ray, 4000);
                 let (m, se) = mean_se(&v);
                 let bias = if method == DirectMethod::Grid {
                     // The grid's bias affects every reflection's direct estimate.
@@ -136,7 +147,7 @@ fn white_furnace_every_estimator_every_depth() {
                 let tol = 5.0 * se + bias + 1e-5 * exact;
                 assert!(
                     (m - exact).abs() <= tol,
-                    "rho {rho}, depth {depth}, {method}: {m} vs {exact} (se {se}, tol {tol})"
+                    "rho {rho}, depth {depth}, {method}, {sampler}: {m} vs {exact} (se {se}, tol {tol})"
                 );
             }
         }
@@ -159,14 +170,15 @@ fn region_means(scene: &Scene, s: Settings, seeds: u64) -> Vec<(f64, f64)> {
     let mut per_region: Vec<Vec<f64>> = vec![Vec::new(); 4];
     for seed in 0..seeds {
         let ctx = Context::new(scene, &tracer, Settings { seed, ..s.clone() });
+        let sampler = Sampler::new(s.sampler, seed, (16, 16), 1, 1).unwrap();
         let mut sums = [0.0f64; 4];
         let mut stats = Stats::default();
         for y in 0..16u32 {
             for x in 0..16u32 {
-                let mut rng = Rng::new(seed, (y * 16 + x) as u64, 0);
-                let j = rng.next_2d();
+                let mut stream = sampler.stream(x, y, 0);
+                let j = stream.get_pixel_2d();
                 let ray = cam.generate_ray(x as f32 + j.x, y as f32 + j.y);
-                let l = li(&ctx, &ray, &mut rng, &mut stats);
+                let l = li(&ctx, &ray, &mut stream, &mut stats);
                 sums[((y / 8) * 2 + x / 8) as usize] += (l.x + l.y + l.z) as f64 / 3.0 / 64.0;
             }
         }
@@ -191,27 +203,33 @@ fn assert_same(a: &[(f64, f64)], b: &[(f64, f64)], what: &str) {
 fn area_solid_angle_and_mis_converge_to_the_same_image() {
     let scene = cornell_box();
     let seeds = 48;
-    let area = region_means(&scene, settings(DirectMethod::Area, 2, 4), seeds);
-    let sa = region_means(&scene, settings(DirectMethod::SolidAngle, 2, 4), seeds);
-    let mis = region_means(&scene, settings(DirectMethod::Mis, 2, 4), seeds);
-    assert_same(&area, &sa, "area vs solid-angle");
-    assert_same(&area, &mis, "area vs mis");
-    assert!(area.iter().all(|(m, _)| *m > 0.0));
+    for sampler in ALL_SAMPLERS {
+        let region = |m| region_means(&scene, with(sampler, settings(m, 2, 4)), seeds);
+        let area = region(DirectMethod::Area);
+        let sa = region(DirectMethod::SolidAngle);
+        let mis = region(DirectMethod::Mis);
+        assert_same(&area, &sa, &format!("area vs solid-angle ({sampler})"));
+        assert_same(&area, &mis, &format!("area vs mis ({sampler})"));
+        assert!(area.iter().all(|(m, _)| *m > 0.0));
+    }
 }
 
 #[test]
 fn russian_roulette_is_unbiased() {
     let scene = cornell_box();
-    let on = region_means(&scene, settings(DirectMethod::Mis, 1, 12), 64);
-    let off = region_means(
-        &scene,
-        Settings {
-            russian_roulette: false,
-            ..settings(DirectMethod::Mis, 1, 12)
-        },
-        64,
-    );
-    assert_same(&on, &off, "roulette on vs off");
+    for sampler in ALL_SAMPLERS {
+        let s = with(sampler, settings(DirectMethod::Mis, 1, 12));
+        let on = region_means(&scene, s.clone(), 64);
+        let off = region_means(
+            &scene,
+            Settings {
+                russian_roulette: false,
+                ..s
+            },
+            64,
+        );
+        assert_same(&on, &off, &format!("roulette on vs off ({sampler})"));
+    }
 }
 
 #[test]
@@ -310,9 +328,7 @@ fn bsdf_sampling_matches_its_pdf() {
         let mut rng = Rng::new(9, 0, 0);
         let mut failed = 0u64;
         for _ in 0..n {
-            let u_lobe = rng.next_f32();
-            let u = rng.next_2d();
-            match b.sample(wo, u_lobe, u, OnbKind::Duff) {
+            match b.sample(wo, rng.next_2d(), OnbKind::Duff) {
                 Some(s) if s.wi.z > 0.0 => {
                     let ci = ((s.wi.z * nc as f32) as usize).min(nc - 1);
                     let phi = s.wi.y.atan2(s.wi.x).rem_euclid(2.0 * PI);

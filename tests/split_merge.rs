@@ -44,7 +44,10 @@ fn render(out: &Path, extra: &[&str]) {
         SPP,
     ];
     args.extend_from_slice(seed);
-    args.extend(["--threads", "2", "-q", "--out", out.to_str().unwrap()]);
+    if !extra.contains(&"--threads") {
+        args.extend(["--threads", "2"]);
+    }
+    args.extend(["-q", "--out", out.to_str().unwrap()]);
     args.extend_from_slice(extra);
     let o = lumiere(&args);
     assert!(
@@ -58,12 +61,14 @@ fn render(out: &Path, extra: &[&str]) {
 const WINDOWS: [&str; 4] = ["0,0,23,17", "23,0,64,17", "0,17,23,48", "23,17,64,48"];
 const RANGES: [&str; 2] = ["0..1", "1..4"];
 
-fn render_parts(dir: &TempDir) -> Vec<PathBuf> {
+fn render_parts(dir: &TempDir, extra: &[&str]) -> Vec<PathBuf> {
     let mut parts = Vec::new();
     for (i, w) in WINDOWS.iter().enumerate() {
         for (j, r) in RANGES.iter().enumerate() {
             let p = dir.path(&format!("part-{i}-{j}.exr"));
-            render(&p, &["--crop", w, "--sample-range", r]);
+            let mut args = vec!["--crop", w, "--sample-range", r];
+            args.extend_from_slice(extra);
+            render(&p, &args);
             parts.push(p);
         }
     }
@@ -89,8 +94,14 @@ fn exr_bits(path: &Path) -> (u32, u32, Vec<u32>) {
 
 #[test]
 fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
-    let dir = TempDir::new("split-merge", "exact");
-    let parts = render_parts(&dir);
+    for sampler in ["independent", "sobol", "zsobol"] {
+        split_equals_full(&["--sampler", sampler]);
+    }
+}
+
+fn split_equals_full(extra: &[&str]) {
+    let dir = TempDir::new("split-merge", &format!("exact-{}", extra.join("")));
+    let parts = render_parts(&dir, extra);
     // A crop part's image holds its window only.
     let (w, h, _) = exr_bits(&parts[2]);
     assert_eq!((w, h), (41, 17));
@@ -100,9 +111,9 @@ fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
 
     // The same render in one go, plain and as a part holding everything (for its .film).
     let full = dir.path("full.exr");
-    render(&full, &[]);
+    render(&full, extra);
     let full_part = dir.path("full-part.exr");
-    render(&full_part, &["--sample-range", "0..4"]);
+    render(&full_part, &[&["--sample-range", "0..4"], extra].concat());
 
     // Sums and counts: the .film files are equal byte for byte (f64 sums, u64 counts).
     let film_of = |p: &Path| std::fs::read(format!("{}.film", p.display())).unwrap();
@@ -110,7 +121,7 @@ fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
     assert_eq!(a.len(), 8 + 24 + 64 * 48 * 32);
     assert!(
         a == b,
-        "merged sums and counts differ from the full render's"
+        "{extra:?}: merged sums and counts differ from the full render's"
     );
     let counts_ok = a[32..]
         .chunks_exact(32)
@@ -129,7 +140,15 @@ fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
     assert_eq!((mw, mh), (64, 48));
     assert!(
         full_bits == merged_bits,
-        "merged EXR differs from the full render"
+        "{extra:?}: merged EXR differs from the full render"
+    );
+
+    // One thread renders the same image as two.
+    let one = dir.path("one-thread.exr");
+    render(&one, &[&["--threads", "1"], extra].concat());
+    assert!(
+        exr_bits(&one).2 == full_bits,
+        "{extra:?}: one thread and two render different images"
     );
 
     // The merged sidecar describes a complete render.
@@ -143,7 +162,7 @@ fn four_tiles_times_two_sample_ranges_equal_one_full_render_bit_for_bit() {
 #[test]
 fn missing_overlapping_and_incompatible_parts_are_refused() {
     let dir = TempDir::new("split-merge", "refuse");
-    let parts = render_parts(&dir);
+    let parts = render_parts(&dir, &[]);
     let out = dir.path("merged.exr");
 
     // Missing: leave out tile 2's second sample range.
@@ -187,6 +206,25 @@ fn missing_overlapping_and_incompatible_parts_are_refused() {
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("seed"), "{e}");
+
+    // Incompatible: another sampler changes the scene hash.
+    let sobol = dir.path("sobol.exr");
+    render(
+        &sobol,
+        &[
+            "--crop",
+            WINDOWS[0],
+            "--sample-range",
+            RANGES[0],
+            "--sampler",
+            "sobol",
+        ],
+    );
+    let mut mixed = parts.clone();
+    mixed[0] = sobol;
+    let o = merge(&mixed, &out);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("scene hash"), "{}", stderr(&o));
 
     // Incompatible: another scene setting (here the field of view) changes the scene hash.
     let fov = dir.path("fov.exr");

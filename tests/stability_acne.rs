@@ -40,6 +40,7 @@ fn run(
     );
     let opts = RenderOptions {
         samples: 0..SPP,
+        spp: SPP,
         crop: None,
         threads: Some(2),
         progress: false,
@@ -102,6 +103,7 @@ fn cornell_box_film_rejects_nothing_with_any_estimator() {
             );
             let opts = RenderOptions {
                 samples: 0..2,
+                spp: 2,
                 crop: None,
                 threads: Some(2),
                 progress: false,

@@ -12,7 +12,7 @@ use lumiere::embree::enable_flush_to_zero;
 use lumiere::film::Film;
 use lumiere::geometry::{Ray, TriangleMesh};
 use lumiere::integrator::{li, Context, Settings, Stats};
-use lumiere::sampling::Rng;
+use lumiere::sampling::{Rng, SampleStream};
 use lumiere::scene::{load_obj_str, LoadOptions, Material, PointLight, Scene};
 use std::path::Path;
 use std::sync::Arc;
@@ -224,8 +224,8 @@ fn check(case: &Case, method: &str, max_depth: u32) {
     let mut stats = Stats::default();
     for (i, &(o, d)) in case.rays.iter().enumerate() {
         for s in 0..8 {
-            let mut rng = Rng::new(6, i as u64, s);
-            let l = li(&ctx, &Ray::new(o, d), &mut rng, &mut stats);
+            let mut stream = SampleStream::from_rng(Rng::new(6, i as u64, s));
+            let l = li(&ctx, &Ray::new(o, d), &mut stream, &mut stats);
             assert!(
                 l.is_finite() && l.min_element() >= 0.0,
                 "{} / {method} / depth {max_depth}: ray {i} {o} {d} gave {l}",

@@ -13,7 +13,7 @@ use lumiere::sampling::{
     cosine_hemisphere_pdf, fibonacci_point, phong_lobe_pdf, sample_concentric_disk,
     sample_cosine_hemisphere, sample_phong_lobe, sample_spherical_triangle,
     sample_uniform_hemisphere, sample_uniform_triangle, spherical_triangle_solid_angle,
-    triangle_point, Frame, OnbKind, Rng,
+    triangle_point, Frame, OnbKind, Rng, SampleStream,
 };
 use lumiere::scene::{Material, Scene};
 use proptest::prelude::*;
@@ -168,8 +168,8 @@ proptest! {
                 });
                 let mut stats = Stats::default();
                 for ray in [Ray::new(o, dir), Ray::new(o, d)] {
-                    let mut rng = Rng::new(seed, 0, 0);
-                    let l = li(&ctx, &ray, &mut rng, &mut stats);
+                    let mut stream = SampleStream::from_rng(Rng::new(seed, 0, 0));
+                    let l = li(&ctx, &ray, &mut stream, &mut stats);
                     prop_assert!(l.is_finite() && l.min_element() >= 0.0,
                         "{method} depth {max_depth}: {l} for ray {ray:?}");
                 }

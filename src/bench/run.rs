@@ -99,10 +99,12 @@ impl Renderer<'_> {
             onb: OnbKind::Duff,
             seed,
             russian_roulette: true,
+            ..Settings::default()
         };
         let ctx = Context::new(self.scene, self.tracer, settings);
         let opts = RenderOptions {
             samples: 0..self.spp,
+            spp: self.spp,
             crop: None,
             threads: self.threads,
             progress: false,

@@ -10,7 +10,7 @@ use lumiere::accel::{self, Tracer};
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::render::{render, RenderOptions};
-use lumiere::sampling::OnbKind;
+use lumiere::sampling::{OnbKind, SamplerKind};
 use lumiere::scene::{Camera, SceneFile};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -20,6 +20,8 @@ use std::time::Instant;
 /// Without settings a scene renders with MIS path tracing at depth 8.
 pub(crate) const DEFAULT_MAX_DEPTH: u32 = 8;
 pub(crate) const DEFAULT_DIRECT: &str = "mis";
+/// The sampler when neither the command line nor the scene file names one.
+pub(crate) const DEFAULT_SAMPLER: &str = "independent";
 
 #[derive(Args)]
 pub(crate) struct RenderArgs {
@@ -65,6 +67,9 @@ pub(crate) struct RenderArgs {
     /// Local frame: naive, frisvad, duff.
     #[arg(long)]
     pub(crate) onb: Option<String>,
+    /// Sampler: independent, sobol or zsobol.
+    #[arg(long)]
+    pub(crate) sampler: Option<String>,
     /// Exposure in stops for PNG output.
     #[arg(long, default_value_t = 0.0)]
     pub(crate) exposure: f32,
@@ -177,6 +182,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .or(rs.onb.as_deref())
         .unwrap_or("duff")
         .parse()?;
+    let sampler: SamplerKind = a
+        .sampler
+        .as_deref()
+        .or(rs.sampler.as_deref())
+        .unwrap_or(DEFAULT_SAMPLER)
+        .parse()?;
     let seed = a.seed.or(rs.seed).unwrap_or(0);
     let scene = &loaded.scene;
     if direct.is_direction_only() && scene.emitters.is_empty() && !scene.point_lights.is_empty() {
@@ -218,10 +229,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         onb,
         seed,
         russian_roulette: a.russian_roulette == "on",
+        sampler,
     };
     let ctx = Context::new(scene, tracer, settings);
     let opts = RenderOptions {
         samples: sample_range.clone(),
+        spp,
         crop: Some(window),
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
@@ -232,7 +245,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         let settings = format!(
             "{width}x{height} eye={eye:?} look_at={look_at:?} up={up:?} fov={fov:?} \
              direct={direct} samples={samples} max_depth={max_depth} onb={onb} seed={seed} \
-             options={:?}",
+             sampler={sampler} options={:?}",
             loaded.options
         );
         let obj = loaded
@@ -331,6 +344,7 @@ pub(crate) fn stats_json(
         "samples": ctx.settings.samples,
         "max_depth": ctx.settings.max_depth,
         "onb": ctx.settings.onb.to_string(),
+        "sampler": ctx.settings.sampler.name(),
         "seed": ctx.settings.seed,
         "threads": threads,
         "accel": tracer.name(),

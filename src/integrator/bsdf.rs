@@ -4,7 +4,7 @@
 
 use crate::sampling::{
     cosine_hemisphere_pdf, phong_lobe_pdf, sample_cosine_hemisphere, sample_phong_lobe, Frame,
-    OnbKind,
+    OnbKind, ONE_MINUS_EPSILON,
 };
 use crate::scene::Material;
 use glam::{Vec2, Vec3};
@@ -96,17 +96,22 @@ impl Bsdf {
         pdf
     }
 
-    /// Draws ω_i: the cosine-weighted hemisphere for the diffuse lobe, the Phong lobe around the
-    /// mirror direction for the glossy one (one-sample mixture, so the density is the mixture's).
-    /// `None` when the direction falls below the surface or has zero density.
+    /// Draws ω_i from `u`: the cosine-weighted hemisphere for the diffuse lobe, the Phong lobe
+    /// around the mirror direction for the glossy one (one-sample mixture, so the density is the
+    /// mixture's). `u.x` chooses the lobe and is reused, rescaled, as the lobe's first coordinate,
+    /// so a stratified `u` stays stratified within each lobe. `None` when the direction falls
+    /// below the surface or has zero density.
     #[inline]
-    pub fn sample(&self, wo: Vec3, u_lobe: f32, u: Vec2, onb: OnbKind) -> Option<BsdfSample> {
+    pub fn sample(&self, wo: Vec3, u: Vec2, onb: OnbKind) -> Option<BsdfSample> {
         if wo.dot(self.n) <= 0.0 {
             return None;
         }
-        let wi = if u_lobe < self.diffuse_probability() {
+        let pd = self.diffuse_probability();
+        let wi = if u.x < pd {
+            let u = Vec2::new((u.x / pd).min(ONE_MINUS_EPSILON), u.y);
             Frame::new(onb, self.n).to_world(sample_cosine_hemisphere(u))
         } else {
+            let u = Vec2::new(((u.x - pd) / (1.0 - pd)).min(ONE_MINUS_EPSILON), u.y);
             Frame::new(onb, reflect(wo, self.n)).to_world(sample_phong_lobe(u, self.ns))
         };
         let pdf = self.pdf(wo, wi);

@@ -2,7 +2,7 @@
 
 use super::{DirectMethod, LightSampler};
 use crate::accel::Tracer;
-use crate::sampling::OnbKind;
+use crate::sampling::{OnbKind, SamplerKind};
 use crate::scene::Scene;
 
 /// Integrator settings.
@@ -17,6 +17,8 @@ pub struct Settings {
     pub seed: u64,
     /// End long paths by Russian roulette (unbiased; off only to verify that claim).
     pub russian_roulette: bool,
+    /// Where the camera samples' numbers come from.
+    pub sampler: SamplerKind,
 }
 
 impl Default for Settings {
@@ -28,6 +30,7 @@ impl Default for Settings {
             onb: OnbKind::Duff,
             seed: 0,
             russian_roulette: true,
+            sampler: SamplerKind::Independent,
         }
     }
 }

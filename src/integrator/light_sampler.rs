@@ -71,6 +71,15 @@ impl LightSampler {
         Some((self.lights[i], pmf))
     }
 
+    /// A light chosen by `u.x` and its probability, with `u.x` remapped to a fresh uniform
+    /// number ([`AliasTable::sample_reuse`]): the 2D point left for sampling the light, so that
+    /// one stratified 2D sample covers the choice and the point together.
+    #[inline]
+    pub fn sample_2d(&self, u: glam::Vec2) -> Option<(LightRef, f32, glam::Vec2)> {
+        let (i, pmf, rest) = self.table.as_ref()?.sample_reuse(u.x);
+        Some((self.lights[i], pmf, glam::Vec2::new(rest, u.y)))
+    }
+
     /// Whether any light can lie above the plane through `p` with normal `n`: false when every
     /// corner of the lights' bounding box is on or below it, so no light sample or light-seeking
     /// direction can carry light there. Only the corner farthest along `n` needs testing.

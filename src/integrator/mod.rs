@@ -22,12 +22,12 @@ pub use stats::Stats;
 pub use surface::Surface;
 
 use crate::geometry::Ray;
-use crate::sampling::Rng;
+use crate::sampling::SampleStream;
 use glam::Vec3;
 
 /// Radiance arriving along a camera ray: L_e of what it hits plus the reflected light, direct
 /// (the chosen estimator) and, for `max_depth` > 1, indirect (path tracing with next-event
 /// estimation).
-pub fn li(ctx: &Context, ray: &Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
-    path::li(ctx, ray, rng, stats)
+pub fn li(ctx: &Context, ray: &Ray, stream: &mut SampleStream, stats: &mut Stats) -> Vec3 {
+    path::li(ctx, ray, stream, stats)
 }

@@ -12,7 +12,7 @@ use super::direct::mis;
 use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
 use super::{direct, Bsdf, Context, Stats, Surface};
 use crate::geometry::{Hit, Ray};
-use crate::sampling::Rng;
+use crate::sampling::SampleStream;
 use glam::Vec3;
 
 /// Bounces before Russian roulette may end a path: early vertices carry most of the light.
@@ -20,9 +20,9 @@ pub const RR_START_DEPTH: u32 = 3;
 
 /// Radiance along `ray` with paths of at most `settings.max_depth` reflections
 /// (1 = direct light only).
-pub fn li(ctx: &Context, ray: &Ray, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+pub fn li(ctx: &Context, ray: &Ray, stream: &mut SampleStream, stats: &mut Stats) -> Vec3 {
     let hit = ctx.tracer.intersect(ray);
-    li_from_hit(ctx, ray, hit, rng, stats)
+    li_from_hit(ctx, ray, hit, stream, stats)
 }
 
 /// [`li`] for a camera ray already traced: `hit` is the closest hit of `ray`. Every ray is traced
@@ -32,13 +32,13 @@ pub fn li_from_hit(
     ctx: &Context,
     ray: &Ray,
     hit: Option<Hit>,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
 ) -> Vec3 {
     let mut path = Path::default();
     let mut now = TraceNow::new(ctx.tracer);
     let (mut ray, mut hit) = (*ray, hit);
-    while let Some(next) = path.step(ctx, &ray, hit, rng, stats, &mut now) {
+    while let Some(next) = path.step(ctx, &ray, hit, stream, stats, &mut now) {
         hit = ctx.tracer.intersect(&next);
         ray = next;
     }
@@ -78,7 +78,7 @@ impl Path {
         ctx: &Context,
         ray: &Ray,
         hit: Option<Hit>,
-        rng: &mut Rng,
+        stream: &mut SampleStream,
         stats: &mut Stats,
         sink: &mut S,
     ) -> Option<Ray> {
@@ -119,15 +119,21 @@ impl Path {
         // With MIS, the continuation below is also the estimator's first BSDF sample when a next
         // vertex will follow and the estimator runs at all (it says whether it did).
         let mut vis = Occlusion::new(sink, self.beta, ctx.settings.samples);
-        let (ld, share) =
-            direct::estimate_with(ctx, &s, &bsdf, rng, stats, &mut vis, depth + 1 < max_depth);
+        let (ld, share) = direct::estimate_with(
+            ctx,
+            &s,
+            &bsdf,
+            stream,
+            stats,
+            &mut vis,
+            depth + 1 < max_depth,
+        );
         self.l += ld;
         if depth + 1 == max_depth {
             return None;
         }
-        let u_lobe = rng.next_f32();
-        let u = rng.next_2d();
-        let Some(bs) = bsdf.sample(s.wo, u_lobe, u, ctx.settings.onb) else {
+        let u = stream.get_2d();
+        let Some(bs) = bsdf.sample(s.wo, u, ctx.settings.onb) else {
             stats.paths_ended_zero_throughput += 1;
             return None;
         };
@@ -139,7 +145,7 @@ impl Path {
         self.beta *= bs.f * (cos / bs.pdf);
         if depth + 1 >= RR_START_DEPTH && ctx.settings.russian_roulette {
             let q = self.beta.max_element().min(1.0);
-            if rng.next_f32() >= q {
+            if stream.get_1d() >= q {
                 stats.paths_ended_roulette += 1;
                 return None;
             }

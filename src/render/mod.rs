@@ -11,7 +11,7 @@ use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
 use crate::integrator::path::Path;
 use crate::integrator::{Context, Stats};
-use crate::sampling::Rng;
+use crate::sampling::{SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -27,6 +27,9 @@ pub const TILE_SIZE: u32 = 16;
 pub struct RenderOptions {
     /// Camera samples of each pixel: `samples.start..samples.end` (a sub-range for split renders).
     pub samples: std::ops::Range<u32>,
+    /// Camera samples per pixel of the whole render (of which `samples` may be a part): the
+    /// sampler lays out its sequences for this count, so that every part draws as the whole.
+    pub spp: u32,
     /// Pixel window `[x0, y0, x1, y1)`; the whole image when `None`.
     pub crop: Option<[u32; 4]>,
     /// Worker threads; all cores when `None`.
@@ -52,6 +55,8 @@ pub enum RenderError {
     ThreadPool(usize, String),
     #[error("crop window {0:?} is empty or outside the {1}x{2} image")]
     Crop([u32; 4], u32, u32),
+    #[error(transparent)]
+    Sampler(#[from] SamplerError),
 }
 
 /// Renders `ctx` through `camera`. Stops between tiles when `cancel` becomes true.
@@ -66,6 +71,13 @@ pub fn render(
     if x0 >= x1 || y0 >= y1 || x1 > w || y1 > h {
         return Err(RenderError::Crop([x0, y0, x1, y1], w, h));
     }
+    let sampler = Sampler::new(
+        ctx.settings.sampler,
+        ctx.settings.seed,
+        (w, h),
+        opts.spp.max(opts.samples.end),
+        1,
+    )?;
     let threads = opts.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -99,7 +111,7 @@ pub fn render(
                 if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                     return (tile, stats, false);
                 }
-                render_tile(ctx, camera, &opts.samples, &mut tile, &mut stats);
+                render_tile(ctx, camera, &sampler, &opts.samples, &mut tile, &mut stats);
                 bar.inc(1);
                 (tile, stats, true)
             })
@@ -141,16 +153,17 @@ const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 fn render_tile(
     ctx: &Context,
     camera: &Camera,
+    sampler: &Sampler,
     samples: &std::ops::Range<u32>,
     tile: &mut FilmTile,
     stats: &mut Stats,
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
-    let width = camera.width() as u64;
     let (tw, th) = ((x1 - x0) as usize, (y1 - y0) as usize);
     let n = tw * th;
     debug_assert!(n <= TILE_PIXELS);
-    let mut rngs: [Rng; TILE_PIXELS] = std::array::from_fn(|_| Rng::from_state_and_stream(0, 0));
+    let mut streams: [SampleStream; TILE_PIXELS] =
+        std::array::from_fn(|_| sampler.stream(x0, y0, samples.start));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
     let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut paths = [Path::default(); TILE_PIXELS];
@@ -161,11 +174,10 @@ fn render_tile(
     for s in samples.clone() {
         for i in 0..n {
             let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
-            let pixel = y as u64 * width + x as u64;
-            let mut rng = Rng::new(ctx.settings.seed, pixel, s as u64);
-            let j = rng.next_2d();
+            let mut stream = sampler.stream(x, y, s);
+            let j = stream.get_pixel_2d();
             rays[i] = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
-            rngs[i] = rng;
+            streams[i] = stream;
             paths[i] = Path::default();
             radiance[i] = Vec3::ZERO;
             live[i] = i as u16;
@@ -182,7 +194,8 @@ fn render_tile(
             for k in 0..n_live {
                 let i = live[k] as usize;
                 shadows.slot = i as u32;
-                let next = paths[i].step(ctx, &rays[i], hits[i], &mut rngs[i], stats, &mut shadows);
+                let next =
+                    paths[i].step(ctx, &rays[i], hits[i], &mut streams[i], stats, &mut shadows);
                 if let Some(ray) = next {
                     rays[i] = ray;
                     live[next_live] = i as u16;

@@ -119,6 +119,25 @@ impl AliasTable {
         (index, self.pmf[index])
     }
 
+    /// [`AliasTable::sample`] that also returns u's unused part as a fresh uniform number: given
+    /// the returned index, u' ∈ [0, 1) is uniform and monotone in u on each of the index's
+    /// pieces, so a stratified u stays stratified in u' (sample reuse, as in Mitsuba's and pbrt-v3's
+    /// light selection). u' keeps the 24 − log2 n bits of u that the choice did not use.
+    pub fn sample_reuse(&self, u: f32) -> (usize, f32, f32) {
+        let n = self.columns.len();
+        let x = f64::from(u) * n as f64;
+        let i = (x as usize).min(n - 1);
+        let coin = x - i as f64;
+        let col = self.columns[i];
+        let (index, rest) = if coin < col.keep {
+            (i, coin / col.keep)
+        } else {
+            (col.alias as usize, (coin - col.keep) / (1.0 - col.keep))
+        };
+        let rest = (rest as f32).min(crate::sampling::ONE_MINUS_EPSILON);
+        (index, self.pmf[index], rest)
+    }
+
     /// Probability of index i (0 outside the table).
     pub fn pmf(&self, i: usize) -> f32 {
         self.pmf.get(i).copied().unwrap_or(0.0)

@@ -18,6 +18,8 @@ mod mis;
 mod onb;
 mod phong_lobe;
 mod rng;
+mod sampler;
+mod sobol;
 mod spherical_triangle;
 mod triangle;
 mod uniform_hemisphere;
@@ -39,6 +41,11 @@ pub use mis::{balance_heuristic, power_heuristic};
 pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
+pub use sampler::{
+    morton_2d, Batch, ParseSamplerError, SampleStream, Sampler, SamplerError, SamplerKind,
+    ALL_SAMPLERS,
+};
+pub use sobol::{owen_scramble, scramble_index, sobol, to_unit_f32, SOBOL_DIMENSIONS};
 pub use spherical_triangle::{
     sample_spherical_triangle, spherical_triangle_solid_angle, SphericalTriangle, MIN_SOLID_ANGLE,
 };

@@ -16,6 +16,7 @@
 //! samples = 16
 //! max_depth = 1
 //! onb = "duff"
+//! sampler = "zsobol"                # independent, sobol or zsobol
 //! [[point_light]]
 //! position = [278, 500, 279]
 //! intensity = [1000, 1000, 1000]
@@ -76,6 +77,8 @@ pub struct RenderSpec {
     pub samples: Option<u32>,
     pub max_depth: Option<u32>,
     pub onb: Option<String>,
+    /// Sampler name, parsed by the sampling module.
+    pub sampler: Option<String>,
 }
 
 /// `[[point_light]]`.

@@ -22,7 +22,7 @@ use crate::geometry::{Ray, TriangleMesh};
 use crate::integrator::direct::area::sample_light_point;
 use crate::integrator::direct::connect::{prepare, shadow_ray, spawn_origin};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{sample_cosine_hemisphere, Frame, Rng};
+use crate::sampling::{sample_cosine_hemisphere, Frame, Rng, SampleStream};
 use crate::scene::{load_obj, Camera, PointLight, Scene, SceneError, SceneFile};
 
 /// A blocker closer than this fraction of the shadow segment counts as acne whatever it is.
@@ -188,8 +188,9 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
         for x in 0..camera.width() {
             let pixel = u64::from(y) * u64::from(camera.width()) + u64::from(x);
             for s in 0..spp {
-                let mut rng = Rng::new(ctx.settings.seed, pixel, u64::from(s));
-                let j = rng.next_2d();
+                let mut stream =
+                    SampleStream::from_rng(Rng::new(ctx.settings.seed, pixel, u64::from(s)));
+                let j = stream.get_pixel_2d();
                 let ray = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
                 let Some(hit) = ctx.tracer.intersect(&ray) else {
                     continue;
@@ -201,7 +202,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                 }
                 r.shading_points += 1;
                 for _ in 0..ctx.settings.samples {
-                    let Some((light, _pdf)) = sample_light_point(ctx, &mut rng) else {
+                    let Some((light, _pdf)) = sample_light_point(ctx, stream.get_2d()) else {
                         break;
                     };
                     let Some(_) = prepare(&sp, &bsdf, &light, &mut stats) else {
@@ -228,7 +229,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                 }
                 // One closest-hit direction ray from the same offset origin.
                 let frame = Frame::new(ctx.settings.onb, sp.ns);
-                let wi = frame.to_world(sample_cosine_hemisphere(rng.next_2d()));
+                let wi = frame.to_world(sample_cosine_hemisphere(stream.get_2d()));
                 if wi.dot(sp.ng) <= 0.0 {
                     continue;
                 }

@@ -9,7 +9,7 @@ use glam::{DVec3, Vec3};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
 use lumiere::geometry::{Ray, TriangleMesh};
 use lumiere::integrator::{li, Context, DirectMethod, Settings, Stats, ALL_METHODS};
-use lumiere::sampling::Rng;
+use lumiere::sampling::{SampleStream, Sampler};
 use lumiere::scene::{Material, Scene};
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -135,12 +135,31 @@ impl Analytic {
     }
 }
 
+/// Side of the image whose pixels one-off queries use as keys.
+pub const QUERY_SIDE: u32 = 1 << 16;
+
+/// The stream of sample `sample` (of `spp`) of query `key` from the context's sampler and seed:
+/// `key` is pixel (key mod 2^16, key div 2^16) of a 2^16 × 2^16 image, so with the independent
+/// sampler it is the PCG32 stream keyed by (seed, key, sample). For the per-pixel Sobol sampler
+/// distinct keys are independent scrambles; for zsobol neighbouring keys share one sequence.
+pub fn stream(ctx: &Context, key: u64, sample: u32, spp: u32) -> SampleStream {
+    let side = u64::from(QUERY_SIDE);
+    let sampler = Sampler::new(
+        ctx.settings.sampler,
+        ctx.settings.seed,
+        (QUERY_SIDE, QUERY_SIDE),
+        spp,
+        1,
+    )
+    .unwrap();
+    sampler.stream((key % side) as u32, ((key / side) % side) as u32, sample)
+}
+
 /// Radiance seen by a camera ray straight down onto receiver point `p`, through the renderer's
-/// `li`, with the random stream keyed by (seed of `ctx`, `key`, 0).
+/// `li`, with the stream of query `key`, sample 0 (see [`stream`]).
 pub fn radiance(ctx: &Context, p: Vec3, key: u64, stats: &mut Stats) -> DVec3 {
     let ray = Ray::new(p + Vec3::Z * EYE_HEIGHT, Vec3::NEG_Z);
-    let mut rng = Rng::new(ctx.settings.seed, key, 0);
-    li(ctx, &ray, &mut rng, stats).as_dvec3()
+    li(ctx, &ray, &mut stream(ctx, key, 0, 1), stats).as_dvec3()
 }
 
 /// Mean and sample standard deviation of the radiance over `m` independent streams.

@@ -8,15 +8,16 @@ use super::connect::{prepare, LightPoint};
 use super::geometry_weight;
 use super::shadow::{Occlusion, ShadowSink};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
-use crate::sampling::{sample_uniform_triangle, triangle_point, Rng};
+use crate::sampling::{sample_uniform_triangle, triangle_point, SampleStream};
 use glam::{Vec2, Vec3};
 
-/// One light sample: the point and its density (area measure for emitters, the selection
-/// probability alone for point lights).
+/// One light sample from `u` (the light choice reused as the point's first coordinate): the
+/// point and its density (area measure for emitters, the selection probability alone for point
+/// lights).
 #[inline(always)]
-pub fn sample_light_point(ctx: &Context, rng: &mut Rng) -> Option<(LightPoint, f32)> {
-    let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
-    Some(light_point(ctx, light, pmf, rng.next_2d()))
+pub fn sample_light_point(ctx: &Context, u: Vec2) -> Option<(LightPoint, f32)> {
+    let (light, pmf, u) = ctx.lights.sample_2d(u)?;
+    Some(light_point(ctx, light, pmf, u))
 }
 
 /// The point `u` picks on the chosen `light` (selected with probability `pmf`), and its density:
@@ -52,12 +53,13 @@ pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
-    for _ in 0..vis.n {
-        let Some((light, pdf)) = sample_light_point(ctx, rng) else {
+    let batch = stream.batch(vis.n);
+    for k in 0..vis.n {
+        let Some((light, pdf)) = sample_light_point(ctx, stream.batch_2d(batch, k)) else {
             break;
         };
         let Some(c) = prepare(s, bsdf, &light, stats) else {

@@ -4,7 +4,7 @@
 
 use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere, Frame, Rng};
+use crate::sampling::{cosine_hemisphere_pdf, sample_cosine_hemisphere, Frame, SampleStream};
 use glam::Vec3;
 
 pub fn estimate(
@@ -12,10 +12,11 @@ pub fn estimate(
     s: &Surface,
     bsdf: &Bsdf,
     n: u32,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
 ) -> Vec3 {
-    let points = (0..n).map(|_| rng.next_2d());
+    let batch = stream.batch(n);
+    let points = (0..n).map(|k| stream.batch_2d(batch, k));
     let warp = |u| {
         let w = sample_cosine_hemisphere(u);
         (w, cosine_hemisphere_pdf(w.z))

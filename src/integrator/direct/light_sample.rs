@@ -12,7 +12,7 @@
 use super::area;
 use super::connect::LightPoint;
 use crate::integrator::{Context, LightRef, Surface};
-use crate::sampling::{Rng, SphericalTriangle};
+use crate::sampling::SphericalTriangle;
 use crate::scene::Emitter;
 use glam::Vec3;
 
@@ -42,10 +42,10 @@ fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
         .then_some(st)
 }
 
-/// Draws a light sample for the shading point `s` (solid-angle strategy, area fallback).
-pub fn sample(ctx: &Context, s: &Surface, rng: &mut Rng) -> Option<LightSample> {
-    let (light, pmf) = ctx.lights.sample(rng.next_f32())?;
-    let u = rng.next_2d();
+/// Draws a light sample for the shading point `s` from `u` (solid-angle strategy, area
+/// fallback); `u.x` chooses the light and is reused for the point.
+pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> {
+    let (light, pmf, u) = ctx.lights.sample_2d(u)?;
     if let LightRef::Emitter(i) = light {
         let e = &ctx.scene.emitters[i as usize];
         if let Some(st) = spherical_triangle(e, s.p) {

@@ -10,7 +10,7 @@ use super::shadow::{Occlusion, ShadowSink};
 use super::{geometry_weight, mean_radiance};
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{power_heuristic, Rng};
+use crate::sampling::{power_heuristic, SampleStream};
 use glam::{DVec3, Vec3};
 
 /// The light strategy's occlusion tests go to `vis`; the BSDF strategy's rays are traced here
@@ -22,7 +22,7 @@ pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
     shared: bool,
@@ -30,9 +30,13 @@ pub fn estimate<S: ShadowSink>(
     let n = vis.n;
     let nf = n as f32;
     let mut sum = DVec3::ZERO;
+    // The BSDF strategy's first sample is the path's continuation when shared: the batch then
+    // holds its other n − 1 points (none for n = 1, so it reserves no dimensions).
+    let light_batch = stream.batch(n);
+    let bsdf_batch = (!shared || n > 1).then(|| stream.batch(n));
     for k in 0..n {
         // Light strategy.
-        if let Some(ls) = light_sample::sample(ctx, s, rng) {
+        if let Some(ls) = light_sample::sample(ctx, s, stream.batch_2d(light_batch, k)) {
             if let Some(c) = prepare(s, bsdf, &ls.light, stats) {
                 // In f64: d² p of a touching point light can be below f32's range.
                 let (w, contribution) = if ls.delta {
@@ -51,12 +55,11 @@ pub fn estimate<S: ShadowSink>(
             }
         }
         // BSDF strategy.
-        if shared && k == 0 {
+        let Some(bsdf_batch) = bsdf_batch.filter(|_| !(shared && k == 0)) else {
             continue;
-        }
-        let u_lobe = rng.next_f32();
-        let u = rng.next_2d();
-        let Some(bs) = bsdf.sample(s.wo, u_lobe, u, ctx.settings.onb) else {
+        };
+        let u = stream.batch_2d(bsdf_batch, k);
+        let Some(bs) = bsdf.sample(s.wo, u, ctx.settings.onb) else {
             continue;
         };
         if bs.wi.dot(s.ng) <= 0.0 || bs.f == Vec3::ZERO {

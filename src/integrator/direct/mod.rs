@@ -17,7 +17,7 @@ pub mod solid_angle;
 pub mod uniform;
 
 use super::{Bsdf, Context, DirectMethod, Stats, Surface};
-use crate::sampling::Rng;
+use crate::sampling::SampleStream;
 use glam::{DVec3, Vec3};
 use shadow::{Occlusion, ShadowSink, TraceNow};
 
@@ -42,11 +42,11 @@ pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVe
 
 /// The reflected direct light at `s` towards `s.wo`, by the estimator the settings name, with
 /// every occlusion ray traced at once.
-pub fn estimate(ctx: &Context, s: &Surface, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
+pub fn estimate(ctx: &Context, s: &Surface, stream: &mut SampleStream, stats: &mut Stats) -> Vec3 {
     let mut now = TraceNow::new(ctx.tracer);
     let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
     let mut vis = Occlusion::new(&mut now, Vec3::ONE, ctx.settings.samples);
-    let (l, _) = estimate_with(ctx, s, &bsdf, rng, stats, &mut vis, false);
+    let (l, _) = estimate_with(ctx, s, &bsdf, stream, stats, &mut vis, false);
     l + now.sum
 }
 
@@ -60,7 +60,7 @@ pub fn estimate_with<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
     share_bsdf_sample: bool,
@@ -79,13 +79,13 @@ pub fn estimate_with<S: ShadowSink>(
         DirectMethod::Grid => grid::estimate(ctx, s, bsdf, n, stats),
         DirectMethod::Fibonacci => fibonacci::estimate(ctx, s, bsdf, n, 0.0, stats),
         DirectMethod::FibonacciRotated => {
-            fibonacci::estimate(ctx, s, bsdf, n, rng.next_f64(), stats)
+            fibonacci::estimate(ctx, s, bsdf, n, f64::from(stream.get_1d()), stats)
         }
-        DirectMethod::Uniform => uniform::estimate(ctx, s, bsdf, n, rng, stats),
-        DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, rng, stats),
-        DirectMethod::Area => area::estimate(ctx, s, bsdf, rng, stats, vis),
-        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, rng, stats, vis),
-        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, rng, stats, vis, shared),
+        DirectMethod::Uniform => uniform::estimate(ctx, s, bsdf, n, stream, stats),
+        DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, stream, stats),
+        DirectMethod::Area => area::estimate(ctx, s, bsdf, stream, stats, vis),
+        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, stream, stats, vis),
+        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, stream, stats, vis, shared),
     };
     (beta * l, shared)
 }

@@ -9,7 +9,7 @@ use super::geometry_weight;
 use super::light_sample;
 use super::shadow::{Occlusion, ShadowSink};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::Rng;
+use crate::sampling::SampleStream;
 use glam::Vec3;
 
 /// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray.
@@ -17,12 +17,13 @@ pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
-    for _ in 0..vis.n {
-        let Some(ls) = light_sample::sample(ctx, s, rng) else {
+    let batch = stream.batch(vis.n);
+    for k in 0..vis.n {
+        let Some(ls) = light_sample::sample(ctx, s, stream.batch_2d(batch, k)) else {
             continue;
         };
         let Some(c) = prepare(s, bsdf, &ls.light, stats) else {

@@ -5,7 +5,7 @@
 
 use super::directions::estimate_points;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
-use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, Rng};
+use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, SampleStream};
 use glam::Vec3;
 
 pub fn estimate(
@@ -13,10 +13,11 @@ pub fn estimate(
     s: &Surface,
     bsdf: &Bsdf,
     n: u32,
-    rng: &mut Rng,
+    stream: &mut SampleStream,
     stats: &mut Stats,
 ) -> Vec3 {
-    let points = (0..n).map(|_| rng.next_2d());
+    let batch = stream.batch(n);
+    let points = (0..n).map(|k| stream.batch_2d(batch, k));
     let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
     estimate_points(
         ctx,

@@ -1,0 +1,56 @@
+//! The sampler names of the command line and scene files.
+
+use std::fmt;
+use std::str::FromStr;
+
+/// Which sampler draws a render's numbers (see the module doc of [`super`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum SamplerKind {
+    Independent,
+    Sobol,
+    ZSobol,
+}
+
+/// Every sampler, in the order the command line lists them.
+pub const ALL_SAMPLERS: [SamplerKind; 3] = [
+    SamplerKind::Independent,
+    SamplerKind::Sobol,
+    SamplerKind::ZSobol,
+];
+
+impl SamplerKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Independent => "independent",
+            SamplerKind::Sobol => "sobol",
+            SamplerKind::ZSobol => "zsobol",
+        }
+    }
+
+    /// Whether the sampler's points are a low-discrepancy sequence, whose plain sample variance
+    /// overstates its error.
+    pub fn is_quasi_random(self) -> bool {
+        self != SamplerKind::Independent
+    }
+}
+
+impl fmt::Display for SamplerKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown sampler name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("unknown sampler {0:?} (expected independent, sobol or zsobol)")]
+pub struct ParseSamplerError(pub String);
+
+impl FromStr for SamplerKind {
+    type Err = ParseSamplerError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        ALL_SAMPLERS
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| ParseSamplerError(s.to_string()))
+    }
+}

@@ -1,0 +1,188 @@
+use super::*;
+
+/// Whether the 2D points put exactly 2^t points in every elementary interval of volume
+/// 2^(t−m) (a (t, m, 2)-net in base 2, for 2^m points).
+fn is_net(points: &[Vec2], t: u32) -> bool {
+    let m = points.len().trailing_zeros();
+    assert_eq!(points.len(), 1 << m);
+    (0..=(m - t)).all(|p| {
+        let q = m - t - p;
+        let mut counts = vec![0u32; 1 << (m - t)];
+        for u in points {
+            let cx = (u.x * (1u32 << p) as f32) as usize;
+            let cy = (u.y * (1u32 << q) as f32) as usize;
+            counts[(cx << q) | cy] += 1;
+        }
+        counts.iter().all(|&c| c == 1 << t)
+    })
+}
+
+fn sampler(kind: SamplerKind, spp: u32, batches: u32) -> Sampler {
+    Sampler::new(kind, 3, (64, 48), spp, batches).unwrap()
+}
+
+#[test]
+fn streams_depend_only_on_pixel_and_sample() {
+    for kind in ALL_SAMPLERS {
+        let s = sampler(kind, 16, 1);
+        let draw = |x, y, i| {
+            let mut st = s.stream(x, y, i);
+            [st.get_2d().x, st.get_1d(), st.get_2d().y, st.get_1d()]
+        };
+        assert_eq!(draw(5, 7, 3), draw(5, 7, 3), "{kind}");
+        assert_ne!(draw(5, 7, 3), draw(5, 7, 4), "{kind}");
+        assert_ne!(draw(5, 7, 3), draw(6, 7, 3), "{kind}");
+        for v in draw(63, 47, 15) {
+            assert!((0.0..1.0).contains(&v));
+        }
+    }
+}
+
+#[test]
+fn independent_streams_are_the_pcg32_streams() {
+    let s = sampler(SamplerKind::Independent, 16, 1);
+    let mut st = s.stream(5, 7, 3);
+    let mut rng = Rng::new(3, 7 * 64 + 5, 3);
+    assert_eq!(st.get_2d(), rng.next_2d());
+    assert_eq!(st.get_1d(), rng.next_f32());
+}
+
+#[test]
+fn a_pixels_samples_are_stratified_in_every_request() {
+    // 2^m samples of one pixel: every 2D request after the jitter is a (0, m, 2)-net, in the
+    // first set and in later ones; the jitter (dims 2-3 of set 0) a (t, m, 2)-net with t <= 2;
+    // every 1D request a (0, m, 1)-net.
+    for kind in [SamplerKind::Sobol, SamplerKind::ZSobol] {
+        for m in [2u32, 4, 6] {
+            let s = sampler(kind, 1 << m, 1);
+            for (x, y) in [(0, 0), (13, 29)] {
+                let (mut jitter, mut pairs, mut ones) = (vec![], [vec![], vec![], vec![]], vec![]);
+                for i in 0..1u32 << m {
+                    let mut st = s.stream(x, y, i);
+                    jitter.push(st.get_pixel_2d());
+                    pairs[0].push(st.get_2d());
+                    pairs[1].push(st.get_2d());
+                    ones.push(Vec2::new(st.get_1d(), 0.5));
+                    st.get_2d();
+                    st.get_2d();
+                    st.get_1d();
+                    pairs[2].push(st.get_2d());
+                }
+                let what = format!("{kind} m {m} pixel ({x},{y})");
+                assert!((0..=2).any(|t| is_net(&jitter, t)), "{what}: jitter");
+                for (k, p) in pairs.iter().enumerate() {
+                    assert!(is_net(p, 0), "{what}: request {k}");
+                }
+                let mut cells: Vec<usize> = ones
+                    .iter()
+                    .map(|u| (u.x * (1u32 << m) as f32) as usize)
+                    .collect();
+                cells.sort();
+                cells.dedup();
+                assert_eq!(cells.len(), 1 << m, "{what}: 1D request");
+            }
+        }
+    }
+}
+
+#[test]
+fn batches_of_n_points_form_one_sequence_over_samples() {
+    // 8 samples x 4 points of a batch at one vertex: 32 points, a (0, 5, 2)-net.
+    for kind in [SamplerKind::Sobol, SamplerKind::ZSobol] {
+        let s = sampler(kind, 8, 1);
+        let mut pts = vec![];
+        for i in 0..8 {
+            let mut st = s.stream(9, 4, i);
+            st.get_pixel_2d();
+            st.get_2d();
+            let b = st.batch(4);
+            pts.extend((0..4).map(|k| st.batch_2d(b, k)));
+        }
+        assert!(is_net(&pts, 0), "{kind}");
+    }
+}
+
+#[test]
+fn zsobol_neighbourhoods_share_one_net() {
+    // The 2x2 pixels of an aligned quad, 4 samples each: 16 points, together a (0, 4, 2)-net in
+    // the pixel-jitter dimensions (what spreads the error as blue noise); the per-pixel sobol
+    // sampler gives no such guarantee.
+    let s = sampler(SamplerKind::ZSobol, 4, 1);
+    for (qx, qy) in [(0u32, 0u32), (10, 22)] {
+        let pts: Vec<Vec2> = (0..4)
+            .flat_map(|p| (0..4).map(move |i| (qx + p % 2, qy + p / 2, i)))
+            .map(|(x, y, i)| s.stream(x, y, i).get_2d())
+            .collect();
+        assert!(is_net(&pts, 0), "quad ({qx},{qy})");
+    }
+}
+
+#[test]
+fn error_batches_are_each_a_net_and_differently_scrambled() {
+    for kind in [SamplerKind::Sobol, SamplerKind::ZSobol] {
+        let s = sampler(kind, 64, 4);
+        let mut firsts = vec![];
+        for b in 0..4 {
+            let pts: Vec<Vec2> = (0..16)
+                .map(|j| s.stream(3, 3, j * 4 + b).get_2d())
+                .collect();
+            assert!(is_net(&pts, 0), "{kind} batch {b}");
+            firsts.push(pts[0]);
+        }
+        firsts.dedup();
+        assert_eq!(
+            firsts.len(),
+            4,
+            "{kind}: batches must not repeat one another"
+        );
+    }
+}
+
+#[test]
+fn samples_past_the_declared_count_do_not_repeat_a_neighbours() {
+    let s = sampler(SamplerKind::ZSobol, 4, 1);
+    let a: Vec<Vec2> = (4..8).map(|i| s.stream(0, 0, i).get_2d()).collect();
+    let b: Vec<Vec2> = (0..4).map(|i| s.stream(1, 0, i).get_2d()).collect();
+    assert!(a.iter().all(|u| !b.contains(u)));
+    assert!(is_net(&a, 0));
+}
+
+#[test]
+fn every_point_is_uniform_over_pixels() {
+    // One sample, many pixels: each dimension's values binned must be flat (Owen scrambling
+    // makes every point uniform), for dims in the first and in later sets.
+    use crate::sampling::chi2::{chi2_test, SIGNIFICANCE};
+    for kind in ALL_SAMPLERS {
+        let s = Sampler::new(kind, 11, (256, 256), 4, 1).unwrap();
+        for skip in [0u32, 5] {
+            let mut counts = vec![0u64; 32 * 32];
+            for y in 0..256 {
+                for x in 0..256 {
+                    let mut st = s.stream(x, y, 1);
+                    for _ in 0..skip {
+                        st.get_1d();
+                    }
+                    let u = st.get_2d();
+                    counts[(u.x * 32.0) as usize * 32 + (u.y * 32.0) as usize] += 1;
+                }
+            }
+            let expected = vec![65536.0 / 1024.0; 1024];
+            let r = chi2_test(&counts, &expected);
+            assert!(r.p_value > SIGNIFICANCE, "{kind} skip {skip}: {r:?}");
+        }
+    }
+}
+
+#[test]
+fn bad_settings_are_errors() {
+    assert_eq!(
+        Sampler::new(SamplerKind::Sobol, 0, (8, 8), 4, 0),
+        Err(SamplerError::NoBatches)
+    );
+    assert!(Sampler::new(SamplerKind::ZSobol, 0, (70_000, 8), 4, 1).is_err());
+    assert!(Sampler::new(SamplerKind::Sobol, 0, (70_000, 8), 4, 1).is_ok());
+    assert!("halton".parse::<SamplerKind>().is_err());
+    for k in ALL_SAMPLERS {
+        assert_eq!(k.name().parse::<SamplerKind>(), Ok(k));
+    }
+}
