@@ -63,6 +63,7 @@ fn render_once(fx: &Fixture, tracer: &dyn Tracer, direct: DirectMethod, samples:
         crop: None,
         threads: Some(1),
         progress: false,
+        ..Default::default()
     };
     render(&ctx, &fx.bs.camera, &opts, None)
         .expect("render")

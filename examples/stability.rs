@@ -243,6 +243,7 @@ fn acne(side: u32) -> anyhow::Result<()> {
             crop: None,
             threads: None,
             progress: false,
+            ..Default::default()
         };
         let out = render(&ctx, &camera, &opts, None)?;
         let report = measure_acne(&ctx, &camera, spp);

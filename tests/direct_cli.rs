@@ -45,6 +45,7 @@ fn same_seed_same_image_with_one_and_two_threads() {
                 crop: None,
                 threads: Some(threads),
                 progress: false,
+                ..Default::default()
             };
             render(&ctx, &camera, &opts, None).unwrap()
         };
@@ -79,6 +80,7 @@ fn same_seed_same_image_with_one_and_two_threads() {
             crop: None,
             threads: Some(2),
             progress: false,
+            ..Default::default()
         };
         let c = render(&other, &camera, &opts, None).unwrap();
         assert_ne!(

@@ -118,17 +118,35 @@ fn split_equals_full(extra: &[&str]) {
     // Sums and counts: the .film files are equal byte for byte (f64 sums, u64 counts).
     let film_of = |p: &Path| std::fs::read(format!("{}.film", p.display())).unwrap();
     let (a, b) = (film_of(&merged), film_of(&full_part));
-    assert_eq!(a.len(), 8 + 24 + 64 * 48 * 32);
-    assert!(
-        a == b,
-        "{extra:?}: merged sums and counts differ from the full render's"
-    );
-    let counts_ok = a[32..]
-        .chunks_exact(32)
+    // Header, then per pixel 3 f64 sums, a u64 count and one f64 error statistic (i.i.d.
+    // samples: their sum of squares; Sobol without error batches: the one batch's sum).
+    assert_eq!(a.len(), 8 + 28 + 64 * 48 * 40);
+    assert_eq!(a.len(), b.len());
+    let pixels = |f: &[u8]| {
+        f[36..]
+            .chunks_exact(40)
+            .map(<[u8]>::to_vec)
+            .collect::<Vec<_>>()
+    };
+    for (pa, pb) in pixels(&a).iter().zip(pixels(&b)) {
+        // Sums and counts bit for bit; a sum of squares (a sum of products) to f64 rounding.
+        assert!(
+            pa[..32] == pb[..32],
+            "{extra:?}: merged sums and counts differ from the full render's"
+        );
+        let stat = |p: &[u8]| f64::from_le_bytes(p[32..40].try_into().unwrap());
+        let (sa, sb) = (stat(pa), stat(&pb));
+        assert!(
+            (sa - sb).abs() <= 1e-12 * sa.abs().max(sb.abs()),
+            "{extra:?}: error statistic {sa} vs {sb}"
+        );
+    }
+    let counts_ok = a[36..]
+        .chunks_exact(40)
         .all(|px| u64::from_le_bytes(px[24..32].try_into().unwrap()) == 4);
     assert!(counts_ok, "every pixel holds 4 samples");
-    let lit = a[32..]
-        .chunks_exact(32)
+    let lit = a[36..]
+        .chunks_exact(40)
         .filter(|px| f64::from_le_bytes(px[..8].try_into().unwrap()) > 0.0)
         .count();
     assert!(lit > 64 * 48 / 2, "the image is mostly lit: {lit}");

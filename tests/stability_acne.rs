@@ -44,6 +44,7 @@ fn run(
         crop: None,
         threads: Some(2),
         progress: false,
+        ..Default::default()
     };
     let out = render(&ctx, &camera, &opts, None).unwrap();
     (
@@ -107,6 +108,7 @@ fn cornell_box_film_rejects_nothing_with_any_estimator() {
                 crop: None,
                 threads: Some(2),
                 progress: false,
+                ..Default::default()
             };
             let out = render(&ctx, &camera, &opts, None).unwrap();
             assert_eq!(out.film.rejected(), 0, "{name}, depth {max_depth}");

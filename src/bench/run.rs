@@ -108,6 +108,7 @@ impl Renderer<'_> {
             crop: None,
             threads: self.threads,
             progress: false,
+            ..Default::default()
         };
         let out = render(&ctx, self.camera, &opts, None)?;
         Ok(Run {

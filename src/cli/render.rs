@@ -238,6 +238,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         crop: Some(window),
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
+        ..Default::default()
     };
     let out = render(&ctx, &camera, &opts, Some(&cancel))?;
     let render_cpu = cpu_since(render_cpu_start);

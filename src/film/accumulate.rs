@@ -17,6 +17,7 @@
 use glam::{DVec3, Vec3};
 
 use super::image::pixel_count;
+use super::variance::{channel_sum, relative_standard_error, ErrorModel};
 use super::{FilmError, Image};
 
 /// Accumulated radiance: per-pixel f64 RGB sums and sample counts, row 0 at the top.
@@ -26,6 +27,9 @@ pub struct Film {
     height: u32,
     sums: Vec<DVec3>,
     counts: Vec<u64>,
+    /// What the per-pixel error estimate needs ([`ErrorModel::stride`] values per pixel).
+    model: ErrorModel,
+    moments: Vec<f64>,
     rejected: u64,
     out_of_bounds: u64,
 }
@@ -42,6 +46,8 @@ pub struct FilmTile {
     y1: u32,
     sums: Vec<DVec3>,
     counts: Vec<u64>,
+    model: ErrorModel,
+    moments: Vec<f64>,
     rejected: u64,
     out_of_bounds: u64,
 }
@@ -51,39 +57,115 @@ fn is_valid_sample(l: Vec3) -> bool {
     l.is_finite() && l.min_element() >= 0.0
 }
 
-/// Adds `l` to pixel `i` (or only counts it, if invalid). Returns whether it was rejected.
-fn accumulate(sums: &mut [DVec3], counts: &mut [u64], i: usize, l: Vec3) -> bool {
-    counts[i] += 1;
-    if is_valid_sample(l) {
-        sums[i] += l.as_dvec3();
-        false
-    } else {
-        true
+/// The buffers one sample goes to: sums, counts and error statistics of a film or tile.
+struct Buffers<'a> {
+    sums: &'a mut [DVec3],
+    counts: &'a mut [u64],
+    model: ErrorModel,
+    moments: &'a mut [f64],
+}
+
+impl Buffers<'_> {
+    /// Adds `l` (of error batch `batch`) to pixel `i`, or only counts it if invalid (a zero for
+    /// the error statistics too). Returns whether it was rejected.
+    #[inline]
+    fn accumulate(&mut self, i: usize, l: Vec3, batch: u32) -> bool {
+        self.counts[i] += 1;
+        if is_valid_sample(l) {
+            let d = l.as_dvec3();
+            self.sums[i] += d;
+            let k = self.model.stride();
+            self.model.accumulate(
+                &mut self.moments[i * k..(i + 1) * k],
+                channel_sum(d.x, d.y, d.z),
+                batch,
+            );
+            false
+        } else {
+            true
+        }
     }
 }
 
+/// Per-pixel relative standard errors of films: see [`Film::relative_errors`].
+fn relative_errors(
+    model: ErrorModel,
+    sums: &[DVec3],
+    counts: &[u64],
+    moments: &[f64],
+) -> Vec<Option<f64>> {
+    let k = model.stride();
+    sums.iter()
+        .zip(counts)
+        .zip(moments.chunks_exact(k))
+        .map(|((s, &c), m)| {
+            let sum_c = channel_sum(s.x, s.y, s.z);
+            // Y = c/3: its mean and the variance of its mean.
+            let var = model.variance_of_mean(m, sum_c, c)? / 9.0;
+            Some(relative_standard_error(sum_c / 3.0 / c as f64, var))
+        })
+        .collect()
+}
+
 impl Film {
-    /// An empty film of `width × height` pixels.
+    /// An empty film of `width × height` pixels whose samples are i.i.d. (see [`ErrorModel`]).
     pub fn new(width: u32, height: u32) -> Film {
+        Film::with_model(width, height, ErrorModel::Iid)
+    }
+
+    /// An empty film keeping the statistics of error model `model`.
+    pub fn with_model(width: u32, height: u32, model: ErrorModel) -> Film {
         let n = pixel_count(width, height);
         Film {
             width,
             height,
             sums: vec![DVec3::ZERO; n],
             counts: vec![0; n],
+            model,
+            moments: vec![0.0; n * model.stride()],
             rejected: 0,
             out_of_bounds: 0,
         }
     }
 
-    /// A film from raw buffers (e.g. read back from a split render); sizes must match.
+    /// A film from raw buffers (e.g. read back from a split render); sizes must match. Without
+    /// error statistics: the film's model is one batch, which gives no error estimate.
     pub fn from_raw(
         width: u32,
         height: u32,
         sums: Vec<DVec3>,
         counts: Vec<u64>,
     ) -> Result<Film, FilmError> {
+        let n = sums.len();
+        Film::from_raw_with_moments(
+            width,
+            height,
+            sums,
+            counts,
+            ErrorModel::Batches(1),
+            vec![0.0; n],
+        )
+    }
+
+    /// [`Film::from_raw`] with the error statistics of `model` ([`ErrorModel::stride`] values
+    /// per pixel).
+    pub fn from_raw_with_moments(
+        width: u32,
+        height: u32,
+        sums: Vec<DVec3>,
+        counts: Vec<u64>,
+        model: ErrorModel,
+        moments: Vec<f64>,
+    ) -> Result<Film, FilmError> {
         let expected = u64::from(width) * u64::from(height);
+        if moments.len() as u64 != expected * model.stride() as u64 {
+            return Err(FilmError::DataLength {
+                width,
+                height,
+                expected,
+                len: moments.len() / model.stride(),
+            });
+        }
         for len in [sums.len(), counts.len()] {
             if len as u64 != expected {
                 return Err(FilmError::DataLength {
@@ -99,9 +181,36 @@ impl Film {
             height,
             sums,
             counts,
+            model,
+            moments,
             rejected: 0,
             out_of_bounds: 0,
         })
+    }
+
+    /// The error model whose statistics the film keeps.
+    pub fn model(&self) -> ErrorModel {
+        self.model
+    }
+
+    /// The per-pixel error statistics, [`ErrorModel::stride`] values per pixel, row-major.
+    pub fn moments(&self) -> &[f64] {
+        &self.moments
+    }
+
+    /// Each pixel's estimated relative standard error of its gray value (see
+    /// [`super::variance`]), `None` where there is no estimate.
+    pub fn relative_errors(&self) -> Vec<Option<f64>> {
+        relative_errors(self.model, &self.sums, &self.counts, &self.moments)
+    }
+
+    fn buffers(&mut self) -> Buffers<'_> {
+        Buffers {
+            sums: &mut self.sums,
+            counts: &mut self.counts,
+            model: self.model,
+            moments: &mut self.moments,
+        }
     }
 
     /// Width in pixels.
@@ -152,9 +261,14 @@ impl Film {
     /// [`Film::rejected`] is incremented. A sample outside the film is dropped and counted in
     /// [`Film::out_of_bounds`].
     pub fn add_sample(&mut self, x: u32, y: u32, l: Vec3) {
+        self.add_sample_in_batch(x, y, l, 0);
+    }
+
+    /// [`Film::add_sample`] for a sample of error batch `batch`.
+    pub fn add_sample_in_batch(&mut self, x: u32, y: u32, l: Vec3, batch: u32) {
         match self.index(x, y) {
             Some(i) => {
-                if accumulate(&mut self.sums, &mut self.counts, i, l) {
+                if self.buffers().accumulate(i, l, batch) {
                     self.rejected += 1;
                 }
             }
@@ -176,6 +290,8 @@ impl Film {
             y1,
             sums: vec![DVec3::ZERO; n],
             counts: vec![0; n],
+            model: self.model,
+            moments: vec![0.0; n * self.model.stride()],
             rejected: 0,
             out_of_bounds: 0,
         }
@@ -203,6 +319,8 @@ impl Film {
         self.rejected += tile.rejected;
         self.out_of_bounds += tile.out_of_bounds;
         let tile_width = (tile.x1 - tile.x0) as usize;
+        let k = self.model.stride();
+        debug_assert_eq!(tile.model, self.model);
         for (j, (sum, count)) in tile.sums.iter().zip(&tile.counts).enumerate() {
             let x = tile.x0 + (j % tile_width) as u32;
             let y = tile.y0 + (j / tile_width) as u32;
@@ -210,6 +328,12 @@ impl Film {
                 Some(i) => {
                     self.sums[i] += *sum;
                     self.counts[i] += count;
+                    for (m, t) in self.moments[i * k..(i + 1) * k]
+                        .iter_mut()
+                        .zip(&tile.moments[j * k..(j + 1) * k])
+                    {
+                        *m += t;
+                    }
                 }
                 None => self.out_of_bounds += count,
             }
@@ -232,6 +356,15 @@ impl Film {
         }
         for (c, o) in self.counts.iter_mut().zip(&other.counts) {
             *c += o;
+        }
+        if self.model == other.model {
+            for (m, o) in self.moments.iter_mut().zip(&other.moments) {
+                *m += o;
+            }
+        } else {
+            // Statistics of different models cannot be combined: keep none.
+            self.model = ErrorModel::Batches(1);
+            self.moments = vec![0.0; self.sums.len()];
         }
         self.rejected += other.rejected;
         self.out_of_bounds += other.out_of_bounds;
@@ -283,15 +416,36 @@ impl FilmTile {
     /// Adds sample `l` to pixel `(x, y)` given in *film* coordinates, with the same rejection rule
     /// as [`Film::add_sample`]; a pixel outside the tile is dropped and counted as out of bounds.
     pub fn add_sample(&mut self, x: u32, y: u32, l: Vec3) {
+        self.add_sample_in_batch(x, y, l, 0);
+    }
+
+    /// [`FilmTile::add_sample`] for a sample of error batch `batch`.
+    #[inline]
+    pub fn add_sample_in_batch(&mut self, x: u32, y: u32, l: Vec3, batch: u32) {
         let inside = (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y);
         if !inside {
             self.out_of_bounds += 1;
             return;
         }
         let i = (y - self.y0) as usize * (self.x1 - self.x0) as usize + (x - self.x0) as usize;
-        if accumulate(&mut self.sums, &mut self.counts, i, l) {
+        let mut b = Buffers {
+            sums: &mut self.sums,
+            counts: &mut self.counts,
+            model: self.model,
+            moments: &mut self.moments,
+        };
+        if b.accumulate(i, l, batch) {
             self.rejected += 1;
         }
+    }
+
+    /// Samples taken so far by pixel `(x, y)` (film coordinates) of this tile; 0 outside.
+    pub fn count(&self, x: u32, y: u32) -> u64 {
+        let inside = (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y);
+        if !inside {
+            return 0;
+        }
+        self.counts[(y - self.y0) as usize * (self.x1 - self.x0) as usize + (x - self.x0) as usize]
     }
 }
 

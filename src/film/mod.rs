@@ -17,9 +17,11 @@ mod io;
 pub mod part;
 mod pfm;
 pub mod tonemap;
+pub mod variance;
 
 pub use self::accumulate::{Film, FilmTile};
 pub use self::error::FilmError;
 pub use self::image::Image;
 pub use self::io::{read_image, write_image, SUPPORTED_EXTENSIONS};
 pub use self::tonemap::{tonemap, untonemap};
+pub use self::variance::ErrorModel;

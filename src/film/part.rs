@@ -11,9 +11,9 @@
 //!
 //!   | bytes | field |
 //!   |---|---|
-//!   | 8 | magic `LUMFILM1` |
-//!   | 6 × 4 | u32 image width, image height, window x0, y0, x1, y1 |
-//!   | n × 32 | per pixel of the window, row-major: f64 sum r, g, b, then u64 count |
+//!   | 8 | magic `LUMFILM2` |
+//!   | 7 × 4 | u32 image width, image height, window x0, y0, x1, y1, error model (0: i.i.d. samples, B ≥ 1: B error batches) |
+//!   | n × (32 + 8k) | per pixel of the window, row-major: f64 sum r, g, b, u64 count, then the k f64 error statistics of the model (k = 1 for i.i.d., B for batches; `variance`) |
 //!
 //!   where n = (x1 − x0)(y1 − y0); the file's length must match exactly.
 //!
@@ -31,16 +31,19 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::{Film, Image};
+use super::{ErrorModel, Film, Image};
+
+/// The most error batches a `.film` header may declare (a bound against corrupt headers).
+pub const MAX_ERROR_BATCHES: u32 = 1024;
 
 /// Magic bytes opening a `.film` file.
-const MAGIC: &[u8; 8] = b"LUMFILM1";
-/// Header length of a `.film` file: magic and six u32.
-const HEADER_BYTES: usize = 8 + 6 * 4;
-/// Bytes per pixel in a `.film` file: three f64 and one u64.
+const MAGIC: &[u8; 8] = b"LUMFILM2";
+/// Header length of a `.film` file: magic and seven u32.
+const HEADER_BYTES: usize = 8 + 7 * 4;
+/// Bytes per pixel in a `.film` file before the error statistics: three f64 and one u64.
 const PIXEL_BYTES: usize = 32;
 /// Version of the JSON sidecar; bumped when its meaning changes.
-pub const PART_FORMAT: u32 = 1;
+pub const PART_FORMAT: u32 = 2;
 
 /// FNV-1a, 64 bit: a small, stable hash (not cryptographic) for compatibility checks.
 #[derive(Clone, Debug)]
@@ -145,9 +148,11 @@ pub fn check_window(window: [u32; 4], width: u32, height: u32) -> Result<(), Str
 pub fn encode_film(film: &Film, window: [u32; 4]) -> Vec<u8> {
     let [x0, y0, x1, y1] = window;
     let n = ((x1 - x0) as usize) * ((y1 - y0) as usize);
-    let mut out = Vec::with_capacity(HEADER_BYTES + n * PIXEL_BYTES);
+    let model = film.model();
+    let k = model.stride();
+    let mut out = Vec::with_capacity(HEADER_BYTES + n * (PIXEL_BYTES + 8 * k));
     out.extend_from_slice(MAGIC);
-    for v in [film.width(), film.height(), x0, y0, x1, y1] {
+    for v in [film.width(), film.height(), x0, y0, x1, y1, model.code()] {
         out.extend_from_slice(&v.to_le_bytes());
     }
     for y in y0..y1 {
@@ -158,6 +163,9 @@ pub fn encode_film(film: &Film, window: [u32; 4]) -> Vec<u8> {
                 out.extend_from_slice(&c.to_le_bytes());
             }
             out.extend_from_slice(&film.counts()[i].to_le_bytes());
+            for m in &film.moments()[i * k..(i + 1) * k] {
+                out.extend_from_slice(&m.to_le_bytes());
+            }
         }
     }
     out
@@ -171,6 +179,9 @@ pub struct FilmWindow {
     pub window: [u32; 4],
     pub sums: Vec<DVec3>,
     pub counts: Vec<u64>,
+    /// The error model and its per-pixel statistics ([`ErrorModel::stride`] per pixel).
+    pub model: ErrorModel,
+    pub moments: Vec<f64>,
 }
 
 /// Parses `.film` bytes; `path` is for messages.
@@ -191,8 +202,17 @@ pub fn decode_film(bytes: &[u8], path: &Path) -> Result<FilmWindow, PartError> {
     let (width, height) = (u32_at(0), u32_at(1));
     let window = [u32_at(2), u32_at(3), u32_at(4), u32_at(5)];
     check_window(window, width, height).map_err(invalid)?;
+    let code = u32_at(6);
+    if code > MAX_ERROR_BATCHES {
+        return Err(invalid(format!(
+            "error model {code}: at most {MAX_ERROR_BATCHES} error batches"
+        )));
+    }
+    let model = ErrorModel::from_code(code);
+    let k = model.stride();
     let n = (window[2] - window[0]) as u64 * (window[3] - window[1]) as u64;
-    let expected = HEADER_BYTES as u64 + n * PIXEL_BYTES as u64;
+    let pixel_bytes = PIXEL_BYTES + 8 * k;
+    let expected = HEADER_BYTES as u64 + n * pixel_bytes as u64;
     if bytes.len() as u64 != expected {
         return Err(invalid(format!(
             "truncated or padded: {} bytes, the header's window needs {expected}",
@@ -201,7 +221,8 @@ pub fn decode_film(bytes: &[u8], path: &Path) -> Result<FilmWindow, PartError> {
     }
     let mut sums = Vec::with_capacity(n as usize);
     let mut counts = Vec::with_capacity(n as usize);
-    for px in bytes[HEADER_BYTES..].chunks_exact(PIXEL_BYTES) {
+    let mut moments = Vec::with_capacity(n as usize * k);
+    for px in bytes[HEADER_BYTES..].chunks_exact(pixel_bytes) {
         let word = |k: usize| {
             let mut b = [0u8; 8];
             b.copy_from_slice(&px[8 * k..8 * k + 8]);
@@ -213,6 +234,7 @@ pub fn decode_film(bytes: &[u8], path: &Path) -> Result<FilmWindow, PartError> {
             f64::from_le_bytes(word(2)),
         ));
         counts.push(u64::from_le_bytes(word(3)));
+        moments.extend((0..k).map(|j| f64::from_le_bytes(word(4 + j))));
     }
     Ok(FilmWindow {
         width,
@@ -220,6 +242,8 @@ pub fn decode_film(bytes: &[u8], path: &Path) -> Result<FilmWindow, PartError> {
         window,
         sums,
         counts,
+        model,
+        moments,
     })
 }
 
@@ -381,6 +405,12 @@ pub fn merge_parts(parts: &[Part]) -> Result<Film, PartError> {
                 m.scene_hash, f.scene_hash
             )));
         }
+        if p.film.model != first.film.model {
+            return Err(merr(format!(
+                "{name} keeps error statistics of model {:?} but {fname} of {:?}",
+                p.film.model, first.film.model
+            )));
+        }
         if m.interrupted {
             return Err(merr(format!(
                 "{name} was interrupted ({} of {} pixels done): render it again",
@@ -403,23 +433,30 @@ pub fn merge_parts(parts: &[Part]) -> Result<Film, PartError> {
     }
     check_coverage(parts)?;
     let (width, height) = (f.width, f.height);
-    let mut film = Film::new(width, height);
+    let model = first.film.model;
+    let k = model.stride();
+    let n = width as usize * height as usize;
+    let mut sums = vec![DVec3::ZERO; n];
+    let mut counts = vec![0u64; n];
+    let mut moments = vec![0.0f64; n * k];
     for p in parts {
         let [x0, y0, x1, y1] = p.meta.window;
-        let mut sums = film.sums().to_vec();
-        let mut counts = film.counts().to_vec();
         let mut j = 0;
         for y in y0..y1 {
             for x in x0..x1 {
                 let i = y as usize * width as usize + x as usize;
                 sums[i] += p.film.sums[j];
                 counts[i] += p.film.counts[j];
+                for c in 0..k {
+                    moments[i * k + c] += p.film.moments[j * k + c];
+                }
                 j += 1;
             }
         }
-        film = Film::from_raw(width, height, sums, counts)?;
     }
-    Ok(film)
+    Ok(Film::from_raw_with_moments(
+        width, height, sums, counts, model, moments,
+    )?)
 }
 
 fn window_pixels(w: [u32; 4]) -> u64 {

@@ -6,7 +6,7 @@
 #![forbid(unsafe_code)]
 
 use crate::embree::enable_flush_to_zero;
-use crate::film::{Film, FilmTile};
+use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
 use crate::integrator::path::Path;
@@ -23,19 +23,63 @@ use std::time::Instant;
 pub const TILE_SIZE: u32 = 16;
 
 /// What to render of the image.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct RenderOptions {
     /// Camera samples of each pixel: `samples.start..samples.end` (a sub-range for split renders).
     pub samples: std::ops::Range<u32>,
     /// Camera samples per pixel of the whole render (of which `samples` may be a part): the
     /// sampler lays out its sequences for this count, so that every part draws as the whole.
     pub spp: u32,
+    /// Independently scrambled error batches per pixel for the Sobol samplers (1: none; the
+    /// independent sampler needs none). See `film::variance`.
+    pub error_batches: u32,
+    /// Adaptive sampling instead of `samples` for every pixel.
+    pub adaptive: Option<Adaptive>,
     /// Pixel window `[x0, y0, x1, y1)`; the whole image when `None`.
     pub crop: Option<[u32; 4]>,
     /// Worker threads; all cores when `None`.
     pub threads: Option<usize>,
     /// Draw a progress bar (on a terminal).
     pub progress: bool,
+}
+
+/// Adaptive sampling: every pixel takes `min_spp` samples, then, pass after pass, the pixels
+/// whose estimated relative standard error (`film::variance`) is still above `target` double
+/// their samples, up to `max_spp`. A pixel's decisions depend on its own samples only, so the
+/// result does not depend on thread count or tile order, and crop-split renders merge. Sample
+/// indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's `spp`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Adaptive {
+    pub target: f64,
+    pub min_spp: u32,
+    pub max_spp: u32,
+}
+
+impl Adaptive {
+    /// The settings must give an error estimate and a sensible ladder.
+    fn check(&self, model: ErrorModel) -> Result<(), RenderError> {
+        if !(self.target.is_finite() && self.target > 0.0) {
+            return Err(RenderError::Adaptive(format!(
+                "target error {} must be a positive number",
+                self.target
+            )));
+        }
+        if self.min_spp < 2 || self.min_spp > self.max_spp {
+            return Err(RenderError::Adaptive(format!(
+                "need 2 <= min spp <= max spp, got {} and {}",
+                self.min_spp, self.max_spp
+            )));
+        }
+        if let ErrorModel::Batches(b) = model {
+            if b < 2 || !self.min_spp.is_multiple_of(b) {
+                return Err(RenderError::Adaptive(format!(
+                    "{b} error batches: adaptive sampling with a Sobol sampler needs at least 2, and a min spp that is a multiple of them (got {})",
+                    self.min_spp
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// A finished (or cancelled) render.
@@ -57,9 +101,14 @@ pub enum RenderError {
     Crop([u32; 4], u32, u32),
     #[error(transparent)]
     Sampler(#[from] SamplerError),
+    #[error("adaptive sampling: {0}")]
+    Adaptive(String),
 }
 
 /// Renders `ctx` through `camera`. Stops between tiles when `cancel` becomes true.
+///
+/// With [`RenderOptions::adaptive`] the render runs in passes (see [`Adaptive`]); otherwise
+/// every pixel of the window takes the samples `opts.samples`.
 pub fn render(
     ctx: &Context,
     camera: &Camera,
@@ -67,65 +116,70 @@ pub fn render(
     cancel: Option<&AtomicBool>,
 ) -> Result<RenderOutput, RenderError> {
     let (w, h) = (camera.width(), camera.height());
-    let [x0, y0, x1, y1] = opts.crop.unwrap_or([0, 0, w, h]);
+    let window = opts.crop.unwrap_or([0, 0, w, h]);
+    let [x0, y0, x1, y1] = window;
     if x0 >= x1 || y0 >= y1 || x1 > w || y1 > h {
-        return Err(RenderError::Crop([x0, y0, x1, y1], w, h));
+        return Err(RenderError::Crop(window, w, h));
     }
-    let sampler = Sampler::new(
-        ctx.settings.sampler,
-        ctx.settings.seed,
-        (w, h),
-        opts.spp.max(opts.samples.end),
-        1,
-    )?;
+    let kind = ctx.settings.sampler;
+    // Independent samples are i.i.d.: their error needs no batches.
+    let batches = if kind.is_quasi_random() {
+        opts.error_batches.max(1)
+    } else {
+        1
+    };
+    let spp = opts.spp.max(opts.samples.end);
+    let sampler = Sampler::new(kind, ctx.settings.seed, (w, h), spp, batches)?;
+    let model = if kind.is_quasi_random() {
+        ErrorModel::Batches(batches)
+    } else {
+        ErrorModel::Iid
+    };
+    if let Some(a) = &opts.adaptive {
+        a.check(model)?;
+    }
     let threads = opts.threads.unwrap_or(0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .start_handler(|_| enable_flush_to_zero())
         .build()
         .map_err(|e| RenderError::ThreadPool(threads, e.to_string()))?;
-    let mut film = Film::new(w, h);
-    let mut tiles = Vec::new();
-    for ty in (y0..y1).step_by(TILE_SIZE as usize) {
-        for tx in (x0..x1).step_by(TILE_SIZE as usize) {
-            tiles.push(film.tile(tx, ty, (tx + TILE_SIZE).min(x1), (ty + TILE_SIZE).min(y1)));
-        }
-    }
-    let bar = if opts.progress {
-        let b = ProgressBar::new(tiles.len() as u64);
-        if let Ok(style) =
-            ProgressStyle::with_template("{bar:40} {pos}/{len} tiles, {elapsed} elapsed, ETA {eta}")
-        {
-            b.set_style(style);
-        }
-        b
-    } else {
-        ProgressBar::hidden()
-    };
-    let start = Instant::now();
-    let done: Vec<(FilmTile, Stats, bool)> = pool.install(|| {
-        tiles
-            .into_par_iter()
-            .map(|mut tile| {
-                let mut stats = Stats::default();
-                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                    return (tile, stats, false);
-                }
-                render_tile(ctx, camera, &sampler, &opts.samples, &mut tile, &mut stats);
-                bar.inc(1);
-                (tile, stats, true)
-            })
-            .collect()
-    });
-    bar.finish_and_clear();
+    let mut film = Film::with_model(w, h, model);
     let mut stats = Stats::default();
     let mut cancelled = false;
-    for (tile, s, rendered) in done {
-        stats.add(&s);
-        if rendered {
-            film.merge_tile(tile);
-        } else {
-            cancelled = true;
+    let start = Instant::now();
+    let pass = Pass {
+        ctx,
+        camera,
+        sampler: &sampler,
+        window,
+        progress: opts.progress,
+        cancel,
+    };
+    match &opts.adaptive {
+        None => {
+            cancelled = pass.run(&pool, &mut film, &mut stats, opts.samples.clone(), None, "");
+        }
+        Some(a) => {
+            let mut active = vec![true; w as usize * h as usize];
+            let mut n = 0;
+            let mut next = a.min_spp.min(a.max_spp);
+            let mut pass_index = 1;
+            while next > n && !cancelled {
+                let left = active.iter().filter(|&&x| x).count();
+                let label = format!("pass {pass_index}: {left} pixels, {n}..{next} spp; ");
+                cancelled = pass.run(&pool, &mut film, &mut stats, n..next, Some(&active), &label);
+                for (act, e) in active.iter_mut().zip(film.relative_errors()) {
+                    // A pixel without an estimate yet keeps sampling.
+                    *act = *act && e.is_none_or(|e| e > a.target);
+                }
+                n = next;
+                next = (2 * n).min(a.max_spp);
+                pass_index += 1;
+                if !active.iter().any(|&x| x) {
+                    break;
+                }
+            }
         }
     }
     Ok(RenderOutput {
@@ -135,6 +189,91 @@ pub fn render(
         threads: pool.current_num_threads(),
         cancelled,
     })
+}
+
+/// What one pass over the window's tiles needs.
+struct Pass<'a> {
+    ctx: &'a Context<'a>,
+    camera: &'a Camera,
+    sampler: &'a Sampler,
+    window: [u32; 4],
+    progress: bool,
+    cancel: Option<&'a AtomicBool>,
+}
+
+impl Pass<'_> {
+    /// Renders samples `samples` of every pixel of the window (of the pixels `active` marks, if
+    /// given: a mask over the whole image) into `film`. Returns whether it was cancelled.
+    fn run(
+        &self,
+        pool: &rayon::ThreadPool,
+        film: &mut Film,
+        stats: &mut Stats,
+        samples: std::ops::Range<u32>,
+        active: Option<&[bool]>,
+        label: &str,
+    ) -> bool {
+        let [x0, y0, x1, y1] = self.window;
+        let width = film.width() as usize;
+        let mut tiles = Vec::new();
+        for ty in (y0..y1).step_by(TILE_SIZE as usize) {
+            for tx in (x0..x1).step_by(TILE_SIZE as usize) {
+                let (tx1, ty1) = ((tx + TILE_SIZE).min(x1), (ty + TILE_SIZE).min(y1));
+                let any = active.is_none_or(|a| {
+                    (ty..ty1).any(|y| (tx..tx1).any(|x| a[y as usize * width + x as usize]))
+                });
+                if any {
+                    tiles.push(film.tile(tx, ty, tx1, ty1));
+                }
+            }
+        }
+        let bar = if self.progress {
+            let b = ProgressBar::new(tiles.len() as u64);
+            let template = format!(
+                "{label}{{bar:40}} {{pos}}/{{len}} tiles, {{elapsed}} elapsed, ETA {{eta}}"
+            );
+            if let Ok(style) = ProgressStyle::with_template(&template) {
+                b.set_style(style);
+            }
+            b
+        } else {
+            ProgressBar::hidden()
+        };
+        let done: Vec<(FilmTile, Stats, bool)> = pool.install(|| {
+            tiles
+                .into_par_iter()
+                .map(|mut tile| {
+                    let mut stats = Stats::default();
+                    if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                        return (tile, stats, false);
+                    }
+                    let mask = active.map(|a| (a, width));
+                    render_tile(
+                        self.ctx,
+                        self.camera,
+                        self.sampler,
+                        &samples,
+                        mask,
+                        &mut tile,
+                        &mut stats,
+                    );
+                    bar.inc(1);
+                    (tile, stats, true)
+                })
+                .collect()
+        });
+        bar.finish_and_clear();
+        let mut cancelled = false;
+        for (tile, s, rendered) in done {
+            stats.add(&s);
+            if rendered {
+                film.merge_tile(tile);
+            } else {
+                cancelled = true;
+            }
+        }
+        cancelled
+    }
 }
 
 /// Pixels of a full tile: the size of the per-tile ray, hit and random-stream buffers.
@@ -150,18 +289,34 @@ const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 /// alone, and each pixel receives its samples in index order, so the image does not depend on tile
 /// order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
 /// allocated once per tile.
+#[allow(clippy::too_many_arguments)]
 fn render_tile(
     ctx: &Context,
     camera: &Camera,
     sampler: &Sampler,
     samples: &std::ops::Range<u32>,
+    active: Option<(&[bool], usize)>,
     tile: &mut FilmTile,
     stats: &mut Stats,
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
-    let (tw, th) = ((x1 - x0) as usize, (y1 - y0) as usize);
-    let n = tw * th;
+    let tw = (x1 - x0) as usize;
+    // The tile's pixels to render, in pixel order: all of them, or those `active` marks.
+    let mut pix = [0u16; TILE_PIXELS];
+    let mut n = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            if active.is_none_or(|(a, w)| a[y as usize * w + x as usize]) {
+                pix[n] = ((y - y0) as usize * tw + (x - x0) as usize) as u16;
+                n += 1;
+            }
+        }
+    }
     debug_assert!(n <= TILE_PIXELS);
+    let at = |k: usize| {
+        let i = pix[k] as usize;
+        (x0 + (i % tw) as u32, y0 + (i / tw) as u32)
+    };
     let mut streams: [SampleStream; TILE_PIXELS] =
         std::array::from_fn(|_| sampler.stream(x0, y0, samples.start));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
@@ -173,7 +328,7 @@ fn render_tile(
     let mut shadows = ShadowQueue::default();
     for s in samples.clone() {
         for i in 0..n {
-            let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
+            let (x, y) = at(i);
             let mut stream = sampler.stream(x, y, s);
             let j = stream.get_pixel_2d();
             rays[i] = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
@@ -182,9 +337,10 @@ fn render_tile(
             radiance[i] = Vec3::ZERO;
             live[i] = i as u16;
         }
-        // Packets never straddle tile rows, so they stay coherent for narrow (cropped) tiles.
-        for row in 0..th {
-            let r = row * tw..(row + 1) * tw;
+        // Packets of a tile row's width: with every pixel rendered they never straddle tile
+        // rows, so they stay coherent for narrow (cropped) tiles.
+        for start in (0..n).step_by(tw) {
+            let r = start..(start + tw).min(n);
             ctx.tracer
                 .intersect_batch(&rays[r.clone()], &mut hits[r], true);
         }
@@ -209,9 +365,10 @@ fn render_tile(
             }
             n_live = next_live;
         }
+        let batch = sampler.batch_of(s);
         for i in 0..n {
-            let (x, y) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
-            tile.add_sample(x, y, paths[i].l + radiance[i]);
+            let (x, y) = at(i);
+            tile.add_sample_in_batch(x, y, paths[i].l + radiance[i], batch);
         }
     }
 }

@@ -1,0 +1,186 @@
+//! Per-pixel error estimates: what the film keeps besides the sums, and the estimate made from it.
+//!
+//! The error of a pixel is that of its gray value Y = (r + g + b)/3, the mean of N samples. The
+//! statistics are kept for the channel sum c = r + g + b = 3Y, which is exact in f64 for f32
+//! samples, so that per-batch sums add up exactly in any order (split renders merge bit for bit);
+//! sums of squares agree to f64 rounding.
+//!
+//! - Independent samples ([`ErrorModel::Iid`]): the film keeps Σ Y² beside Σ Y, and the variance
+//!   of the mean is estimated by s²/N with the sample variance s² = (Σ Y² − (Σ Y)²/N)/(N − 1),
+//!   unbiased for i.i.d. samples.
+//! - Low-discrepancy samples ([`ErrorModel::Batches`]): their values are not independent and a
+//!   well-stratified set has a much smaller error than s²/N says (the sample variance does not
+//!   see the stratification), so s²/N would overstate the error. Instead the sampler splits a
+//!   pixel's samples into B independently scrambled batches (sample s in batch s mod B), the film
+//!   keeps Σ Y per batch, and the B batch means m_b are independent and identically distributed
+//!   randomized-QMC estimates (Owen 1997; L'Ecuyer & Lemieux 2002): the variance of their mean
+//!   m̄ is estimated without bias by Σ_b (m_b − m̄)² / (B (B − 1)). The estimate has B − 1
+//!   degrees of freedom; it costs some accuracy, since B batches of N/B points are worth less than
+//!   one sequence of N when the error falls faster than 1/N (a factor B^(α−1) in variance for an
+//!   error ∝ N^−α).
+//!
+//! The relative standard error is σ̂ / (|Ȳ| + ε) with relMSE's ε = 0.01, so that its square
+//! estimates the pixel's expected relMSE against the converged image.
+
+use crate::metrics::REL_MSE_EPSILON;
+
+/// Which per-pixel statistics the film keeps, and so which error estimate it can give.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ErrorModel {
+    /// Samples are i.i.d.: Σ Y² is kept.
+    Iid,
+    /// Samples come in B ≥ 1 independently scrambled batches: Σ Y per batch is kept. With one
+    /// batch there is no sound estimate.
+    Batches(u32),
+}
+
+impl ErrorModel {
+    /// f64 values kept per pixel.
+    pub fn stride(self) -> usize {
+        match self {
+            ErrorModel::Iid => 1,
+            ErrorModel::Batches(b) => b.max(1) as usize,
+        }
+    }
+
+    /// The model as stored in `.film` files: 0 for i.i.d., B for B batches.
+    pub fn code(self) -> u32 {
+        match self {
+            ErrorModel::Iid => 0,
+            ErrorModel::Batches(b) => b.max(1),
+        }
+    }
+
+    pub fn from_code(code: u32) -> ErrorModel {
+        if code == 0 {
+            ErrorModel::Iid
+        } else {
+            ErrorModel::Batches(code)
+        }
+    }
+
+    /// Whether the model gives an estimate at all.
+    pub fn can_estimate(self) -> bool {
+        self != ErrorModel::Batches(1)
+    }
+
+    /// Adds one sample of channel sum `y` from batch `batch` to a pixel's statistics `m`.
+    #[inline]
+    pub fn accumulate(self, m: &mut [f64], y: f64, batch: u32) {
+        match self {
+            ErrorModel::Iid => m[0] += y * y,
+            ErrorModel::Batches(b) => m[(batch % b.max(1)) as usize] += y,
+        }
+    }
+
+    /// The estimated variance of the mean of the accumulated values (channel sums, or any value
+    /// passed to [`ErrorModel::accumulate`]), from the statistics `m`, the values' sum and the
+    /// sample count; `None` where the model or the samples
+    /// allow no estimate (fewer than 2 samples, an empty batch, one batch).
+    pub fn variance_of_mean(self, m: &[f64], sum_y: f64, count: u64) -> Option<f64> {
+        match self {
+            ErrorModel::Iid => {
+                if count < 2 {
+                    return None;
+                }
+                let n = count as f64;
+                let s2 = ((m[0] - sum_y * sum_y / n) / (n - 1.0)).max(0.0);
+                Some(s2 / n)
+            }
+            ErrorModel::Batches(b) => {
+                if b < 2 || count < u64::from(b) {
+                    return None;
+                }
+                // Samples 0..count in batch s mod B: batch k holds ⌊count/B⌋ or one more.
+                let (q, r) = (count / u64::from(b), count % u64::from(b));
+                let means: Vec<f64> = (0..u64::from(b))
+                    .map(|k| m[k as usize] / (q + u64::from(k < r)) as f64)
+                    .collect();
+                let bf = f64::from(b);
+                let mean = means.iter().sum::<f64>() / bf;
+                let ss: f64 = means.iter().map(|v| (v - mean) * (v - mean)).sum();
+                Some(ss / (bf * (bf - 1.0)))
+            }
+        }
+    }
+}
+
+/// The channel sum r + g + b whose statistics are kept (3 × the gray value Y).
+#[inline]
+pub fn channel_sum(r: f64, g: f64, b: f64) -> f64 {
+    r + g + b
+}
+
+/// σ̂ / (|Ȳ| + ε): the relative standard error of a pixel with mean gray value `mean` and
+/// estimated variance of the mean `var`.
+#[inline]
+pub fn relative_standard_error(mean: f64, var: f64) -> f64 {
+    var.max(0.0).sqrt() / (mean.abs() + REL_MSE_EPSILON)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sampling::Rng;
+
+    #[test]
+    fn iid_variance_is_the_sample_variance_over_n() {
+        let ys = [1.0, 2.0, 4.0, 7.0];
+        let mut m = [0.0];
+        for y in ys {
+            ErrorModel::Iid.accumulate(&mut m, y, 0);
+        }
+        let sum: f64 = ys.iter().sum();
+        // Sample variance of 1, 2, 4, 7: mean 3.5, squares 6.25 + 2.25 + 0.25 + 12.25 = 21, / 3.
+        let v = ErrorModel::Iid.variance_of_mean(&m, sum, 4).unwrap();
+        assert!((v - 7.0 / 4.0).abs() < 1e-12, "{v}");
+        assert_eq!(ErrorModel::Iid.variance_of_mean(&m, 1.0, 1), None);
+    }
+
+    #[test]
+    fn batch_variance_is_the_spread_of_batch_means() {
+        // Batches 0 and 1 of 6 samples: 0, 2, 4 -> batch 0 = {y0, y2, y4}, batch 1 = {y1, y3, y5}.
+        let model = ErrorModel::Batches(2);
+        let ys = [1.0, 3.0, 1.0, 3.0, 1.0, 3.0];
+        let mut m = [0.0, 0.0];
+        for (s, y) in ys.iter().enumerate() {
+            model.accumulate(&mut m, *y, s as u32);
+        }
+        // Batch means 1 and 3: Σ (m_b − 2)² / (2 · 1) = 1.
+        let v = model.variance_of_mean(&m, 12.0, 6).unwrap();
+        assert!((v - 1.0).abs() < 1e-12, "{v}");
+        assert_eq!(
+            ErrorModel::Batches(1).variance_of_mean(&[12.0], 12.0, 6),
+            None
+        );
+        assert_eq!(model.variance_of_mean(&m, 1.0, 1), None);
+    }
+
+    #[test]
+    fn both_estimates_are_unbiased_for_iid_samples() {
+        // Exponential samples (variance 1): over many trials the mean estimated variance of the
+        // mean of 16 samples is 1/16 for both models, within 5 standard errors.
+        const TRIALS: usize = 20_000;
+        let mut rng = Rng::new(5, 0, 0);
+        for model in [ErrorModel::Iid, ErrorModel::Batches(4)] {
+            let mut est = Vec::with_capacity(TRIALS);
+            for _ in 0..TRIALS {
+                let mut m = vec![0.0; model.stride()];
+                let mut sum = 0.0;
+                for s in 0..16 {
+                    let y = -(1.0 - rng.next_f64()).ln();
+                    sum += y;
+                    model.accumulate(&mut m, y, s);
+                }
+                est.push(model.variance_of_mean(&m, sum, 16).unwrap());
+            }
+            let mean = est.iter().sum::<f64>() / TRIALS as f64;
+            let sd = (est.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / TRIALS as f64).sqrt();
+            let se = sd / (TRIALS as f64).sqrt();
+            assert!(
+                (mean - 1.0 / 16.0).abs() < 5.0 * se,
+                "{model:?}: {mean} ± {se}"
+            );
+        }
+    }
+}
