@@ -2,6 +2,7 @@
 //! are estimator names, numbers are written with Rust's shortest round-trip formatting).
 
 use super::BenchError;
+use crate::fsutil::write_atomic;
 use std::path::Path;
 
 /// The header line, in column order.
@@ -78,7 +79,7 @@ pub fn csv_text(rows: &[Row]) -> String {
 
 /// Writes `rows` to `path` (through a temporary file and a rename).
 pub fn write_csv(path: &Path, rows: &[Row]) -> Result<(), BenchError> {
-    super::run::write_atomic(path, csv_text(rows).as_bytes())
+    write_atomic(path, csv_text(rows).as_bytes()).map_err(|e| BenchError::io(path, e.source))
 }
 
 /// Reads a `results.csv` back; a malformed line is an error naming its number.

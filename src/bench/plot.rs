@@ -5,6 +5,7 @@
 
 use super::summary::Curve;
 use super::{font, BenchError};
+use crate::fsutil::write_atomic;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -234,11 +235,11 @@ pub fn write_plots(
     let text = font::available();
     let svg = dir.join("error-vs-time.svg");
     let s = svg_text(curves, target, title, text).map_err(|m| plot_error(&svg, m))?;
-    super::run::write_atomic(&svg, s.as_bytes())?;
+    write_atomic(&svg, s.as_bytes()).map_err(|e| BenchError::io(&svg, e.source))?;
     let png = dir.join("error-vs-time.png");
     let buf = rgb_buffer(curves, target, title, text).map_err(|m| plot_error(&png, m))?;
     let bytes = png_bytes(&buf, PLOT_SIZE.0, PLOT_SIZE.1).map_err(|m| plot_error(&png, m))?;
-    super::run::write_atomic(&png, &bytes)
+    write_atomic(&png, &bytes).map_err(|e| BenchError::io(&png, e.source))
 }
 
 #[cfg(test)]

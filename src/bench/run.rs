@@ -6,6 +6,7 @@ use super::summary::{curves, summary_markdown, SummaryContext};
 use super::{csv::write_csv, plot::write_plots, BenchError, Row};
 use crate::accel::{EmbreeOptions, EmbreeTracer, Tracer};
 use crate::film::{read_image, write_image, Image};
+use crate::fsutil::write_atomic;
 use crate::integrator::{Context, DirectMethod, Settings};
 use crate::metrics::{compare_with, CompareOptions};
 use crate::render::{render, RenderOptions};
@@ -68,11 +69,6 @@ pub fn load_bench_scene(path: &Path, size: Option<(u32, u32)>) -> Result<BenchSc
     let up = cam.up.map_or(Vec3::Y, Vec3::from);
     let camera = Camera::look_at(eye, look_at, up, cam.fov.unwrap_or(40.0), w, h)?;
     Ok(BenchScene { scene, camera })
-}
-
-/// Writes bytes through a temporary file in the same directory and a rename.
-pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), BenchError> {
-    crate::fsutil::write_atomic(path, bytes).map_err(|e| BenchError::io(path, e.source))
 }
 
 struct Renderer<'a> {
@@ -277,7 +273,8 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
             equal_time: Some(equal_time),
         },
     );
-    write_atomic(&out.join("summary.md"), md.as_bytes())?;
+    let summary = out.join("summary.md");
+    write_atomic(&summary, md.as_bytes()).map_err(|e| BenchError::io(&summary, e.source))?;
     say(format!("wrote {}", out.display()));
     Ok(BenchOutput {
         rows,

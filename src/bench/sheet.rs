@@ -4,6 +4,7 @@
 
 use super::{font, BenchError};
 use crate::film::{tonemap, Image};
+use crate::fsutil::write_atomic;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -127,7 +128,7 @@ pub fn write_sheet(path: &Path, tiles: &[Tile]) -> Result<(), BenchError> {
     };
     let (rgb, w, h) = sheet_rgb(tiles, font::available()).map_err(fail)?;
     let png = super::plot::png_bytes(&rgb, w, h).map_err(fail)?;
-    super::run::write_atomic(path, &png)
+    write_atomic(path, &png).map_err(|e| BenchError::io(path, e.source))
 }
 
 #[cfg(test)]
