@@ -70,7 +70,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Gen(a) => cmd_gen(a),
         Command::BenchAccel(a) => cmd_bench_accel(a),
         Command::Bench(a) => lumiere::bench::run(&a).map(|_| ()).map_err(Into::into),
-        Command::Merge(a) => split::cmd_merge(&a.parts, &a.out, a.exposure),
+        Command::Merge(a) => cmd_merge(a),
         Command::Version => cmd_version(),
     }
 }

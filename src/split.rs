@@ -1,5 +1,6 @@
 //! Part of the `lumiere` binary (not the library): the command-line side of split renders
-//! (`--crop`, `--sample-range`, `lumiere merge`), of `--max-memory`, and of Ctrl-C.
+//! (`--crop`, `--sample-range`, the parts with their sidecars that `lumiere merge` joins), of
+//! `--max-memory`, and of Ctrl-C.
 //!
 //! Ctrl-C (SIGINT) sets the render's cancel flag: tiles not yet started are skipped, tiles in
 //! flight finish (16×16 pixels, well under a second at ordinary spp), and the outputs are written
@@ -173,33 +174,4 @@ pub fn write_parts(outs: &[PathBuf], film: &Film, info: &PartInfo, exposure: f32
         part::write_part(path, film, meta)?;
     }
     Ok(done)
-}
-
-/// `lumiere merge PART... --out FULL`.
-pub fn cmd_merge(parts: &[PathBuf], out: &Path, exposure: f32) -> Result<()> {
-    crate::cli::render::check_output_format(out)?;
-    let read: Vec<part::Part> = parts
-        .iter()
-        .map(|p| part::read_part(p))
-        .collect::<Result<_, _>>()?;
-    let film = part::merge_parts(&read)?;
-    let m = &read[0].meta;
-    let info = PartInfo {
-        window: [0, 0, m.width, m.height],
-        samples: 0..m.spp,
-        spp: m.spp,
-        seed: m.seed,
-        scene_hash: m.scene_hash.clone(),
-        interrupted: false,
-    };
-    write_parts(&[out.to_path_buf()], &film, &info, exposure)?;
-    eprintln!(
-        "merged {} parts: {}x{}, {} spp -> {}",
-        read.len(),
-        m.width,
-        m.height,
-        m.spp,
-        out.display()
-    );
-    Ok(())
 }

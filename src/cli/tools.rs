@@ -1,8 +1,11 @@
 //! `lumiere gen`, `bench-accel`, `merge` and `version`.
 
+use super::render::check_output_format;
+use crate::split::{write_parts, PartInfo};
 use anyhow::{anyhow, Context as _, Result};
 use clap::Args;
 use lumiere::accel;
+use lumiere::film::part;
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -75,6 +78,37 @@ pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
     eprintln!(
         "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
         a.out_dir.display()
+    );
+    Ok(())
+}
+
+/// `lumiere merge PART... --out FULL`: the parts of a split render joined into one image, with
+/// sidecars of its own.
+pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
+    check_output_format(&a.out)?;
+    let read: Vec<part::Part> = a
+        .parts
+        .iter()
+        .map(|p| part::read_part(p))
+        .collect::<Result<_, _>>()?;
+    let film = part::merge_parts(&read)?;
+    let m = &read[0].meta;
+    let info = PartInfo {
+        window: [0, 0, m.width, m.height],
+        samples: 0..m.spp,
+        spp: m.spp,
+        seed: m.seed,
+        scene_hash: m.scene_hash.clone(),
+        interrupted: false,
+    };
+    write_parts(std::slice::from_ref(&a.out), &film, &info, a.exposure)?;
+    eprintln!(
+        "merged {} parts: {}x{}, {} spp -> {}",
+        read.len(),
+        m.width,
+        m.height,
+        m.spp,
+        a.out.display()
     );
     Ok(())
 }
