@@ -9,6 +9,7 @@ pub mod fsutil;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
+pub mod procstat;
 pub mod render;
 pub mod sampling;
 pub mod scene;

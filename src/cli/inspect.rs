@@ -4,9 +4,10 @@ use super::accel::AccelArgs;
 use super::scene::{cpu_since, load_scene, SceneArgs};
 use anyhow::Result;
 use clap::Args;
-use lumiere::accel::{self, EmbreeTracer, Tracer};
+use lumiere::accel::{EmbreeTracer, Tracer};
 use lumiere::film::write_image;
 use lumiere::metrics::{compare_with, diff_image, CompareOptions};
+use lumiere::procstat;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Instant;
@@ -53,7 +54,7 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
     let s = &loaded.scene;
     let options = a.accel.embree_options(s.triangle_count(), None)?;
     let start = Instant::now();
-    let build_cpu_start = accel::bench::process_cpu_seconds();
+    let build_cpu_start = procstat::process_cpu_seconds();
     let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &options)?;
     let build = start.elapsed().as_secs_f64();
     let build_cpu = cpu_since(build_cpu_start);
@@ -80,7 +81,7 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
         cpu(loaded.cpu_seconds)
     );
     println!("build:      {build:.3} s{}", cpu(build_cpu));
-    if let Some(peak) = accel::bench::peak_rss_bytes() {
+    if let Some(peak) = procstat::peak_rss_bytes() {
         println!("peak rss:   {peak} bytes");
     }
     Ok(())

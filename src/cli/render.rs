@@ -6,9 +6,10 @@ use crate::split;
 use anyhow::{anyhow, bail, Context as _, Result};
 use clap::Args;
 use glam::Vec3;
-use lumiere::accel::{self, Tracer};
+use lumiere::accel::Tracer;
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
+use lumiere::procstat;
 use lumiere::render::{render, RenderOptions};
 use lumiere::sampling::OnbKind;
 use lumiere::scene::{Camera, SceneFile};
@@ -199,9 +200,9 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .transpose()?;
     let embree_options = a.accel.embree_options(scene.triangle_count(), max_memory)?;
 
-    let peak_after_load = accel::bench::peak_rss_bytes();
+    let peak_after_load = procstat::peak_rss_bytes();
     let build_start = Instant::now();
-    let build_cpu_start = accel::bench::process_cpu_seconds();
+    let build_cpu_start = procstat::process_cpu_seconds();
     let tracer = a
         .accel
         .build(Arc::clone(&scene.mesh), &embree_options)
@@ -209,8 +210,8 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let tracer: &dyn Tracer = tracer.as_ref();
     let build_seconds = build_start.elapsed().as_secs_f64();
     let build_cpu = cpu_since(build_cpu_start);
-    let peak_after_build = accel::bench::peak_rss_bytes();
-    let render_cpu_start = accel::bench::process_cpu_seconds();
+    let peak_after_build = procstat::peak_rss_bytes();
+    let render_cpu_start = procstat::process_cpu_seconds();
     let settings = Settings {
         direct,
         samples,
@@ -299,7 +300,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 peak_rss: [
                     peak_after_load,
                     peak_after_build,
-                    accel::bench::peak_rss_bytes(),
+                    procstat::peak_rss_bytes(),
                 ],
                 embree: (a.accel.accel == "embree").then(|| embree_settings_json(&embree_options)),
             },

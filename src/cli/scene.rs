@@ -3,7 +3,7 @@
 use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use glam::Vec3;
-use lumiere::accel::{self};
+use lumiere::procstat;
 use lumiere::scene::{load_obj, LoadOptions, ObjParser, PointLight, SceneFile};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -70,7 +70,7 @@ pub(crate) struct Loaded {
 
 pub(crate) fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     let start = Instant::now();
-    let cpu_start = accel::bench::process_cpu_seconds();
+    let cpu_start = procstat::process_cpu_seconds();
     let is_toml = a
         .scene
         .extension()
@@ -117,7 +117,7 @@ pub(crate) fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     })
 }
 
-/// Process CPU seconds since `start` (from [`accel::bench::process_cpu_seconds`]).
+/// Process CPU seconds since `start` (from [`procstat::process_cpu_seconds`]).
 pub(crate) fn cpu_since(start: Option<f64>) -> Option<f64> {
-    Some(accel::bench::process_cpu_seconds()? - start?)
+    Some(procstat::process_cpu_seconds()? - start?)
 }

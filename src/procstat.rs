@@ -1,0 +1,53 @@
+//! What Linux's `/proc` says this process has used so far: CPU time (of the calling thread, or of
+//! every thread) and peak resident memory. Each reader returns `None` where the kernel does not
+//! report the value (another system, `/proc` not mounted). `render --stats` and `info` report
+//! them; `bench-accel` times its single-thread tracing by the thread's CPU time.
+
+/// CPU time this thread has run, in seconds (`/proc/thread-self/schedstat`, nanoseconds), so
+/// that traversal throughput is not deflated by other processes sharing the cores.
+pub fn thread_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: u64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns as f64 * 1e-9)
+}
+
+/// CPU time (user + system) of the whole process so far, every thread, in seconds, from
+/// `/proc/self/stat` (clock ticks of 1/100 s, the Linux user-space ABI).
+pub fn process_cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses and may hold spaces).
+    let rest = &s[s.rfind(')')? + 1..];
+    let mut fields = rest.split_whitespace();
+    let utime: u64 = fields.nth(11)?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    Some((utime + stime) as f64 / 100.0)
+}
+
+/// Peak resident memory of this process so far, from `/proc/self/status` (`VmHWM`), if known.
+pub fn peak_rss_bytes() -> Option<usize> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: usize = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Instant;
+
+    #[test]
+    fn process_cpu_time_grows_with_work() {
+        let a = process_cpu_seconds().unwrap();
+        let mut x = 0u64;
+        let start = Instant::now();
+        // Busy until the kernel has counted 30 ms more (ticks are 10 ms), or 20 s have passed.
+        while process_cpu_seconds().unwrap() < a + 0.03 && start.elapsed().as_secs() < 20 {
+            for _ in 0..10_000 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+            }
+        }
+        let b = process_cpu_seconds().unwrap();
+        assert!(b >= a + 0.03, "{a} {b}");
+    }
+}
