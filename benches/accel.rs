@@ -1,12 +1,12 @@
 //! Criterion bench of the two backends on a displaced sphere of 10^5 triangles: build time and
-//! the three ray sets of `lumiere::accel::bench` (coherent camera, incoherent bounce, shadow),
+//! the three ray sets of `lumiere::accel_bench` (coherent camera, incoherent bounce, shadow),
 //! timed separately. The full sweep over sizes and Embree settings is
 //! `cargo run --release --example bench_accel` (see docs/accel.md).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use lumiere::accel::bench::{camera_rays, random_rays, shadow_rays, SEED};
 use lumiere::accel::gen::displaced_sphere;
 use lumiere::accel::{self, Backend, EmbreeOptions};
+use lumiere::accel_bench::{camera_rays, random_rays, shadow_rays, SEED};
 use std::sync::Arc;
 
 /// Mesh size of the bench: large enough to leave the caches, quick to build.

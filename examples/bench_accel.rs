@@ -14,7 +14,7 @@ fn main() -> anyhow::Result<()> {
     } else {
         sizes
     };
-    lumiere::accel::bench::run_bench_accel(&sizes, &out)?;
+    lumiere::accel_bench::run_bench_accel(&sizes, &out)?;
     eprintln!("wrote {}/accel.csv and accel.md", out.display());
     Ok(())
 }

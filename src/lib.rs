@@ -2,6 +2,7 @@
 //! choice of integration method trades run time against error.
 
 pub mod accel;
+pub mod accel_bench;
 pub mod bench;
 pub mod embree;
 pub mod film;

@@ -7,12 +7,12 @@
 //! barycentrics, normal and ids; the same occlusion answers.
 
 use glam::Vec3;
-use lumiere::accel::bench::{camera_rays, random_rays, shadow_rays};
 use lumiere::accel::gen::displaced_sphere;
 use lumiere::accel::{
     self, AccelError, Backend, BruteForceTracer, BvhQuality, BvhTracer, EmbreeOptions,
     EmbreeTracer, Tracer,
 };
+use lumiere::accel_bench::{camera_rays, random_rays, shadow_rays};
 use lumiere::embree::SceneFlags;
 use lumiere::geometry::{Hit, Ray, TriangleMesh};
 use lumiere::sampling::Rng;

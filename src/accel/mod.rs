@@ -2,11 +2,9 @@
 //! `IntersectP`): the integrators see only [`Tracer`], so Embree and a pure-Rust BVH are compared
 //! through exactly the same shading code. One file per backend.
 
-pub mod bench;
 pub mod bvh;
 mod embree;
 pub mod gen;
-pub mod plot;
 
 pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
 pub use self::embree::{auto_build, EmbreeOptions, EmbreeTracer, LARGE_MESH_TRIANGLES};

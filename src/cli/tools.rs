@@ -4,8 +4,8 @@ use super::render::check_output_format;
 use crate::split::{write_parts, PartInfo};
 use anyhow::{anyhow, Context as _, Result};
 use clap::Args;
-use lumiere::accel;
 use lumiere::film::part;
+use lumiere::{accel, accel_bench};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -66,15 +66,15 @@ pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
     if let Some(csv) = &a.plot {
         let text =
             std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-        let rows = accel::bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
+        let rows = accel_bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
         std::fs::create_dir_all(&a.out_dir)?;
-        accel::bench::write_plots(&rows, &a.out_dir)?;
+        accel_bench::write_plots(&rows, &a.out_dir)?;
         eprintln!("wrote {}/accel.svg and accel.png", a.out_dir.display());
         return Ok(());
     }
-    let config = accel::bench::BenchConfig::with_variants(&a.variants)
+    let config = accel_bench::BenchConfig::with_variants(&a.variants)
         .map_err(|e| anyhow!("--variants: {e}"))?;
-    accel::bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
+    accel_bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
     eprintln!(
         "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
         a.out_dir.display()

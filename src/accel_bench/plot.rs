@@ -7,7 +7,7 @@
 
 #![forbid(unsafe_code)]
 
-use super::bench::BenchRow;
+use super::BenchRow;
 use crate::bench::font::{available as font_available, FAMILY};
 use plotters::coord::Shift;
 use plotters::prelude::*;

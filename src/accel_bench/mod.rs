@@ -13,7 +13,11 @@
 
 #![forbid(unsafe_code)]
 
-use super::{AccelError, Backend, BvhQuality, BvhTracer, EmbreeOptions, EmbreeTracer, Tracer};
+pub mod plot;
+
+use crate::accel::{
+    gen, AccelError, Backend, BvhQuality, BvhTracer, EmbreeOptions, EmbreeTracer, Tracer,
+};
 use crate::embree::{BuildQuality, SceneFlags};
 use crate::geometry::{offset_ray_origin, Hit, Ray, TriangleMesh};
 use crate::procstat::{peak_rss_bytes, thread_cpu_seconds};
@@ -409,10 +413,10 @@ pub fn write_plots(rows: &[BenchRow], out_dir: &Path) -> Result<(), BenchError> 
         source: io::Error::other(e),
     };
     let svg_path = out_dir.join("accel.svg");
-    let svg = super::plot::svg(rows, (900, 420)).map_err(|e| err(&svg_path, e.to_string()))?;
+    let svg = plot::svg(rows, (900, 420)).map_err(|e| err(&svg_path, e.to_string()))?;
     std::fs::write(&svg_path, svg).map_err(|e| err(&svg_path, e.to_string()))?;
     let png_path = out_dir.join("accel.png");
-    let png = super::plot::png(rows, (600, 280)).map_err(|e| err(&png_path, e.to_string()))?;
+    let png = plot::png(rows, (600, 280)).map_err(|e| err(&png_path, e.to_string()))?;
     std::fs::write(&png_path, png).map_err(|e| err(&png_path, e.to_string()))?;
     Ok(())
 }
@@ -479,7 +483,7 @@ pub fn write_markdown(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
     Ok(())
 }
 
-/// `lumiere bench-accel`: generates a displaced sphere of each size (see [`super::gen`]),
+/// `lumiere bench-accel`: generates a displaced sphere of each size (see [`gen`]),
 /// benchmarks every configuration of [`BenchConfig::default`], and writes `accel.csv` and
 /// `accel.md` into `out_dir` (created if missing). Progress goes to stderr.
 pub fn run_bench_accel(sizes: &[usize], out_dir: &Path) -> Result<Vec<BenchRow>, BenchError> {
@@ -500,7 +504,7 @@ pub fn run_bench_accel_with(
     let mut rows = Vec::new();
     for &n in sizes {
         let start = Instant::now();
-        let mesh = Arc::new(super::gen::displaced_sphere(n));
+        let mesh = Arc::new(gen::displaced_sphere(n));
         eprintln!(
             "bench-accel: {} triangles generated in {:.2} s",
             mesh.triangle_count(),
@@ -545,7 +549,7 @@ mod tests {
 
     #[test]
     fn ray_sets_are_seeded_and_sized() {
-        let mesh = super::super::gen::displaced_sphere(1_000);
+        let mesh = gen::displaced_sphere(1_000);
         assert_eq!(camera_rays(&mesh, 8, 4).len(), 32);
         assert_eq!(random_rays(&mesh, 100, 1), random_rays(&mesh, 100, 1));
         assert_ne!(random_rays(&mesh, 100, 1), random_rays(&mesh, 100, 2));
@@ -572,7 +576,7 @@ mod tests {
 
     #[test]
     fn markdown_has_a_row_per_configuration_and_a_ratio_per_size() {
-        let mesh = Arc::new(super::super::gen::displaced_sphere(2_000));
+        let mesh = Arc::new(gen::displaced_sphere(2_000));
         let config = BenchConfig {
             embree: vec![(BuildQuality::Medium, false)],
             bvh: vec![BvhQuality::Medium],
