@@ -12,6 +12,7 @@
 
 mod assemble;
 mod camera;
+mod dropped;
 mod file;
 mod light;
 mod material;

@@ -20,7 +20,7 @@
 //! current one has faces) and merges them as `merge_models` does: a vertex per distinct
 //! `(v, vt, vn)` of a model, numbered by first use in the triangles that are kept.
 
-use super::obj::Dropped;
+use super::dropped::Dropped;
 use glam::Vec3;
 use rayon::prelude::*;
 use std::collections::HashMap;
