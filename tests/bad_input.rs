@@ -399,3 +399,42 @@ fn impossible_packet_width() {
         &["packet width 4", "trace 8"],
     );
 }
+
+#[test]
+fn thread_counts_beyond_the_machine_are_lowered_with_a_warning() {
+    // A pool of 100 000 threads would take minutes to start: the count is lowered to a few per
+    // core, the run says so, and then ends as any other (`lumiere` kills a hang after 60 s).
+    let dir = TempDir::new("bad-input", "threads");
+    let p = dir.write("s.obj", TRIANGLE);
+    let o = render(&dir, &p, &["--point-light", LIGHT, "--threads", "100000"]);
+    assert_warns(
+        &dir,
+        &o,
+        &["warning: --threads 100000", "per core", "using"],
+    );
+
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml");
+    let out = dir.path("bench");
+    let args = [
+        "bench".as_ref(),
+        scene.as_os_str(),
+        "--size".as_ref(),
+        "8x8".as_ref(),
+        "--estimators".as_ref(),
+        "area".as_ref(),
+        "--samples".as_ref(),
+        "1".as_ref(),
+        "--reference-samples".as_ref(),
+        "4".as_ref(),
+        "--quiet".as_ref(),
+        "--threads".as_ref(),
+        "100000".as_ref(),
+        "--out-dir".as_ref(),
+        out.as_os_str(),
+    ];
+    let o = lumiere(&args);
+    let e = stderr(&o);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("warning: --threads 100000"), "{e}");
+    assert!(out.join("results.csv").is_file());
+}

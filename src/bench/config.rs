@@ -75,8 +75,8 @@ pub struct BenchArgs {
     /// The contact sheet's time budget in seconds (default: the fastest estimator's top rung).
     #[arg(long = "equal-time", value_name = "SECONDS")]
     pub equal_time: Option<f64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads (default or 0: one per core; more than 8 per core are lowered to that).
+    #[arg(long, value_parser = crate::threads::parse_threads)]
     pub threads: Option<usize>,
     /// No progress lines.
     #[arg(long, short)]
@@ -248,6 +248,17 @@ mod tests {
             vec![DirectMethod::Area, DirectMethod::Uniform]
         );
         assert_eq!(c.ladder, vec![2, 8]);
+    }
+
+    #[test]
+    fn thread_counts_beyond_the_machine_are_lowered() {
+        let most = crate::threads::available_cores() * crate::threads::PER_CORE_LIMIT;
+        assert_eq!(
+            resolve(&["--threads", "100000"]).unwrap().threads,
+            Some(most.min(100_000))
+        );
+        assert_eq!(resolve(&["--threads", "1"]).unwrap().threads, Some(1));
+        assert_eq!(resolve(&[]).unwrap().threads, None);
     }
 
     #[test]

@@ -39,8 +39,8 @@ pub(crate) struct RenderArgs {
     pub(crate) spp: Option<u32>,
     #[arg(long)]
     pub(crate) seed: Option<u64>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads (default or 0: one per core; more than 8 per core are lowered to that).
+    #[arg(long, value_parser = lumiere::threads::parse_threads)]
     pub(crate) threads: Option<usize>,
     #[arg(long, value_name = "X,Y,Z")]
     pub(crate) eye: Option<String>,
