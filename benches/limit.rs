@@ -1,4 +1,4 @@
-//! How far the renderer is from Embree's limit (issue 5, item 4).
+//! How far the renderer is from Embree's limit.
 //!
 //! 1. Capture the renderer's own rays: a single-threaded Cornell box render through
 //!    [`RecordingTracer`] records every camera, shadow and bounce query in issue order.

@@ -1,4 +1,4 @@
-//! The measurements of `docs/stability.md` (issue 6), printed as Markdown tables.
+//! The measurements of `docs/stability.md`, printed as Markdown tables.
 //!
 //!     cargo run --release --example stability -- frames [normals per set, default 10^7]
 //!     cargo run --release --example stability -- seams [docs/stability-seams.png]

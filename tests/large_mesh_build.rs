@@ -1,4 +1,4 @@
-//! The Embree build for large meshes (issue 9): the `auto` policy (Morton + compact from
+//! The Embree build for large meshes: the `auto` policy (Morton + compact from
 //! `LARGE_MESH_TRIANGLES` on, `high` below), its overrides on the command line, the settings
 //! `--stats` records, and that `low` really reaches Embree's Morton builder.
 

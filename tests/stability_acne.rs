@@ -1,6 +1,6 @@
-//! Self-intersection across scales (issue 6, item 3): no shadow or direction ray of the area
+//! Self-intersection across scales: no shadow or direction ray of the area
 //! estimator is blocked by its own receiver or light on the Cornell box scaled by 1e−4 … 1e6,
-//! translated to 1e5 from the origin, and (beyond the issue) scaled by 1e−6 and 1e−8; the film
+//! translated to 1e5 from the origin, and (beyond that range) scaled by 1e−6 and 1e−8; the film
 //! rejects nothing; and the image matches the unit-scale one (same seed) far below the
 //! difference of two independent seeds.
 

@@ -1,4 +1,4 @@
-//! Degenerate and extreme geometry (issue 6, item 4): whatever the scene, nothing non-finite or
+//! Degenerate and extreme geometry: whatever the scene, nothing non-finite or
 //! negative reaches the film. Each case renders receiver points through the renderer's own `li`
 //! with every estimator (and a path tracer), into a film, and requires `film.rejected() == 0`
 //! and an image without NaN or infinity. Huge-but-finite values are allowed.

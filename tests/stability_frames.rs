@@ -1,4 +1,4 @@
-//! Frames under stress (issue 6, item 1), the example's sweep at 10^5 normals per set with the
+//! Frames under stress, the example's sweep at 10^5 normals per set with the
 //! bounds of docs/stability.md: Duff and naive stay at a few ulps everywhere, Frisvad's error
 //! reaches order 1 near −z, and the structured estimators' frame is the same on every triangle
 //! of a flat face.

@@ -1,4 +1,4 @@
-//! Fibonacci sets under stress (issue 6, item 2), at up to 2^20 points (the example goes to
+//! Fibonacci sets under stress, at up to 2^20 points (the example goes to
 //! 2^24): every point distinct, the minimum spacing within a constant of √(2π/N), and the
 //! f32 azimuth that would collapse them.
 

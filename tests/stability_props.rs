@@ -1,4 +1,4 @@
-//! Property tests (issue 6, item 5): random triangles, normals, rays and sample points. Warps stay
+//! Property tests: random triangles, normals, rays and sample points. Warps stay
 //! in their domains with finite positive densities where they produce samples; frames stay
 //! orthonormal; every estimator returns finite, non-negative radiance on small random scenes.
 

@@ -1,4 +1,4 @@
-//! `lumiere bench`: run time against error for each direct-light estimator (issue 5).
+//! `lumiere bench`: run time against error for each direct-light estimator.
 //!
 //! # The protocol
 //! 1. A **reference** per seed: the `area` estimator with [`DEFAULT_REFERENCE_SAMPLES`] light

@@ -40,7 +40,7 @@ pub struct Placement {
 }
 
 impl Placement {
-    /// The sweep: scaled by 1e−4, 1, 1e4, 1e6, and translated to 1e5 from the origin.
+    /// The standard sweep: scaled by 1e−4, 1, 1e4, 1e6, and translated to 1e5 from the origin.
     pub const SWEEP: [Placement; 5] = [
         Placement::scaled(1e-4),
         Placement::scaled(1.0),
@@ -52,7 +52,7 @@ impl Placement {
         },
     ];
 
-    /// Beyond the sweep: scenes so small that every coordinate is below the absolute
+    /// Beyond the standard sweep: scenes so small that every coordinate is below the absolute
     /// threshold of Wächter and Binder's offset (1/32).
     pub const TINY: [Placement; 2] = [Placement::scaled(1e-6), Placement::scaled(1e-8)];
 

@@ -14,7 +14,7 @@ use glam::{DVec3, Vec3};
 
 use crate::sampling::{Frame, OnbKind, Rng};
 
-/// The smallest 1 + z of the dense sweeps near ±z (the 1e−9; f32 rounds z to −1 below
+/// The smallest 1 + z of the dense sweeps near ±z (1e−9; f32 rounds z to −1 below
 /// about 3e−8, so the last decades test n = (tiny, tiny, −1)).
 pub const MIN_ONE_PLUS_Z: f64 = 1e-9;
 

@@ -1,4 +1,4 @@
-//! Numerical stability under stress (issue 6): the measurements behind `docs/stability.md`, shared
+//! Numerical stability under stress: the measurements behind `docs/stability.md`, shared
 //! by the `stability` example (full-size sweeps, tables, the seam image) and the
 //! `tests/stability_*.rs` tests (the same code at a size that runs in seconds, with the bounds).
 //!
