@@ -2,6 +2,7 @@
 //! choice of integration method trades run time against error.
 
 pub mod accel;
+pub mod accel_bench;
 pub mod bench;
 pub mod embree;
 pub mod film;
@@ -9,7 +10,9 @@ pub mod fsutil;
 pub mod geometry;
 pub mod integrator;
 pub mod metrics;
+pub mod procstat;
 pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod stability;
+pub mod threads;

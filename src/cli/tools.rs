@@ -1,8 +1,11 @@
 //! `lumiere gen`, `bench-accel`, `merge` and `version`.
 
+use super::render::check_output_format;
+use crate::split::{write_parts, PartInfo};
 use anyhow::{anyhow, Context as _, Result};
 use clap::Args;
-use lumiere::accel;
+use lumiere::film::part;
+use lumiere::{accel, accel_bench};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -63,18 +66,49 @@ pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
     if let Some(csv) = &a.plot {
         let text =
             std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-        let rows = accel::bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
+        let rows = accel_bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
         std::fs::create_dir_all(&a.out_dir)?;
-        accel::bench::write_plots(&rows, &a.out_dir)?;
+        accel_bench::write_plots(&rows, &a.out_dir)?;
         eprintln!("wrote {}/accel.svg and accel.png", a.out_dir.display());
         return Ok(());
     }
-    let config = accel::bench::BenchConfig::with_variants(&a.variants)
+    let config = accel_bench::BenchConfig::with_variants(&a.variants)
         .map_err(|e| anyhow!("--variants: {e}"))?;
-    accel::bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
+    accel_bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
     eprintln!(
         "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
         a.out_dir.display()
+    );
+    Ok(())
+}
+
+/// `lumiere merge PART... --out FULL`: the parts of a split render joined into one image, with
+/// sidecars of its own.
+pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
+    check_output_format(&a.out)?;
+    let read: Vec<part::Part> = a
+        .parts
+        .iter()
+        .map(|p| part::read_part(p))
+        .collect::<Result<_, _>>()?;
+    let film = part::merge_parts(&read)?;
+    let m = &read[0].meta;
+    let info = PartInfo {
+        window: [0, 0, m.width, m.height],
+        samples: 0..m.spp,
+        spp: m.spp,
+        seed: m.seed,
+        scene_hash: m.scene_hash.clone(),
+        interrupted: false,
+    };
+    write_parts(std::slice::from_ref(&a.out), &film, &info, a.exposure)?;
+    eprintln!(
+        "merged {} parts: {}x{}, {} spp -> {}",
+        read.len(),
+        m.width,
+        m.height,
+        m.spp,
+        a.out.display()
     );
     Ok(())
 }
