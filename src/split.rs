@@ -141,13 +141,19 @@ pub struct PartInfo {
     pub seed: u64,
     pub scene_hash: String,
     pub interrupted: bool,
+    /// Adaptive sampling chose the pixels' counts (up to the sample range's length).
+    pub adaptive: bool,
 }
 
 /// Writes each output (the window's mean image) with its `.json` and `.film` sidecars. Returns
 /// the number of finished pixels.
 pub fn write_parts(outs: &[PathBuf], film: &Film, info: &PartInfo, exposure: f32) -> Result<u64> {
     let per_pixel = u64::from(info.samples.end - info.samples.start);
-    let done = part::pixels_done(film, info.window, per_pixel);
+    let done = if info.adaptive {
+        part::pixels_with_samples(film, info.window)
+    } else {
+        part::pixels_done(film, info.window, per_pixel)
+    };
     let full = [0, 0, film.width(), film.height()];
     let image = film.to_image();
     let image = if info.window == full {
@@ -170,6 +176,7 @@ pub fn write_parts(outs: &[PathBuf], film: &Film, info: &PartInfo, exposure: f32
             interrupted: info.interrupted,
             pixels_done: done,
             film_hash: String::new(),
+            adaptive: info.adaptive,
         };
         part::write_part(path, film, meta)?;
     }

@@ -23,6 +23,11 @@ pub(crate) const DEFAULT_MAX_DEPTH: u32 = 8;
 pub(crate) const DEFAULT_DIRECT: &str = "mis";
 /// The sampler when neither the command line nor the scene file names one.
 pub(crate) const DEFAULT_SAMPLER: &str = "independent";
+/// Error batches of the Sobol samplers when an error estimate is asked for: 7 degrees of freedom
+/// per pixel.
+pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
+/// Samples every pixel takes before adaptive sampling looks at its error.
+pub(crate) const DEFAULT_MIN_SPP: u32 = 16;
 
 #[derive(Args)]
 pub(crate) struct RenderArgs {
@@ -86,6 +91,24 @@ pub(crate) struct RenderArgs {
     /// Render only camera samples A..B (of 0..spp) of each pixel, as a mergeable part.
     #[arg(long = "sample-range", value_name = "A..B")]
     pub(crate) sample_range: Option<String>,
+    /// Write each pixel's estimated relative standard error (of its gray value) as a linear
+    /// image (.exr or .pfm); pixels without an estimate are NaN.
+    #[arg(long = "error-out", value_name = "FILE.exr")]
+    pub(crate) error_out: Option<PathBuf>,
+    /// Independently scrambled batches per pixel for the Sobol samplers' error estimate
+    /// (default 8 with --error-out or --target-error, else 1: no estimate).
+    #[arg(long = "error-batches", value_name = "B")]
+    pub(crate) error_batches: Option<u32>,
+    /// Adaptive sampling: each pixel stops once its estimated relative standard error is below E
+    /// (or at --max-spp).
+    #[arg(long = "target-error", value_name = "E")]
+    pub(crate) target_error: Option<f64>,
+    /// Adaptive sampling: samples every pixel takes first (default 16, at most --max-spp).
+    #[arg(long = "min-spp", value_name = "N")]
+    pub(crate) min_spp: Option<u32>,
+    /// Adaptive sampling: the most samples a pixel takes (default: --spp).
+    #[arg(long = "max-spp", value_name = "N")]
+    pub(crate) max_spp: Option<u32>,
     /// Fail cleanly when building the BVH needs more memory than this (e.g. 512M, 2G).
     #[arg(long = "max-memory", value_name = "BYTES")]
     pub(crate) max_memory: Option<String>,
@@ -153,7 +176,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let fov = a.fov.or(cam.fov).unwrap_or(40.0);
     let camera = Camera::look_at(eye, look_at, up, fov, width, height)?;
 
-    let spp = a.spp.or(rs.spp).unwrap_or(16);
+    let spp = a.max_spp.or(a.spp).or(rs.spp).unwrap_or(16);
     if spp == 0 {
         bail!("--spp 0: at least one camera sample per pixel is needed");
     }
@@ -204,6 +227,60 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         None => 0..spp,
     };
     let is_part = a.crop.is_some() || a.sample_range.is_some();
+    if let Some(e) = &a.error_out {
+        check_output_format(e)?;
+        if !matches!(
+            e.extension()
+                .and_then(|x| x.to_str())
+                .map(str::to_ascii_lowercase)
+                .as_deref(),
+            Some("exr" | "pfm")
+        ) {
+            bail!(
+                "--error-out {}: errors are written as linear images: use .exr or .pfm",
+                e.display()
+            );
+        }
+    }
+    let wants_error = a.error_out.is_some() || a.target_error.is_some();
+    let error_batches = match (a.error_batches, sampler.is_quasi_random()) {
+        (Some(0), _) => bail!("--error-batches 0: at least one batch is needed"),
+        (Some(b), true) if b > lumiere::film::part::MAX_ERROR_BATCHES => {
+            bail!(
+                "--error-batches {b}: at most {}",
+                lumiere::film::part::MAX_ERROR_BATCHES
+            )
+        }
+        (Some(b), true) => b,
+        (Some(_), false) => {
+            eprintln!("warning: --error-batches is ignored with --sampler independent: independent samples' error comes from their sample variance");
+            1
+        }
+        (None, true) if wants_error => DEFAULT_ERROR_BATCHES,
+        (None, _) => 1,
+    };
+    if wants_error && sampler.is_quasi_random() && error_batches < 2 {
+        bail!("--sampler {sampler} with --error-batches 1 has no sound error estimate (the sample variance of low-discrepancy points overstates it): use --error-batches 2 or more");
+    }
+    let adaptive = match a.target_error {
+        None => {
+            if a.min_spp.is_some() || a.max_spp.is_some() {
+                bail!("--min-spp and --max-spp set the range of adaptive sampling: give --target-error E too");
+            }
+            None
+        }
+        Some(target) => {
+            if a.sample_range.is_some() {
+                bail!("--sample-range cannot be combined with --target-error: which samples a pixel takes depends on the samples before them, so adaptive renders split by --crop only");
+            }
+            let min_spp = a.min_spp.unwrap_or(DEFAULT_MIN_SPP.min(spp));
+            Some(lumiere::render::Adaptive {
+                target,
+                min_spp,
+                max_spp: spp,
+            })
+        }
+    };
     let max_memory = a
         .max_memory
         .as_deref()
@@ -236,10 +313,11 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let opts = RenderOptions {
         samples: sample_range.clone(),
         spp,
+        error_batches,
+        adaptive: adaptive.clone(),
         crop: Some(window),
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
-        ..Default::default()
     };
     let out = render(&ctx, &camera, &opts, Some(&cancel))?;
     let render_cpu = cpu_since(render_cpu_start);
@@ -247,7 +325,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         let settings = format!(
             "{width}x{height} eye={eye:?} look_at={look_at:?} up={up:?} fov={fov:?} \
              direct={direct} samples={samples} max_depth={max_depth} onb={onb} seed={seed} \
-             sampler={sampler} options={:?}",
+             sampler={sampler} error_batches={error_batches} adaptive={adaptive:?} options={:?}",
             loaded.options
         );
         let obj = loaded
@@ -261,6 +339,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             seed,
             scene_hash: split::scene_hash(&obj, &settings)?,
             interrupted: out.cancelled,
+            adaptive: adaptive.is_some(),
         };
         let total = u64::from(window[2] - window[0]) * u64::from(window[3] - window[1]);
         if out.cancelled {
@@ -286,6 +365,38 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }
+    // Per-pixel error estimates over the window, when the film's model gives them.
+    let errors = out.film.model().can_estimate().then(|| {
+        let e = out.film.relative_errors();
+        let [x0, y0, x1, y1] = window;
+        let w = width as usize;
+        let in_window: Vec<Option<f64>> = (y0..y1)
+            .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
+            .map(|i| e[i])
+            .collect();
+        in_window
+    });
+    if let Some(path) = &a.error_out {
+        let Some(e) = errors.as_ref() else {
+            bail!("--error-out: this render keeps no error statistics");
+        };
+        let image = lumiere::film::Image {
+            width: window[2] - window[0],
+            height: window[3] - window[1],
+            data: e
+                .iter()
+                .map(|v| Vec3::splat(v.map_or(f32::NAN, |v| v as f32)))
+                .collect(),
+        };
+        write_image(path, &image, 0.0).with_context(|| format!("writing {}", path.display()))?;
+        let missing = e.iter().filter(|v| v.is_none()).count();
+        if missing > 0 {
+            eprintln!("warning: {missing} pixels have no error estimate (fewer than 2 samples, or an empty batch): NaN in {}", path.display());
+        }
+    }
+    let summary = errors
+        .as_ref()
+        .map(|e| lumiere::film::summarize(e.iter().copied()));
     let rays = out.stats.rays();
     let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
     if !a.quiet {
@@ -293,6 +404,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             "{width}x{height}, {spp} spp, {direct} x{samples}: {:.3} s render, {rays} rays, {mrays:.2} Mrays/s, {} threads",
             out.seconds, out.threads
         );
+        if let Some(s) = &summary {
+            eprintln!(
+                "estimated relative standard error per pixel: mean {:.3e}, 95th percentile {:.3e}, max {:.3e}",
+                s.mean, s.p95, s.max
+            );
+        }
     }
     if out.film.rejected() > 0 {
         eprintln!(
@@ -301,7 +418,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         );
     }
     if let Some(path) = &a.stats {
-        let json = stats_json(
+        let mut json = stats_json(
             &a,
             &loaded,
             tracer,
@@ -322,6 +439,34 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             out.film.rejected(),
             (width, height, spp),
         );
+        let model = out.film.model();
+        json["error"] = serde_json::json!({
+            "model": match model {
+                lumiere::film::ErrorModel::Iid => "iid".to_string(),
+                lumiere::film::ErrorModel::Batches(b) => format!("{b} batches"),
+            },
+            "quantity": "relative standard error of the pixel's gray value (r+g+b)/3: sigma / (|mean| + 0.01)",
+            "summary": summary,
+        });
+        if let Some(ad) = &adaptive {
+            let counts: Vec<u64> = {
+                let [x0, y0, x1, y1] = window;
+                let w = width as usize;
+                (y0..y1)
+                    .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
+                    .map(|i| out.film.counts()[i])
+                    .collect()
+            };
+            let total: u64 = counts.iter().sum();
+            json["adaptive"] = serde_json::json!({
+                "target_error": ad.target,
+                "min_spp": ad.min_spp,
+                "max_spp": ad.max_spp,
+                "mean_spp": total as f64 / counts.len().max(1) as f64,
+                "samples": total,
+                "pixels_at_max_spp": counts.iter().filter(|&&c| c >= u64::from(ad.max_spp)).count(),
+            });
+        }
         write_text_atomic(path, &serde_json::to_string_pretty(&json)?)?;
     }
     Ok(())

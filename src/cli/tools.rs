@@ -100,6 +100,7 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
         seed: m.seed,
         scene_hash: m.scene_hash.clone(),
         interrupted: false,
+        adaptive: m.adaptive,
     };
     write_parts(std::slice::from_ref(&a.out), &film, &info, a.exposure)?;
     eprintln!(

@@ -24,4 +24,4 @@ pub use self::error::FilmError;
 pub use self::image::Image;
 pub use self::io::{read_image, write_image, SUPPORTED_EXTENSIONS};
 pub use self::tonemap::{tonemap, untonemap};
-pub use self::variance::ErrorModel;
+pub use self::variance::{summarize, ErrorModel, ErrorSummary};

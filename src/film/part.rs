@@ -100,6 +100,11 @@ pub struct PartMeta {
     pub pixels_done: u64,
     /// FNV-1a 64 of the `.film` file written with this sidecar.
     pub film_hash: String,
+    /// Adaptive sampling chose each pixel's count: a finished pixel holds between 1 and all of
+    /// `samples` (the first of them, in order), so parts of an adaptive render can only be split
+    /// by window.
+    #[serde(default)]
+    pub adaptive: bool,
 }
 
 /// Why parts cannot be written, read or merged. Messages name the part.
@@ -276,6 +281,16 @@ pub fn pixels_done(film: &Film, window: [u32; 4], per_pixel: u64) -> u64 {
     done
 }
 
+/// Pixels of `window` holding at least one sample (a finished pixel of an adaptive part).
+pub fn pixels_with_samples(film: &Film, window: [u32; 4]) -> u64 {
+    let [x0, y0, x1, y1] = window;
+    let w = film.width() as usize;
+    (y0..y1)
+        .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
+        .filter(|&i| film.counts()[i] > 0)
+        .count() as u64
+}
+
 fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), PartError> {
     crate::fsutil::write_atomic(path, bytes).map_err(|e| PartError::Io {
         path: path.to_path_buf(),
@@ -418,8 +433,20 @@ pub fn merge_parts(parts: &[Part]) -> Result<Film, PartError> {
                 window_pixels(m.window)
             )));
         }
+        if m.adaptive != f.adaptive {
+            return Err(merr(format!(
+                "{name} and {fname}: only one of them was rendered with adaptive sampling"
+            )));
+        }
         let per_pixel = u64::from(m.samples[1] - m.samples[0]);
-        if let Some(i) = p.film.counts.iter().position(|&c| c != per_pixel) {
+        let complete = |c: u64| {
+            if m.adaptive {
+                (1..=per_pixel).contains(&c)
+            } else {
+                c == per_pixel
+            }
+        };
+        if let Some(i) = p.film.counts.iter().position(|&c| !complete(c)) {
             let w = m.window[2] - m.window[0];
             return Err(merr(format!(
                 "{name}: pixel ({}, {}) holds {} samples, its range {}..{} has {per_pixel}",
@@ -563,6 +590,7 @@ mod tests {
                 interrupted: false,
                 pixels_done: 0,
                 film_hash: String::new(),
+                adaptive: false,
             },
             film: decode_film(&bytes, Path::new(name)).unwrap(),
         }

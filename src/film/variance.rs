@@ -118,10 +118,62 @@ pub fn relative_standard_error(mean: f64, var: f64) -> f64 {
     var.max(0.0).sqrt() / (mean.abs() + REL_MSE_EPSILON)
 }
 
+/// Per-pixel relative errors summed up: how many pixels have an estimate, their mean, 95th and
+/// 99th percentiles and maximum.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct ErrorSummary {
+    pub pixels_estimated: u64,
+    pub pixels_without_estimate: u64,
+    pub mean: f64,
+    pub p95: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+/// The summary of `errors` (`None`: no estimate for that pixel).
+pub fn summarize(errors: impl Iterator<Item = Option<f64>>) -> ErrorSummary {
+    let mut missing = 0u64;
+    let mut v: Vec<f64> = errors
+        .filter_map(|e| {
+            missing += u64::from(e.is_none());
+            e
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    let pct = |p: f64| {
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v[((p * v.len() as f64).ceil() as usize).clamp(1, v.len()) - 1]
+        }
+    };
+    ErrorSummary {
+        pixels_estimated: v.len() as u64,
+        pixels_without_estimate: missing,
+        mean: if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        },
+        p95: pct(0.95),
+        p99: pct(0.99),
+        max: v.last().copied().unwrap_or(f64::NAN),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::sampling::Rng;
+
+    #[test]
+    fn summary_takes_percentiles_of_the_estimated_pixels() {
+        let s = summarize((1..=100).map(|k| Some(f64::from(k))).chain([None, None]));
+        assert_eq!((s.pixels_estimated, s.pixels_without_estimate), (100, 2));
+        assert_eq!((s.p95, s.p99, s.max), (95.0, 99.0, 100.0));
+        assert!((s.mean - 50.5).abs() < 1e-12);
+        assert!(summarize([None].into_iter()).mean.is_nan());
+    }
 
     #[test]
     fn iid_variance_is_the_sample_variance_over_n() {

@@ -1,0 +1,202 @@
+//! The per-pixel error estimate is calibrated: over many seeds, the measured squared error of the
+//! pixels' gray values against a converged reference, pooled, equals the pooled estimated
+//! variance of their means, for independent samples (sample variance) and for the Sobol
+//! samplers (spread of independently scrambled batches). And adaptive sampling stops where its
+//! target is met.
+
+use glam::Vec3;
+use lumiere::accel::{EmbreeOptions, EmbreeTracer};
+use lumiere::film::{ErrorModel, Film};
+use lumiere::integrator::{Context, DirectMethod, Settings};
+use lumiere::render::{render, Adaptive, RenderOptions};
+use lumiere::sampling::{SamplerKind, ALL_SAMPLERS};
+use lumiere::scene::{load_obj, Camera, LoadOptions, Scene};
+use std::path::Path;
+use std::sync::Arc;
+
+const OBJ: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell-box.obj");
+/// Image side: 32 × 32 pixels, every part of the box.
+const SIDE: u32 = 32;
+/// Seeds per sampler: 128 × 1024 pixel estimates, enough for the pooled ratio to have a
+/// standard error near 0.022 (independent) and 0.037–0.040 (Sobol and zsobol, 8 batches of 4: 7
+/// degrees of freedom per pixel), measured: the ±0.1 it is checked against is 2.5 of them or
+/// more. Measured ratios: 0.965, 1.021, 1.041.
+const SEEDS: u64 = 128;
+const SPP: u32 = 32;
+const REFERENCE_SPP: u32 = 8192;
+
+struct Fixture {
+    scene: Scene,
+    tracer: EmbreeTracer,
+    camera: Camera,
+}
+
+fn fixture() -> Fixture {
+    let scene = load_obj(Path::new(OBJ), &LoadOptions::default()).unwrap();
+    let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default()).unwrap();
+    let camera = Camera::look_at(
+        Vec3::new(278.0, 273.0, -800.0),
+        Vec3::new(278.0, 273.0, 0.0),
+        Vec3::Y,
+        39.3077,
+        SIDE,
+        SIDE,
+    )
+    .unwrap();
+    Fixture {
+        scene,
+        tracer,
+        camera,
+    }
+}
+
+impl Fixture {
+    fn render(&self, sampler: SamplerKind, seed: u64, opts: RenderOptions) -> Film {
+        let settings = Settings {
+            direct: DirectMethod::Mis,
+            samples: 1,
+            max_depth: 1,
+            seed,
+            sampler,
+            ..Settings::default()
+        };
+        let ctx = Context::new(&self.scene, &self.tracer, settings);
+        render(&ctx, &self.camera, &opts, None).unwrap().film
+    }
+}
+
+/// Each pixel's gray value (r + g + b)/3 and the estimated variance of it, from the film.
+fn gray_and_variance(film: &Film) -> Vec<(f64, Option<f64>)> {
+    film.sums()
+        .iter()
+        .zip(film.counts())
+        .zip(film.relative_errors())
+        .map(|((s, &c), e)| {
+            let y = (s.x + s.y + s.z) / 3.0 / c as f64;
+            // relative_errors is σ / (|y| + 0.01).
+            (y, e.map(|e| (e * (y.abs() + 0.01)).powi(2)))
+        })
+        .collect()
+}
+
+#[test]
+fn estimated_error_matches_measured_error_for_every_sampler() {
+    let fx = fixture();
+    let reference = fx.render(
+        SamplerKind::Independent,
+        1_000_003,
+        RenderOptions {
+            samples: 0..REFERENCE_SPP,
+            spp: REFERENCE_SPP,
+            ..Default::default()
+        },
+    );
+    let reference = gray_and_variance(&reference);
+    let mut independent_variance = None;
+    for sampler in ALL_SAMPLERS {
+        let batches = if sampler.is_quasi_random() { 8 } else { 1 };
+        // Pooled over seeds and pixels: Σ measured squared error (less the reference's own
+        // variance, which it also contains) and Σ estimated variance; the ratio's standard error
+        // from the per-term spread (delta method).
+        let (mut measured, mut estimated) = (Vec::new(), Vec::new());
+        for seed in 0..SEEDS {
+            let film = fx.render(
+                sampler,
+                seed,
+                RenderOptions {
+                    samples: 0..SPP,
+                    spp: SPP,
+                    error_batches: batches,
+                    ..Default::default()
+                },
+            );
+            assert_eq!(
+                film.model(),
+                if batches > 1 {
+                    ErrorModel::Batches(batches)
+                } else {
+                    ErrorModel::Iid
+                }
+            );
+            for ((y, var), (r, rvar)) in gray_and_variance(&film).into_iter().zip(&reference) {
+                let var = var.expect("every pixel has an estimate");
+                // Relative to the converged value, as relMSE weighs pixels.
+                let w = (r.abs() + 0.01).powi(-2);
+                measured.push(((y - r).powi(2) - rvar.unwrap()) * w);
+                estimated.push(var * w);
+            }
+        }
+        let n = measured.len() as f64;
+        let (sm, se) = (measured.iter().sum::<f64>(), estimated.iter().sum::<f64>());
+        let ratio = sm / se;
+        // Var(ratio) ≈ Σ (m_i − ratio e_i)² / (Σ e)².
+        let spread: f64 = measured
+            .iter()
+            .zip(&estimated)
+            .map(|(m, e)| (m - ratio * e).powi(2))
+            .sum();
+        let ratio_se = spread.sqrt() / se;
+        eprintln!(
+            "{sampler}: measured / estimated squared error = {ratio:.4} ± {ratio_se:.4} over {n} pixel estimates; mean estimated variance {:.3e}",
+            se / n
+        );
+        assert!(
+            ratio_se < 0.045,
+            "{sampler}: the test is too noisy to check ±0.1 ({ratio_se})"
+        );
+        assert!(
+            (ratio - 1.0).abs() <= 0.1,
+            "{sampler}: measured / estimated = {ratio} ± {ratio_se}"
+        );
+        // Calibrated to its own error, a low-discrepancy sampler estimates less than the
+        // independent one at the same sample count.
+        match independent_variance {
+            None => independent_variance = Some(se / n),
+            Some(v) => assert!(se / n < v, "{sampler}: {} vs independent {v}", se / n),
+        }
+    }
+}
+
+#[test]
+fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
+    let fx = fixture();
+    for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
+        let a = Adaptive {
+            target: 0.02,
+            min_spp: 16,
+            max_spp: 256,
+        };
+        let opts = |threads| RenderOptions {
+            samples: 0..a.max_spp,
+            spp: a.max_spp,
+            error_batches: 8,
+            adaptive: Some(a.clone()),
+            threads: Some(threads),
+            ..Default::default()
+        };
+        let film = fx.render(sampler, 5, opts(2));
+        let counts = film.counts();
+        let errors = film.relative_errors();
+        let mut stopped_early = 0;
+        for (&c, e) in counts.iter().zip(&errors) {
+            assert!(
+                [16, 32, 64, 128, 256].contains(&c),
+                "{sampler}: a pixel took {c} samples"
+            );
+            if c < 256 {
+                stopped_early += 1;
+                assert!(
+                    e.unwrap() <= a.target,
+                    "{sampler}: stopped at {c} with {e:?}"
+                );
+            }
+        }
+        assert!(
+            stopped_early > 0 && stopped_early < counts.len(),
+            "{sampler}: {stopped_early}"
+        );
+        // Deterministic for any thread count.
+        let one = fx.render(sampler, 5, opts(1));
+        assert!(one.sums() == film.sums() && one.counts() == film.counts());
+    }
+}
