@@ -58,8 +58,9 @@ def read_obj(path):
     return mtllib, groups
 
 
-def scene_dict(mi, toml_path, integrator, width=None, height=None, spp=64):
-    """`integrator` is a Mitsuba integrator dict, e.g. {"type": "direct", ...}."""
+def scene_dict(mi, toml_path, integrator, width=None, height=None, spp=64, sampler="independent"):
+    """`integrator` is a Mitsuba integrator dict, e.g. {"type": "direct", ...}; `sampler` the
+    name of a Mitsuba sampler plugin."""
     with open(toml_path, "rb") as f:
         cfg = tomllib.load(f)
     base = os.path.dirname(os.path.abspath(toml_path))
@@ -89,7 +90,7 @@ def scene_dict(mi, toml_path, integrator, width=None, height=None, spp=64):
                 "rfilter": {"type": "box"},
                 "pixel_format": "rgb",
             },
-            "sampler": {"type": "independent", "sample_count": spp},
+            "sampler": {"type": sampler, "sample_count": spp},
         },
     }
     for name, tris in groups.items():
