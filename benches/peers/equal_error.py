@@ -104,6 +104,20 @@ def write_pfm(path, img):
     os.replace(tmp, path)
 
 
+def variants(img, ref, other_ref):
+    """Other error definitions of the same image, to tell what makes figures measured elsewhere
+    differ from this bench's: other eps, pbrt-style ref^2 + eps, the two images swapped (the
+    test image in the denominator), and lumiere's converged image as the reference."""
+    d2 = (img - ref) ** 2
+    return {
+        "eps=0.001": float(np.mean(d2 / (np.abs(ref) + 0.001) ** 2)),
+        "eps=0.1": float(np.mean(d2 / (np.abs(ref) + 0.1) ** 2)),
+        "ref^2+0.01": float(np.mean(d2 / (ref * ref + 0.01))),
+        "swapped": float(np.mean(d2 / (np.abs(img) + EPS) ** 2)),
+        "vs lumiere reference": rel_mse(img, other_ref),
+    }
+
+
 def rel_mse(img, ref, denom=None):
     """lumiere's relMSE: mean over pixels and channels of (v - ref)^2 / (|d| + eps)^2, with d the
     reference itself unless `denom` is given (the floor estimate uses the full reference)."""
@@ -297,7 +311,8 @@ def references(a, rows, lum, mit, depth):
                         "mean": float(m.mean()),
                         "mean_halves": [float(ma.mean()), float(mb.mean())],
                         "command_per_chunk": " ".join(cmd_example)},
-            "lumiere": {"spp": ltotal, "seconds": linfo["seconds"], "floor": floor_l,
+            "lumiere": {"image": lname + ".pfm", "spp": ltotal, "seconds": linfo["seconds"],
+                        "floor": floor_l,
                         "mean": float(l.mean()),
                         "mean_halves": [float(la.mean()), float(lb.mean())],
                         "command_per_half": " ".join(lcmd_example)},
@@ -463,6 +478,8 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--keep-images", action="store_true")
+    ap.add_argument("--variants", action="store_true",
+                    help="also record each image's error under other definitions (results.json)")
     ap.add_argument("--out", default="/tmp/lumiere-equal-error")
     a = ap.parse_args()
     a.reference_spp = parse_refspp(a.reference_spp, {"direct": 16384, "path": 8192})
@@ -506,6 +523,7 @@ def main():
 
     refs = references(a, rows, lum, mit, a.depth)
     ref_img = {k: read_pfm(v["path"]) for k, v in refs.items()}
+    lum_ref = {k: read_pfm(v["lumiere"]["image"]) for k, v in refs.items()}
 
     runs, checked, commands = [], set(), {}
     t_bench = time.perf_counter()
@@ -542,6 +560,8 @@ def main():
                                "seconds": r["seconds"], "relmse": e}
                     if runs_check:
                         run_rec["check"] = runs_check
+                    if a.variants:
+                        run_rec["variants"] = variants(img, ref, lum_ref[REF_OF_ROW[row]])
                     runs.append(run_rec)
                     print(f"seed {seed} {row} {spp:>4} spp {name:<22} {r['seconds']:8.3f} s "
                           f"relMSE {e:.4e}", file=sys.stderr)
@@ -551,6 +571,28 @@ def main():
                       started, rows, ladder)
     write_outputs(a, runs, refs, notes, titles, names, mitsuba_names, commands, load0,
                   started, rows, ladder, final=True)
+
+
+def variants_table(runs, names):
+    """Mean over seeds of each other error definition (`--variants`), beside this bench's."""
+    vr = [r for r in runs if "variants" in r]
+    if not vr:
+        return ""
+    keys = list(vr[0]["variants"])
+    groups = {}
+    for r in vr:
+        groups.setdefault((r["row"], r["config"], r["spp_requested"]), []).append(r)
+    L = ["\n### The same images under other error definitions (means over seeds)\n",
+         "| row | configuration | spp | relMSE (this bench) | " + " | ".join(keys) + " |",
+         "|---|---|---|---|" + "---|" * len(keys)]
+    rank = {n: i for i, n in enumerate(names)}
+    for (row, cfg, spp), rs in sorted(groups.items(),
+                                      key=lambda kv: (kv[0][0], kv[0][2], rank[kv[0][1]])):
+        mean = lambda xs: sum(xs) / len(xs)  # noqa: E731
+        L.append(f"| {row} | {cfg} | {spp} | {mean([r['relmse'] for r in rs]):.3e} | "
+                 + " | ".join(f"{mean([r['variants'][k] for r in rs]):.3e}" for k in keys)
+                 + " |")
+    return "\n".join(L) + "\n"
 
 
 def write_outputs(a, runs, refs, notes, titles, names, mitsuba_names, commands, load0,
@@ -566,6 +608,7 @@ def write_outputs(a, runs, refs, notes, titles, names, mitsuba_names, commands, 
         f"{load0[0]:.2f} at the start, {os.getloadavg()[0]:.2f} at the end.",
     ]
     md = tables(a, summ, fit, refs, allnotes, titles, names, mitsuba_names)
+    md += variants_table(runs, names)
     md += "\nCommands (one of each; seeds and spp vary):\n\n" + "\n".join(
         f"    {c}" for c in commands.values()) + "\n"
     if final:
