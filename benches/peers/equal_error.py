@@ -28,8 +28,8 @@ renderers interleaved, so load from other processes hits all alike. Timed: lumie
 `seconds.render` from `--stats`; Mitsuba's `mi.render` + evaluation after an untimed warm-up
 render in the same process (mitsuba_render.py). Every image is compared to one converged
 reference per integral (direct light; path tracing), rendered once and cached in
-`--reference-dir`: Mitsuba `ldsampler` at `--reference-spp` samples per pixel, as an even number
-of chunks of 4^k spp with distinct seeds; its noise floor (the relMSE its own variance adds to
+`--reference-dir`: Mitsuba `ldsampler` (`--reference-sampler`) at `--reference-spp` samples per
+pixel, as an even number of chunks of 4^k spp with distinct seeds; its noise floor (the relMSE its own variance adds to
 every measurement) is estimated as relMSE(half A, half B) / 4, the halves being the mean of the
 even and of the odd chunks. A converged lumiere image (`--check-spp`, two halves) checks that
 the renderers converge to the same image: mean radiance difference, and the relMSE between
@@ -270,6 +270,7 @@ def halves_reference(name, tag, render_chunk, chunk, count, meta):
 
 def references(a, rows, lum, mit, depth):
     """Per reference integral: the Mitsuba reference, its floor, and the lumiere check."""
+    rs = a.reference_sampler
     os.makedirs(a.reference_dir, exist_ok=True)
     settings = row_settings(depth)
     out = {}
@@ -278,14 +279,14 @@ def references(a, rows, lum, mit, depth):
         l_args, m_args, _ = settings[row]
         total = a.reference_spp[ref]
         chunk, count = chunking(total)
-        name = os.path.join(a.reference_dir, f"mitsuba-ldsampler-{ref}-{a.size}-{total}")
-        key = {"renderer": "mitsuba ldsampler", "args": m_args, "spp": total, "size": a.size,
+        name = os.path.join(a.reference_dir, f"mitsuba-{rs}-{ref}-{a.size}-{total}")
+        key = {"renderer": f"mitsuba {rs}", "args": m_args, "spp": total, "size": a.size,
                "scene": scene_hash(), "mitsuba": mit.version()}
-        cmd_example = mit.cmd(m_args, "ldsampler", chunk, 1000, name + "-chunk0.pfm",
+        cmd_example = mit.cmd(m_args, rs, chunk, 1000, name + "-chunk0.pfm",
                               warmup=False, per_pass=min(chunk, 64))
         minfo = halves_reference(
-            name, f"{ref} Mitsuba ldsampler {total} spp",
-            lambda seed, o: mit.render(m_args, "ldsampler", chunk, seed, o, warmup=False,
+            name, f"{ref} Mitsuba {rs} {total} spp",
+            lambda seed, o: mit.render(m_args, rs, chunk, seed, o, warmup=False,
                                        per_pass=min(chunk, 64)),
             chunk, count, key)
         # lumiere's converged image: two halves with distinct seeds.
@@ -306,7 +307,7 @@ def references(a, rows, lum, mit, depth):
         between = rel_mse(l, m)
         out[ref] = {
             "path": name + ".pfm",
-            "mitsuba": {"spp": total, "chunk_spp": chunk, "chunks": count,
+            "mitsuba": {"sampler": rs, "spp": total, "chunk_spp": chunk, "chunks": count,
                         "seconds": minfo["seconds"], "floor": floor_m,
                         "mean": float(m.mean()),
                         "mean_halves": [float(ma.mean()), float(mb.mean())],
@@ -430,12 +431,12 @@ def tables(a, summ, fit, refs, notes, titles, order, mitsuba_cfgs):
                 L.append(f"| {cfg} | " + " | ".join(cells) + " |")
             L.append("")
     L.append("### References\n")
-    L.append("| integral | Mitsuba ldsampler spp (s) | its floor | lumiere spp (s) | its floor "
+    L.append("| integral | Mitsuba reference: sampler, spp (s) | its floor | lumiere spp (s) | its floor "
              "| mean Mitsuba | mean lumiere | difference | relMSE between | systematic |")
     L.append("|---|---|---|---|---|---|---|---|---|---|")
     for ref, r in refs.items():
         m, l = r["mitsuba"], r["lumiere"]
-        L.append(f"| {ref} | {m['spp']} ({m['seconds']:.0f}) | {m['floor']:.2e} | "
+        L.append(f"| {ref} | {m['sampler']}, {m['spp']} ({m['seconds']:.0f}) | {m['floor']:.2e} | "
                  f"{l['spp']} ({l['seconds']:.0f}) | {l['floor']:.2e} | {m['mean']:.5f} | "
                  f"{l['mean']:.5f} | {r['mean_difference']:+.3%} | "
                  f"{r['relmse_between']:.2e} | {r['relmse_systematic']:.1e} |")
@@ -468,6 +469,9 @@ def main():
     ap.add_argument("--lumiere-samplers", default="independent,sobol,zsobol")
     ap.add_argument("--reference-spp", default="",
                     help="e.g. direct=16384,path=8192 (powers of two; Mitsuba ldsampler)")
+    ap.add_argument("--reference-sampler", default="ldsampler",
+                    choices=["ldsampler", "independent", "stratified", "multijitter"],
+                    help="Mitsuba's sampler for the reference")
     ap.add_argument("--check-spp", default="",
                     help="lumiere's converged image, e.g. direct=4096,path=1024")
     ap.add_argument("--reference-dir", help="cache of the references (default OUT/reference)")
