@@ -392,6 +392,11 @@ def tables(a, summ, fit, refs, notes, titles, order, mitsuba_cfgs):
     L = []
     for row, cfgs in summ.items():
         L.append(f"### {titles[row]}\n")
+        best = [c for c in ("Mitsuba ldsampler", "Mitsuba independent") if c in cfgs]
+        if best:
+            pts = cfgs[best[0]]
+            L.append(f"To beat at equal spp ({best[0]}, mean over seeds): " + ", ".join(
+                f"{s} spp {pts[s]['relmse']:.3e}" for s in sorted(pts)) + ".\n")
         spps = sorted({s for c in cfgs.values() for s in c})
         L.append("| configuration | " + " | ".join(f"{s} spp: relMSE ± s.e. (time s)"
                                                   for s in spps)
@@ -418,7 +423,7 @@ def tables(a, summ, fit, refs, notes, titles, order, mitsuba_cfgs):
                      "(log-log fit of relMSE against time; × = that time over the Mitsuba "
                      "configuration's own; * = extrapolated beyond the ladder):\n")
             L.append("| configuration | " + " | ".join(
-                f"to Mitsuba {c} ({cfgs[c][a.target_spp]['relmse']:.3e}, "
+                f"to {c} ({cfgs[c][a.target_spp]['relmse']:.3e}, "
                 f"{cfgs[c][a.target_spp]['seconds']:.3f} s)" for c in tcs) + " |")
             L.append("|---|" + "---|" * len(tcs))
             for cfg in [c for c in order if c in cfgs]:
@@ -436,7 +441,7 @@ def tables(a, summ, fit, refs, notes, titles, order, mitsuba_cfgs):
     L.append("|---|---|---|---|---|---|---|---|---|---|")
     for ref, r in refs.items():
         m, l = r["mitsuba"], r["lumiere"]
-        L.append(f"| {ref} | {m['sampler']}, {m['spp']} ({m['seconds']:.0f}) | {m['floor']:.2e} | "
+        L.append(f"| {ref} | {m.get('sampler', 'ldsampler')}, {m['spp']} ({m['seconds']:.0f}) | {m['floor']:.2e} | "
                  f"{l['spp']} ({l['seconds']:.0f}) | {l['floor']:.2e} | {m['mean']:.5f} | "
                  f"{l['mean']:.5f} | {r['mean_difference']:+.3%} | "
                  f"{r['relmse_between']:.2e} | {r['relmse_systematic']:.1e} |")
@@ -485,7 +490,11 @@ def main():
     ap.add_argument("--variants", action="store_true",
                     help="also record each image's error under other definitions (results.json)")
     ap.add_argument("--out", default="/tmp/lumiere-equal-error")
+    ap.add_argument("--tables-only", action="store_true",
+                    help="rewrite table.md and results.csv from OUT/results.json, render nothing")
     a = ap.parse_args()
+    if a.tables_only:
+        return tables_only(a)
     a.reference_spp = parse_refspp(a.reference_spp, {"direct": 16384, "path": 8192})
     a.check_spp = parse_refspp(a.check_spp, {k: v // 4 for k, v in a.reference_spp.items()})
     a.reference_dir = a.reference_dir or os.path.join(a.out, "reference")
@@ -599,17 +608,48 @@ def variants_table(runs, names):
     return "\n".join(L) + "\n"
 
 
+def tables_only(a):
+    j = json.load(open(os.path.join(a.out, "results.json")))
+    runs = j["runs"]
+    for k, v in j["args"].items():
+        if k not in ("out", "tables_only"):
+            setattr(a, k, v)
+    seen, names, mitsuba_names = set(), [], []
+    for r in runs:
+        if r["config"] not in seen:
+            seen.add(r["config"])
+            names.append(r["config"])
+            if r["renderer"] == "mitsuba":
+                mitsuba_names.append(r["config"])
+    depth = j["args"]["depth"]
+    titles = {r: row_settings(depth)[r][2] for r in j["rows"]}
+    # The notes computed at write time (the compare check, seeds, load) are recomputed.
+    notes = [n for n in j["notes"] if not n.startswith(("relMSE eps", "{"))
+             and " seeds per point" not in n]
+    load, load_end = j.get("load_start"), j.get("load_end")
+    if load is None:  # results.json written before the loads were kept: read them off the note
+        m = [re.search(r"load average ([0-9.]+) at the start, ([0-9.]+) at the end", n)
+             for n in j["notes"]]
+        m = [x for x in m if x]
+        load = [float(m[0].group(1))] if m else [float("nan")]
+        load_end = float(m[0].group(2)) if m else float("nan")
+    write_outputs(a, runs, j["references"], notes, titles, names, mitsuba_names,
+                  j["commands"], load, j["started"], j["rows"], j["ladder"], final=True,
+                  load_end=load_end)
+
+
 def write_outputs(a, runs, refs, notes, titles, names, mitsuba_names, commands, load0,
-                  started, rows, ladder, final=False):
+                  started, rows, ladder, final=False, load_end=None):
     summ = summarize(runs)
     fit = fits(summ, a.target_spp, mitsuba_names)
     checks = [r["check"] for r in runs if "check" in r]
     worst = max((abs(c["numpy"] / c["lumiere_compare"] - 1) for c in checks), default=0.0)
+    load_end = load_end if load_end is not None else os.getloadavg()[0]
     allnotes = notes + [
         f"relMSE eps = {EPS} (REL_MSE_EPSILON); numpy against `lumiere compare --json` on "
         f"{len(checks)} images: largest relative difference {worst:.1e}.",
         f"{len({r['seed'] for r in runs})} seeds per point; load average "
-        f"{load0[0]:.2f} at the start, {os.getloadavg()[0]:.2f} at the end.",
+        f"{load0[0]:.2f} at the start, {load_end:.2f} at the end.",
     ]
     md = tables(a, summ, fit, refs, allnotes, titles, names, mitsuba_names)
     md += variants_table(runs, names)
@@ -628,6 +668,7 @@ def write_outputs(a, runs, refs, notes, titles, names, mitsuba_names, commands, 
     with open(os.path.join(a.out, "results.json"), "w") as f:
         json.dump({"started": started, "args": vars(a), "rows": rows, "ladder": ladder,
                    "relmse_eps": EPS, "rr_start_depth": RR_START, "notes": allnotes,
+                   "load_start": list(load0), "load_end": load_end,
                    "references": refs, "summary": summ, "fits": fit, "commands": commands,
                    "runs": runs}, f, indent=1)
 
