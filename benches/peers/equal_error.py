@@ -353,8 +353,11 @@ def summarize(runs):
         n = len(e)
         m = sum(e) / n
         se = (math.sqrt(sum((x - m) ** 2 for x in e) / (n - 1) / n) if n > 1 else float("nan"))
+        srt = sorted(e)
+        med = (srt[(n - 1) // 2] + srt[n // 2]) / 2
         summ.setdefault(row, {}).setdefault(cfg, {})[spp] = {
-            "spp": rs[0]["spp"], "n": n, "relmse": m, "relmse_se": se,
+            "spp": rs[0]["spp"], "n": n, "relmse": m, "relmse_se": se, "relmse_median": med,
+            "relmse_min": srt[0], "relmse_max": srt[-1],
             "seconds": sum(t) / n, "seconds_min": min(t), "seconds_max": max(t)}
     return summ
 
@@ -395,8 +398,10 @@ def tables(a, summ, fit, refs, notes, titles, order, mitsuba_cfgs):
         best = [c for c in ("Mitsuba ldsampler", "Mitsuba independent") if c in cfgs]
         if best:
             pts = cfgs[best[0]]
-            L.append(f"To beat at equal spp ({best[0]}, mean over seeds): " + ", ".join(
-                f"{s} spp {pts[s]['relmse']:.3e}" for s in sorted(pts)) + ".\n")
+            L.append(f"To beat at equal spp ({best[0]}, mean over seeds, median in "
+                     "brackets): " + ", ".join(
+                         f"{s} spp {pts[s]['relmse']:.3e} ({pts[s]['relmse_median']:.3e})"
+                         for s in sorted(pts)) + ".\n")
         spps = sorted({s for c in cfgs.values() for s in c})
         L.append("| configuration | " + " | ".join(f"{s} spp: relMSE ± s.e. (time s)"
                                                   for s in spps)
