@@ -543,7 +543,7 @@ def main():
     ref_img = {k: read_pfm(v["path"]) for k, v in refs.items()}
     lum_ref = {k: read_pfm(v["lumiere"]["image"]) for k, v in refs.items()}
 
-    runs, checked, commands = [], set(), {}
+    runs, checked, commands, previous = [], set(), {}, {}
     t_bench = time.perf_counter()
     for seed in range(a.seeds):
         for row in rows:
@@ -575,11 +575,19 @@ def main():
                     run_rec = {"row": row, "config": name, "renderer": kind,
                                "sampler": spec if kind == "mitsuba" else spec[0],
                                "spp_requested": spp, "spp": r["spp"], "seed": seed,
-                               "seconds": r["seconds"], "relmse": e}
+                               "seconds": r["seconds"], "relmse": e,
+                               "mean": float(img.mean())}
                     if runs_check:
                         run_rec["check"] = runs_check
                     if a.variants:
-                        run_rec["variants"] = variants(img, ref, lum_ref[REF_OF_ROW[row]])
+                        v = variants(img, ref, lum_ref[REF_OF_ROW[row]])
+                        # Against the previous seed's image of the same configuration (a
+                        # reference as noisy as the image), denominators from the reference.
+                        prev = previous.get((row, name, spp))
+                        if prev is not None:
+                            v["vs previous seed"] = rel_mse(img, prev, denom=ref)
+                        previous[(row, name, spp)] = img
+                        run_rec["variants"] = v
                     runs.append(run_rec)
                     print(f"seed {seed} {row} {spp:>4} spp {name:<22} {r['seconds']:8.3f} s "
                           f"relMSE {e:.4e}", file=sys.stderr)
@@ -596,19 +604,26 @@ def variants_table(runs, names):
     vr = [r for r in runs if "variants" in r]
     if not vr:
         return ""
-    keys = list(vr[0]["variants"])
+    keys = []
+    for r in vr:
+        keys += [k for k in r["variants"] if k not in keys]
     groups = {}
     for r in vr:
         groups.setdefault((r["row"], r["config"], r["spp_requested"]), []).append(r)
-    L = ["\n### The same images under other error definitions (means over seeds)\n",
+    L = ["\n### The same images under other error definitions (means over seeds; image means "
+         "in results.json)\n",
          "| row | configuration | spp | relMSE (this bench) | " + " | ".join(keys) + " |",
          "|---|---|---|---|" + "---|" * len(keys)]
     rank = {n: i for i, n in enumerate(names)}
+
+    def cell(xs):
+        return f"{sum(xs) / len(xs):.3e}" if xs else "–"
+
     for (row, cfg, spp), rs in sorted(groups.items(),
                                       key=lambda kv: (kv[0][0], kv[0][2], rank[kv[0][1]])):
-        mean = lambda xs: sum(xs) / len(xs)  # noqa: E731
-        L.append(f"| {row} | {cfg} | {spp} | {mean([r['relmse'] for r in rs]):.3e} | "
-                 + " | ".join(f"{mean([r['variants'][k] for r in rs]):.3e}" for k in keys)
+        L.append(f"| {row} | {cfg} | {spp} | {cell([r['relmse'] for r in rs])} | "
+                 + " | ".join(cell([r["variants"][k] for r in rs if k in r["variants"]])
+                              for k in keys)
                  + " |")
     return "\n".join(L) + "\n"
 
