@@ -3,6 +3,7 @@
     python3 benches/peers/equal_error.py [--rows direct,path] [--spp 4,16,64] [--seeds 4]
         [--mitsuba-samplers independent,ldsampler,multijitter,orthogonal,stratified]
         [--lumiere-samplers independent,sobol,zsobol] [--reference-spp direct=16384,path=8192]
+        [--reference-sampler ldsampler] [--variants] [--keep-images] [--tables-only]
         [--lumiere --threads 2 --size 512 --out /tmp/lumiere-equal-error]
 
 Rows (lumiere's Cornell box, `scenes/cornell-box.toml`):
@@ -44,7 +45,10 @@ Outputs in `--out`: `table.md`, `results.csv` (one line per render), `results.js
 summaries, fits, references, commands). Per configuration and spp: mean relMSE over seeds, its
 standard error, mean time; the least-squares slope of log relMSE against log spp; and the time
 each configuration needs to reach each Mitsuba sampler's error at `--target-spp`, from a
-least-squares fit of log relMSE against log time over its ladder.
+least-squares fit of log relMSE against log time over its ladder. `--variants` adds, per image,
+its error under other definitions (other eps, pbrt-style ref^2 + eps, the image in the
+denominator, lumiere's converged image as the reference, the previous seed's image as the
+reference) to results.json and a table; `--tables-only` rewrites the tables from results.json.
 """
 
 import argparse
