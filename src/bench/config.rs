@@ -2,6 +2,7 @@
 
 use super::{BenchError, DEFAULT_REFERENCE_SAMPLES};
 use crate::integrator::DirectMethod;
+use crate::sampling::SamplerKind;
 use clap::{Args, ValueEnum};
 use std::path::PathBuf;
 
@@ -23,6 +24,8 @@ pub const LECTURE_METHODS: [DirectMethod; 8] = [
     DirectMethod::Mis,
 ];
 
+/// The lecture preset's samplers: independent streams against Morton-ordered Owen-scrambled Sobol.
+pub const LECTURE_SAMPLERS: [SamplerKind; 2] = [SamplerKind::Independent, SamplerKind::ZSobol];
 /// The default target of `summary.md`'s time-to-error table.
 pub const DEFAULT_TARGET_RELMSE: f64 = 0.01;
 
@@ -51,6 +54,11 @@ pub struct BenchArgs {
     /// The budget ladder: N per shading point, comma-separated, increasing (default 1,4,16,64,256).
     #[arg(long, value_delimiter = ',')]
     pub samples: Vec<u32>,
+    /// Samplers, comma-separated: each estimator runs with each (default: independent; the
+    /// lecture preset: independent,zsobol). With more than one, curves are named
+    /// "estimator (sampler)".
+    #[arg(long, value_delimiter = ',')]
+    pub samplers: Vec<String>,
     /// Camera samples per pixel, the same for every run (default 1).
     #[arg(long)]
     pub spp: Option<u32>,
@@ -100,6 +108,7 @@ pub struct BenchConfig {
     /// `None`: the scene file's size, else 128x128.
     pub size: Option<(u32, u32)>,
     pub estimators: Vec<DirectMethod>,
+    pub samplers: Vec<SamplerKind>,
     pub ladder: Vec<u32>,
     pub spp: u32,
     pub seeds: Vec<u64>,
@@ -163,6 +172,24 @@ impl BenchArgs {
                 "--samples {ladder:?}: the ladder must increase strictly"
             )));
         }
+        let samplers = if !self.samplers.is_empty() {
+            let mut v = Vec::new();
+            for name in &self.samplers {
+                let k: SamplerKind = name
+                    .trim()
+                    .parse()
+                    .map_err(|e| bad(format!("--samplers: {e}")))?;
+                if v.contains(&k) {
+                    return Err(bad(format!("--samplers: {k} is listed twice")));
+                }
+                v.push(k);
+            }
+            v
+        } else if lecture {
+            LECTURE_SAMPLERS.to_vec()
+        } else {
+            vec![SamplerKind::Independent]
+        };
         let spp = self.spp.unwrap_or(1);
         if spp == 0 {
             return Err(bad("--spp 0: at least one camera sample per pixel".into()));
@@ -205,6 +232,7 @@ impl BenchArgs {
             out_dir: self.out_dir.clone(),
             size,
             estimators,
+            samplers,
             ladder,
             spp,
             seeds: (0..u64::from(repeats)).map(|i| self.seed + i).collect(),

@@ -10,7 +10,7 @@ use crate::fsutil::write_atomic;
 use crate::integrator::{Context, DirectMethod, Settings};
 use crate::metrics::{compare_with, CompareOptions};
 use crate::render::{render, RenderOptions};
-use crate::sampling::OnbKind;
+use crate::sampling::{OnbKind, SamplerKind};
 use crate::scene::{load_obj, Camera, LoadOptions, Scene, SceneFile};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
@@ -87,7 +87,13 @@ struct Run {
 }
 
 impl Renderer<'_> {
-    fn render(&self, direct: DirectMethod, samples: u32, seed: u64) -> Result<Run, BenchError> {
+    fn render(
+        &self,
+        direct: DirectMethod,
+        samples: u32,
+        seed: u64,
+        sampler: SamplerKind,
+    ) -> Result<Run, BenchError> {
         let settings = Settings {
             direct,
             samples,
@@ -95,7 +101,7 @@ impl Renderer<'_> {
             onb: OnbKind::Duff,
             seed,
             russian_roulette: true,
-            ..Settings::default()
+            sampler,
         };
         let ctx = Context::new(self.scene, self.tracer, settings);
         let opts = RenderOptions {
@@ -148,15 +154,22 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
         ReferenceSpec::File(p) => Some(read_image(p)?),
         ReferenceSpec::Render { .. } => None,
     };
-    let reference_for = |seed: u64| -> Result<Image, BenchError> {
+    // The reference of a seed is rendered with the sampler of the runs it is compared with, so
+    // that both share their camera rays (the jitter is drawn from the same dimensions).
+    let reference_for = |seed: u64, sampler: SamplerKind| -> Result<Image, BenchError> {
         if let Some(im) = &loaded_reference {
             return Ok(im.clone());
         }
         let ReferenceSpec::Render { samples } = cfg.reference else {
             unreachable!("a file reference is loaded above");
         };
+        let tag = if sampler == SamplerKind::Independent {
+            String::new()
+        } else {
+            format!("-{sampler}")
+        };
         let path = cfg.out_dir.join(format!(
-            "reference-{stem}-{width}x{height}-spp{}-seed{seed}-area{samples}.pfm",
+            "reference-{stem}-{width}x{height}-spp{}-seed{seed}-area{samples}{tag}.pfm",
             cfg.spp
         ));
         if let Ok(im) = read_image(&path) {
@@ -169,45 +182,60 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
             "reference: area, N = {samples}, seed {seed} -> {}",
             path.display()
         ));
-        let run = r.render(DirectMethod::Area, samples, seed)?;
+        let run = r.render(DirectMethod::Area, samples, seed, sampler)?;
         write_image(&path, &run.image, 0.0)?;
         say(format!("reference: {:.1} s", run.seconds));
         Ok(run.image)
     };
 
     // One untimed render so the first timed run does not pay for cold caches.
-    r.render(cfg.estimators[0], cfg.ladder[0], cfg.seeds[0])?;
+    r.render(
+        cfg.estimators[0],
+        cfg.ladder[0],
+        cfg.seeds[0],
+        cfg.samplers[0],
+    )?;
 
     let opts = CompareOptions::default();
     let mut rows = Vec::new();
     let mut kept: Vec<(DirectMethod, u32, f64, f64, Image)> = Vec::new();
     let mut threads = 1;
+    // With several samplers a curve is an (estimator, sampler) pair.
+    let label = |m: DirectMethod, k: SamplerKind| {
+        if cfg.samplers.len() > 1 {
+            format!("{} ({k})", m.name())
+        } else {
+            m.name().to_string()
+        }
+    };
     for (si, &seed) in cfg.seeds.iter().enumerate() {
-        let reference = reference_for(seed)?;
-        for &m in &cfg.estimators {
-            for &n in &cfg.ladder {
-                let run = r.render(m, n, seed)?;
-                threads = run.threads;
-                let metrics = compare_with(&run.image, &reference, &opts)?;
-                let row = Row {
-                    estimator: m.name().to_string(),
-                    samples: n,
-                    spp: cfg.spp,
-                    seed,
-                    seconds: run.seconds,
-                    rays: run.rays,
-                    rmse: metrics.rmse,
-                    relmse: metrics.rel_mse,
-                    flip: metrics.flip.unwrap_or(f64::NAN),
-                };
-                say(format!(
-                    "{:>17} N={n:<5} seed {seed}: {:8.3} s {:>11} rays  relMSE {:.3e}",
-                    row.estimator, row.seconds, row.rays, row.relmse
-                ));
-                if si == 0 {
-                    kept.push((m, n, run.seconds, row.relmse, run.image));
+        for &k in &cfg.samplers {
+            let reference = reference_for(seed, k)?;
+            for &m in &cfg.estimators {
+                for &n in &cfg.ladder {
+                    let run = r.render(m, n, seed, k)?;
+                    threads = run.threads;
+                    let metrics = compare_with(&run.image, &reference, &opts)?;
+                    let row = Row {
+                        estimator: label(m, k),
+                        samples: n,
+                        spp: cfg.spp,
+                        seed,
+                        seconds: run.seconds,
+                        rays: run.rays,
+                        rmse: metrics.rmse,
+                        relmse: metrics.rel_mse,
+                        flip: metrics.flip.unwrap_or(f64::NAN),
+                    };
+                    say(format!(
+                        "{:>17} N={n:<5} seed {seed}: {:8.3} s {:>11} rays  relMSE {:.3e}",
+                        row.estimator, row.seconds, row.rays, row.relmse
+                    ));
+                    if si == 0 && k == cfg.samplers[0] {
+                        kept.push((m, n, run.seconds, row.relmse, run.image));
+                    }
+                    rows.push(row);
                 }
-                rows.push(row);
             }
         }
     }

@@ -115,11 +115,12 @@ fn fmt_time(t: TimeTo) -> String {
     }
 }
 
-/// The baseline point: Fibonacci at [`BASELINE_SAMPLES`] directions, if it was run.
+/// The baseline point: Fibonacci at [`BASELINE_SAMPLES`] directions (with the first sampler
+/// when curves are named by sampler too), if it was run.
 pub fn baseline(curves: &[Curve]) -> Option<CurvePoint> {
     curves
         .iter()
-        .find(|c| c.estimator == "fibonacci")?
+        .find(|c| c.estimator == "fibonacci" || c.estimator.starts_with("fibonacci ("))?
         .points
         .iter()
         .find(|p| p.samples == BASELINE_SAMPLES)
