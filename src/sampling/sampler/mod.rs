@@ -282,7 +282,7 @@ impl SampleStream {
     fn pair(&mut self, dim: u32, sub: Option<(u32, u32)>) -> Vec2 {
         match &mut self.source {
             Source::Independent(rng) => rng.next_2d(),
-            Source::Sobol(s) => Vec2::new(s.get(dim, sub), s.get(dim + 1, sub)),
+            Source::Sobol(s) => s.get_pair(dim, sub),
         }
     }
 

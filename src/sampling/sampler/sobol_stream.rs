@@ -5,6 +5,7 @@
 
 use crate::sampling::sobol::{owen_scramble, scramble_index, sobol, to_unit_f32};
 use crate::sampling::splitmix64;
+use glam::Vec2;
 
 /// One camera sample's position in a scrambled Sobol sequence.
 #[derive(Clone, Debug)]
@@ -26,6 +27,24 @@ impl SobolStream {
     /// draws at index (index · 2^⌈log2 n⌉ + k).
     #[inline(always)]
     pub fn get(&self, dim: u32, sub: Option<(u32, u32)>) -> f32 {
+        let (set_key, shuffled) = self.set_index(dim / 4, sub);
+        point(set_key, shuffled, dim % 4)
+    }
+
+    /// Dimensions `dim` and `dim + 1` (of one set) at once: the set's scrambled index is computed
+    /// once for both.
+    #[inline(always)]
+    pub fn get_pair(&self, dim: u32, sub: Option<(u32, u32)>) -> Vec2 {
+        let (set_key, shuffled) = self.set_index(dim / 4, sub);
+        Vec2::new(
+            point(set_key, shuffled, dim % 4),
+            point(set_key, shuffled, dim % 4 + 1),
+        )
+    }
+
+    /// The key of set `set` and this sample's scrambled index in it.
+    #[inline(always)]
+    fn set_index(&self, set: u32, sub: Option<(u32, u32)>) -> (u64, u64) {
         let (index, bits) = match sub {
             None => (self.index, self.bits),
             Some((k, n)) => {
@@ -36,17 +55,20 @@ impl SobolStream {
                 )
             }
         };
-        let set = u64::from(dim / 4);
-        let set_key = splitmix64(self.key ^ set.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        let set_key = splitmix64(self.key ^ u64::from(set).wrapping_mul(0x9E37_79B9_7F4A_7C15));
         let mask = if bits >= 64 {
             u64::MAX
         } else {
             (1u64 << bits) - 1
         };
-        let shuffled = scramble_index(index, set_key) & mask;
-        let d = (dim % 4) as usize;
-        let x = sobol(shuffled, d);
-        let dim_key = splitmix64(set_key.wrapping_add(d as u64 + 1)) as u32;
-        to_unit_f32(owen_scramble(x, dim_key))
+        (set_key, scramble_index(index, set_key) & mask)
     }
+}
+
+/// Sobol dimension `d` of the scrambled index, Owen-scrambled with a key of (set, d).
+#[inline(always)]
+fn point(set_key: u64, shuffled: u64, d: u32) -> f32 {
+    let x = sobol(shuffled, d as usize);
+    let dim_key = splitmix64(set_key.wrapping_add(u64::from(d) + 1)) as u32;
+    to_unit_f32(owen_scramble(x, dim_key))
 }
