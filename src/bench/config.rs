@@ -54,8 +54,8 @@ pub struct BenchArgs {
     /// The budget ladder: N per shading point, comma-separated, increasing (default 1,4,16,64,256).
     #[arg(long, value_delimiter = ',')]
     pub samples: Vec<u32>,
-    /// Samplers, comma-separated: each estimator runs with each (default: independent; the
-    /// lecture preset: independent,zsobol). With more than one, curves are named
+    /// Samplers, comma-separated: each estimator runs with each (default: the renderer's, sobol;
+    /// the lecture preset: independent,zsobol). With more than one, curves are named
     /// "estimator (sampler)".
     #[arg(long, value_delimiter = ',')]
     pub samplers: Vec<String>,
@@ -188,7 +188,7 @@ impl BenchArgs {
         } else if lecture {
             LECTURE_SAMPLERS.to_vec()
         } else {
-            vec![SamplerKind::Independent]
+            vec![crate::sampling::DEFAULT_SAMPLER]
         };
         let spp = self.spp.unwrap_or(1);
         if spp == 0 {

@@ -11,7 +11,7 @@ use lumiere::film::write_image;
 use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::procstat;
 use lumiere::render::{render, RenderOptions};
-use lumiere::sampling::{OnbKind, SamplerKind};
+use lumiere::sampling::{OnbKind, SamplerKind, DEFAULT_SAMPLER};
 use lumiere::scene::{Camera, SceneFile};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -21,8 +21,6 @@ use std::time::Instant;
 /// Without settings a scene renders with MIS path tracing at depth 8.
 pub(crate) const DEFAULT_MAX_DEPTH: u32 = 8;
 pub(crate) const DEFAULT_DIRECT: &str = "mis";
-/// The sampler when neither the command line nor the scene file names one.
-pub(crate) const DEFAULT_SAMPLER: &str = "independent";
 /// Error batches of the Sobol samplers when an error estimate is asked for: 7 degrees of freedom
 /// per pixel.
 pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
@@ -210,8 +208,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .sampler
         .as_deref()
         .or(rs.sampler.as_deref())
-        .unwrap_or(DEFAULT_SAMPLER)
-        .parse()?;
+        .map_or(Ok(DEFAULT_SAMPLER), str::parse)?;
     let seed = a.seed.or(rs.seed).unwrap_or(0);
     let scene = &loaded.scene;
     if direct.is_direction_only() && scene.emitters.is_empty() && !scene.point_lights.is_empty() {

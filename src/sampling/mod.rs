@@ -43,7 +43,7 @@ pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
 pub use sampler::{
     morton_2d, Batch, ParseSamplerError, SampleStream, Sampler, SamplerError, SamplerKind,
-    ALL_SAMPLERS,
+    ALL_SAMPLERS, DEFAULT_SAMPLER,
 };
 pub use sobol::{owen_scramble, scramble_index, sobol, to_unit_f32, SOBOL_DIMENSIONS};
 pub use spherical_triangle::{

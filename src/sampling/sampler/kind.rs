@@ -11,6 +11,13 @@ pub enum SamplerKind {
     ZSobol,
 }
 
+/// The renderer's sampler when none is named (`lumiere render`, `lumiere bench`): per-pixel
+/// Owen-scrambled Sobol, which measured the lowest relMSE at equal spp on the Cornell box (direct
+/// light and path tracing, against the independent sampler and zsobol; docs/sampling.md). The
+/// library's `Settings::default()` keeps the independent sampler, whose i.i.d. samples the
+/// estimators' textbook convergence tests assume.
+pub const DEFAULT_SAMPLER: SamplerKind = SamplerKind::Sobol;
+
 /// Every sampler, in the order the command line lists them.
 pub const ALL_SAMPLERS: [SamplerKind; 3] = [
     SamplerKind::Independent,

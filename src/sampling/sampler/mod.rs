@@ -52,7 +52,7 @@ mod kind;
 mod morton;
 mod sobol_stream;
 
-pub use kind::{ParseSamplerError, SamplerKind, ALL_SAMPLERS};
+pub use kind::{ParseSamplerError, SamplerKind, ALL_SAMPLERS, DEFAULT_SAMPLER};
 pub use morton::morton_2d;
 
 use super::Rng;
