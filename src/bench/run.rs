@@ -10,7 +10,7 @@ use crate::integrator::{Context, DirectMethod, Settings};
 use crate::metrics::{compare_with, CompareOptions};
 use crate::render::{render, RenderOptions};
 use crate::sampling::OnbKind;
-use crate::scene::{load_obj, Camera, LoadOptions, Scene, SceneFile};
+use crate::scene::{load_mesh, Camera, LoadOptions, Scene, SceneFile};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -50,8 +50,8 @@ pub fn load_bench_scene(path: &Path, size: Option<(u32, u32)>) -> Result<BenchSc
         None
     };
     let scene = match &file {
-        Some(f) => load_obj(&f.obj_path(), &f.load_options())?,
-        None => load_obj(path, &LoadOptions::default())?,
+        Some(f) => load_mesh(&f.obj_path(), &f.load_options())?,
+        None => load_mesh(path, &LoadOptions::default())?,
     };
     let (cam, rs) = file.map(|f| (f.camera, f.render)).unwrap_or_default();
     let (w, h) = size.unwrap_or((

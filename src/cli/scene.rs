@@ -4,13 +4,13 @@ use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use glam::Vec3;
 use lumiere::accel::{self};
-use lumiere::scene::{load_obj, LoadOptions, ObjParser, PointLight, SceneFile};
+use lumiere::scene::{load_mesh, LoadOptions, ObjParser, PointLight, SceneFile};
 use std::path::PathBuf;
 use std::time::Instant;
 
 #[derive(Args)]
 pub(crate) struct SceneArgs {
-    /// The scene: an .obj file or a .toml scene file.
+    /// The scene: an .obj or .ply file, or a .toml scene file.
     pub(crate) scene: PathBuf,
     /// Make a material emissive: NAME=R,G,B (radiance). May be repeated.
     #[arg(long = "emit", value_name = "MATERIAL=R,G,B")]
@@ -104,7 +104,7 @@ pub(crate) fn load_scene(a: &SceneArgs) -> Result<Loaded> {
     if a.obj_parser == "tobj" {
         opts.parser = ObjParser::Tobj;
     }
-    let scene = load_obj(&obj, &opts)?;
+    let scene = load_mesh(&obj, &opts)?;
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

@@ -24,7 +24,8 @@ pub(crate) struct GenArgs {
     /// Approximate triangle count (10^4 .. 10^7 and beyond).
     #[arg(long, default_value_t = 100_000)]
     pub(crate) triangles: usize,
-    /// Output OBJ file.
+    /// Output mesh: `.ply` is binary little-endian PLY, streamed as it is generated (for
+    /// 10^8 triangles and more); anything else is a Wavefront OBJ.
     #[arg(long = "out", short = 'o')]
     pub(crate) out: PathBuf,
 }
@@ -45,8 +46,23 @@ pub(crate) struct BenchAccelArgs {
     pub(crate) plot: Option<PathBuf>,
 }
 
-/// `lumiere gen`: a displaced sphere of about `--triangles` triangles as OBJ.
+/// `lumiere gen`: a displaced sphere of about `--triangles` triangles as OBJ or PLY.
 pub(crate) fn cmd_gen(a: GenArgs) -> Result<()> {
+    let is_ply = a
+        .out
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if is_ply {
+        let grid = accel::gen::SphereGrid::new(a.triangles);
+        accel::gen::write_ply(&grid, &a.out)?;
+        eprintln!(
+            "{}: {} triangles, {} vertices",
+            a.out.display(),
+            grid.triangle_count(),
+            grid.vertex_count()
+        );
+        return Ok(());
+    }
     let mesh = accel::gen::displaced_sphere(a.triangles);
     accel::gen::write_obj(&mesh, &a.out)?;
     eprintln!(

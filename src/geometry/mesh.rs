@@ -1,6 +1,7 @@
 //! The renderer's triangle mesh: one array of positions, one of index triples, optional vertex
-//! normals and a material index per triangle. The acceleration structures read these arrays in
-//! place (Embree through shared buffers), so a large mesh is stored once.
+//! normals, optional vertex colours and a material index per triangle (none stored when every
+//! triangle has the same material). The acceleration structures read these arrays in place
+//! (Embree through shared buffers), so a large mesh is stored once.
 
 use glam::Vec3;
 
@@ -31,11 +32,18 @@ pub struct TriangleMesh {
     positions: Vec<Vec3>,
     indices: Vec<[u32; 3]>,
     normals: Option<Vec<Vec3>>,
+    /// Per-vertex diffuse albedo (linear RGB) that replaces the material's `kd`.
+    colors: Option<Vec<Vec3>>,
+    /// Material index of each triangle; empty when every triangle uses `uniform_material`.
     materials: Vec<u32>,
+    uniform_material: u32,
 }
 
 impl TriangleMesh {
     /// Builds a mesh, checking every index and every per-vertex and per-triangle array length.
+    /// `materials` holds one index per triangle, or is empty for "material 0 everywhere"; when
+    /// every triangle has the same material the array is not kept (4 bytes per triangle less).
+    /// Positions with spare capacity for one more vertex (the padding) are not reallocated.
     pub fn new(
         mut positions: Vec<Vec3>,
         indices: Vec<[u32; 3]>,
@@ -55,25 +63,49 @@ impl TriangleMesh {
                 });
             }
         }
-        if materials.len() != indices.len() {
+        if !materials.is_empty() && materials.len() != indices.len() {
             return Err(MeshError::LengthMismatch {
                 what: "materials",
                 got: materials.len(),
                 expected: indices.len(),
             });
         }
-        for (tri, idx) in indices.iter().enumerate() {
-            if let Some(&index) = idx.iter().find(|&&i| i as usize >= count) {
-                return Err(MeshError::IndexOutOfRange { tri, index, count });
-            }
+        use rayon::prelude::*;
+        if let Some(tri) = indices
+            .par_iter()
+            .position_first(|idx| idx.iter().any(|&i| i as usize >= count))
+        {
+            let index = *indices[tri].iter().max().unwrap_or(&0);
+            return Err(MeshError::IndexOutOfRange { tri, index, count });
         }
         positions.push(Vec3::ZERO);
+        let (materials, uniform_material) = match materials.first() {
+            Some(&first) if materials.iter().all(|&m| m == first) => (Vec::new(), first),
+            Some(_) => (materials, 0),
+            None => (materials, 0),
+        };
         Ok(Self {
             positions,
             indices,
             normals,
+            colors: None,
             materials,
+            uniform_material,
         })
+    }
+
+    /// Adds per-vertex colours (linear RGB diffuse albedo, one per vertex) that shading
+    /// interpolates in place of the material's `kd`.
+    pub fn with_colors(mut self, colors: Vec<Vec3>) -> Result<Self, MeshError> {
+        if colors.len() != self.vertex_count() {
+            return Err(MeshError::LengthMismatch {
+                what: "colors",
+                got: colors.len(),
+                expected: self.vertex_count(),
+            });
+        }
+        self.colors = Some(colors);
+        Ok(self)
     }
 
     /// Number of vertices (without the padding vertex).
@@ -104,9 +136,22 @@ impl TriangleMesh {
         self.normals.as_deref()
     }
 
-    /// Material index of each triangle.
-    pub fn materials(&self) -> &[u32] {
-        &self.materials
+    pub fn colors(&self) -> Option<&[Vec3]> {
+        self.colors.as_deref()
+    }
+
+    /// Material index of triangle `prim`.
+    #[inline]
+    pub fn material(&self, prim: u32) -> u32 {
+        match self.materials.get(prim as usize) {
+            Some(&m) => m,
+            None => self.uniform_material,
+        }
+    }
+
+    /// The material index of each triangle, or `None` when all have [`Self::material`]`(0)`.
+    pub fn per_triangle_materials(&self) -> Option<&[u32]> {
+        (!self.materials.is_empty()).then_some(&self.materials[..])
     }
 
     /// The three corners of triangle `prim`.
@@ -125,6 +170,7 @@ impl TriangleMesh {
         self.positions.capacity() * 12
             + self.indices.capacity() * 12
             + self.normals.as_ref().map_or(0, |n| n.capacity() * 12)
+            + self.colors.as_ref().map_or(0, |c| c.capacity() * 12)
             + self.materials.capacity() * 4
     }
 }
@@ -153,5 +199,32 @@ mod tests {
         assert_eq!(m.vertex_count(), 3);
         assert_eq!(m.positions_padded().len(), 4);
         assert_eq!(m.positions().len(), 3);
+    }
+
+    #[test]
+    fn stores_no_per_triangle_materials_when_all_are_equal() {
+        let p = vec![Vec3::ZERO, Vec3::X, Vec3::Y, Vec3::ONE];
+        let tris = vec![[0, 1, 2], [1, 3, 2]];
+        let one = TriangleMesh::new(p.clone(), tris.clone(), None, vec![2, 2]).unwrap();
+        assert_eq!(one.per_triangle_materials(), None);
+        assert_eq!((one.material(0), one.material(1)), (2, 2));
+        let none = TriangleMesh::new(p.clone(), tris.clone(), None, vec![]).unwrap();
+        assert_eq!((none.material(0), none.material(1)), (0, 0));
+        let two = TriangleMesh::new(p.clone(), tris.clone(), None, vec![1, 0]).unwrap();
+        assert_eq!(two.per_triangle_materials(), Some(&[1, 0][..]));
+        assert_eq!((two.material(0), two.material(1)), (1, 0));
+        assert!(TriangleMesh::new(p.clone(), tris.clone(), None, vec![0]).is_err());
+        let c = one.with_colors(vec![Vec3::ONE; 4]).unwrap();
+        assert_eq!(c.colors().map(<[Vec3]>::len), Some(4));
+        assert!(c.with_colors(vec![Vec3::ONE; 3]).is_err());
+    }
+
+    #[test]
+    fn keeps_the_positions_allocation_when_it_has_room_for_the_padding() {
+        let mut p = Vec::with_capacity(4);
+        p.extend([Vec3::ZERO, Vec3::X, Vec3::Y]);
+        let before = p.as_ptr();
+        let m = TriangleMesh::new(p, vec![[0, 1, 2]], None, vec![]).unwrap();
+        assert_eq!(m.positions_padded().as_ptr(), before);
     }
 }

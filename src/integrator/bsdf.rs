@@ -2,11 +2,12 @@
 //! `Ks`, a normalized modified-Phong glossy lobe (Lafortune & Willems 1994):
 //! f = k_s (n+2)/(2π) cos^n α, α the angle between ω_i and the mirror direction of ω_o.
 
+use super::Surface;
 use crate::sampling::{
     cosine_hemisphere_pdf, phong_lobe_pdf, sample_cosine_hemisphere, sample_phong_lobe, Frame,
     OnbKind,
 };
-use crate::scene::Material;
+use crate::scene::{Material, Scene};
 use glam::{Vec2, Vec3};
 use std::f32::consts::{FRAC_1_PI, PI};
 
@@ -36,6 +37,17 @@ impl Bsdf {
             ns: m.ns.max(0.0),
             n,
         }
+    }
+
+    /// The BSDF at shading point `s`: its triangle's material, with the interpolated vertex
+    /// colour (where the mesh has colours) as the diffuse albedo.
+    #[inline]
+    pub fn at(scene: &Scene, s: &Surface) -> Self {
+        let mut b = Self::new(scene.material_of(s.prim), s.ns);
+        if let Some(kd) = s.albedo {
+            b.kd = kd;
+        }
+        b
     }
 
     /// Whether f_r is zero everywhere: such a point reflects nothing and needs no estimator work.

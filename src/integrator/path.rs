@@ -110,7 +110,7 @@ impl Path {
         if depth >= max_depth {
             return None;
         }
-        let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
+        let bsdf = Bsdf::at(ctx.scene, &s);
         if bsdf.is_black() {
             stats.skipped_shading_points += 1;
             stats.paths_ended_black += 1;

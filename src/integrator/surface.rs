@@ -1,5 +1,6 @@
 //! What an integrator knows about the point a ray hit: position, normals oriented towards the
-//! viewer, the outgoing direction and the material.
+//! viewer, the outgoing direction, the material and, on meshes with vertex colours, the
+//! interpolated diffuse albedo.
 
 use crate::geometry::{triangle_scale, Hit, Ray};
 use crate::scene::geometric_normal;
@@ -22,6 +23,9 @@ pub struct Surface {
     pub scale: f32,
     /// Whether the hit side is the front of the triangle (the side its winding normal points to).
     pub front: bool,
+    /// The vertex colours interpolated at the hit (barycentric weights), which replace the
+    /// material's `kd`; `None` on a mesh without colours.
+    pub albedo: Option<Vec3>,
 }
 
 impl Surface {
@@ -44,6 +48,10 @@ impl Surface {
             }
             None => ng,
         };
+        let albedo = scene.mesh.colors().map(|c| {
+            let [i0, i1, i2] = scene.mesh.indices()[hit.prim_id as usize];
+            (1.0 - hit.u - hit.v) * c[i0 as usize] + hit.u * c[i1 as usize] + hit.v * c[i2 as usize]
+        });
         Self {
             p,
             ng,
@@ -52,6 +60,7 @@ impl Surface {
             prim: hit.prim_id,
             scale: triangle_scale(tri),
             front,
+            albedo,
         }
     }
 

@@ -10,9 +10,7 @@ use super::light::{Emitter, PointLight};
 use super::material::Material;
 use super::SceneError;
 use crate::geometry::TriangleMesh;
-
-/// The entry of [`Scene::emitter_of_prim`] for a triangle that is not an emitter.
-pub const NO_EMITTER: u32 = u32::MAX;
+use rayon::prelude::*;
 
 /// A scene ready to render.
 #[derive(Clone, Debug)]
@@ -20,10 +18,9 @@ pub struct Scene {
     /// One mesh for the whole scene; its per-triangle material indices index `materials`.
     pub mesh: Arc<TriangleMesh>,
     pub materials: Vec<Material>,
-    /// One emitter per emissive triangle of positive area, in triangle order.
+    /// One emitter per emissive triangle of positive area, in triangle order (ascending `prim`,
+    /// which [`Scene::emitter_index`] searches: no per-triangle array, whatever the mesh size).
     pub emitters: Vec<Emitter>,
-    /// For every triangle, the index of its emitter in `emitters`, or [`NO_EMITTER`].
-    pub emitter_of_prim: Vec<u32>,
     pub point_lights: Vec<PointLight>,
     /// Things the user should know (dropped triangles, adjusted materials, ...), for the CLI to print.
     pub warnings: Vec<String>,
@@ -68,18 +65,21 @@ impl Scene {
             }
             warnings.extend(m.conserve_energy());
         }
-        if let Some((tri, &index)) = mesh
-            .materials()
-            .iter()
-            .enumerate()
-            .find(|(_, &m)| m as usize >= materials.len())
-        {
+        let bad_material = match mesh.per_triangle_materials() {
+            Some(per) => per
+                .par_iter()
+                .position_first(|&m| m as usize >= materials.len()),
+            None => (mesh.triangle_count() > 0 && mesh.material(0) as usize >= materials.len())
+                .then_some(0),
+        };
+        if let Some(tri) = bad_material {
             return Err(SceneError::Invalid(format!(
-                "triangle {tri} uses material {index}, but there are {} materials",
+                "triangle {tri} uses material {}, but there are {} materials",
+                mesh.material(tri as u32),
                 materials.len()
             )));
         }
-        if let Some(p) = mesh.positions().iter().find(|p| !p.is_finite()) {
+        if let Some(p) = mesh.positions().par_iter().find_any(|p| !p.is_finite()) {
             return Err(SceneError::Invalid(format!("vertex {p} is not finite")));
         }
         for l in &point_lights {
@@ -87,21 +87,23 @@ impl Scene {
         }
 
         let mut emitters = Vec::new();
-        let mut emitter_of_prim = vec![NO_EMITTER; mesh.triangle_count()];
         let mut zero_area = 0usize;
-        for (prim, &mid) in mesh.materials().iter().enumerate() {
-            let m = &materials[mid as usize];
-            if !m.is_emissive() {
-                continue;
-            }
+        // A mesh of one material that does not emit has no emitter: no loop over its triangles.
+        let any_emissive = match mesh.per_triangle_materials() {
+            Some(_) => materials.iter().any(Material::is_emissive),
+            None => mesh.triangle_count() > 0 && materials[mesh.material(0) as usize].is_emissive(),
+        };
+        if any_emissive {
             // The triangle count fits in u32: TriangleMesh indices are u32 and prim ids are too.
-            let prim = prim as u32;
-            match Emitter::new(prim, mesh.triangle(prim), m.ke) {
-                Some(e) => {
-                    emitter_of_prim[prim as usize] = emitters.len() as u32;
-                    emitters.push(e);
+            for prim in 0..mesh.triangle_count() as u32 {
+                let m = &materials[mesh.material(prim) as usize];
+                if !m.is_emissive() {
+                    continue;
                 }
-                None => zero_area += 1,
+                match Emitter::new(prim, mesh.triangle(prim), m.ke) {
+                    Some(e) => emitters.push(e),
+                    None => zero_area += 1,
+                }
             }
         }
         if zero_area > 0 {
@@ -116,15 +118,16 @@ impl Scene {
             );
         }
 
-        let (bounds_min, bounds_max) = mesh.positions().iter().fold(
-            (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-            |(lo, hi), &p| (lo.min(p), hi.max(p)),
-        );
+        let empty = || (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        let (bounds_min, bounds_max) = mesh
+            .positions()
+            .par_iter()
+            .fold(empty, |(lo, hi), &p| (lo.min(p), hi.max(p)))
+            .reduce(empty, |(a, b), (c, d)| (a.min(c), b.max(d)));
         Ok(Scene {
             mesh: Arc::new(mesh),
             materials,
             emitters,
-            emitter_of_prim,
             point_lights,
             warnings,
             bounds_min,
@@ -134,15 +137,17 @@ impl Scene {
 
     /// The material of triangle `prim`. Panics if `prim` is not a triangle of the mesh.
     pub fn material_of(&self, prim: u32) -> &Material {
-        &self.materials[self.mesh.materials()[prim as usize] as usize]
+        &self.materials[self.mesh.material(prim) as usize]
     }
 
-    /// The index in `emitters` of triangle `prim`'s emitter, if it is one.
+    /// The index in `emitters` of triangle `prim`'s emitter, if it is one: a binary search of
+    /// the emitters (sorted by triangle), none at all in a scene without emitters.
+    #[inline]
     pub fn emitter_index(&self, prim: u32) -> Option<usize> {
-        match self.emitter_of_prim.get(prim as usize) {
-            Some(&i) if i != NO_EMITTER => Some(i as usize),
-            _ => None,
+        if self.emitters.is_empty() {
+            return None;
         }
+        self.emitters.binary_search_by_key(&prim, |e| e.prim).ok()
     }
 
     /// Triangle `prim`'s emitter, if it is one.
@@ -227,14 +232,52 @@ mod tests {
         .unwrap();
         assert_eq!(s.emitters.len(), 1);
         assert_eq!(s.emitters[0].prim, 1);
-        assert_eq!(s.emitter_of_prim, vec![NO_EMITTER, 0]);
         assert_eq!(s.emitter_index(0), None);
+        assert_eq!(s.emitter_index(1), Some(0));
         assert_eq!(s.emitter_of(1).map(|e| e.prim), Some(1));
         assert_eq!(s.material_of(1).name, "light");
         assert_eq!(s.shading_normal(0, 0.3, 0.3), Vec3::Z);
         assert_eq!(s.bounds_min, Vec3::ZERO);
         assert_eq!(s.bounds_max, Vec3::new(1.0, 1.0, 0.0));
         assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    }
+
+    #[test]
+    fn finds_every_emitter_among_many_triangles() {
+        // A strip of 40 triangles; every third one, and the last, emits.
+        let n = 40u32;
+        let mut p = Vec::new();
+        for i in 0..=n / 2 {
+            p.extend([Vec3::new(i as f32, 0.0, 0.0), Vec3::new(i as f32, 1.0, 0.0)]);
+        }
+        let tris: Vec<[u32; 3]> = (0..n)
+            .map(|t| {
+                let b = t / 2 * 2;
+                if t % 2 == 0 {
+                    [b, b + 2, b + 1]
+                } else {
+                    [b + 1, b + 2, b + 3]
+                }
+            })
+            .collect();
+        let mats: Vec<u32> = (0..n)
+            .map(|t| u32::from(t % 3 == 0 || t == n - 1))
+            .collect();
+        let mut light = Material::new("light");
+        light.ke = Vec3::ONE;
+        let mesh = TriangleMesh::new(p, tris, None, mats.clone()).unwrap();
+        let s = Scene::new(mesh, vec![Material::default_grey(), light], vec![], vec![]).unwrap();
+        let mut next = 0;
+        for t in 0..n {
+            if mats[t as usize] == 1 {
+                assert_eq!(s.emitter_index(t), Some(next), "{t}");
+                assert_eq!(s.emitters[next].prim, t);
+                next += 1;
+            } else {
+                assert_eq!(s.emitter_index(t), None, "{t}");
+            }
+        }
+        assert_eq!(next, s.emitters.len());
     }
 
     #[test]
@@ -268,7 +311,7 @@ mod tests {
         light.ke = Vec3::ONE;
         let s = Scene::new(mesh, vec![light], vec![], vec![]).unwrap();
         assert_eq!(s.emitters.len(), 1);
-        assert_eq!(s.emitter_of_prim, vec![NO_EMITTER, 0]);
+        assert_eq!((s.emitter_index(0), s.emitter_index(1)), (None, Some(0)));
         assert!(
             s.warnings
                 .iter()

@@ -1,5 +1,7 @@
-//! Scenes: OBJ/MTL loading (our parallel parser, with `tobj` as the checked fallback), materials, emitters, point lights, the pinhole camera
-//! and `.toml` scene files.
+//! Scenes: OBJ/MTL loading (our parallel parser, with `tobj` as the checked fallback), PLY
+//! loading (binary and ASCII, a parallel reader for the common binary layout), materials,
+//! emitters, point lights, the pinhole camera and `.toml` scene files. [`load_mesh`] picks the
+//! loader by the file's extension.
 //!
 //! Everything read from a file is checked here, so the renderer can trust a [`Scene`]: one
 //! [`TriangleMesh`](crate::geometry::TriangleMesh) for the whole file with finite vertices and no
@@ -18,18 +20,33 @@ mod material;
 mod mtl;
 mod obj;
 mod obj_fast;
+mod ply;
 
 #[cfg(test)]
 mod test_util;
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-pub use assemble::{geometric_normal, Scene, NO_EMITTER};
+pub use assemble::{geometric_normal, Scene};
 pub use camera::Camera;
 pub use file::{CameraSpec, EmitSpec, PointLightSpec, RenderSpec, SceneFile};
 pub use light::{Emitter, PointLight};
 pub use material::Material;
 pub use obj::{load_obj, load_obj_str, LoadOptions, ObjParser};
+pub use ply::load_ply;
+
+/// Loads a mesh file into a scene: `.ply` (any case) with [`load_ply`], anything else as a
+/// Wavefront OBJ with [`load_obj`].
+pub fn load_mesh(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    let is_ply = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("ply"));
+    if is_ply {
+        load_ply(path, opts)
+    } else {
+        load_obj(path, opts)
+    }
+}
 
 use crate::geometry::MeshError;
 
@@ -49,6 +66,9 @@ pub enum SceneError {
         line: Option<usize>,
         message: String,
     },
+    /// A PLY file is malformed; the message says where (header line, element and record).
+    #[error("{}: {message}", path.display())]
+    Ply { path: PathBuf, message: String },
     /// A `.toml` scene file is malformed; the message (from `toml`) names the line and the key.
     #[error("{}: {message}", path.display())]
     Toml { path: PathBuf, message: String },

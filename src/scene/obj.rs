@@ -436,7 +436,10 @@ fn load_mtl_for_tobj(full: &Path, state: &RefCell<MtlState>) -> tobj::MTLLoadRes
 }
 
 /// Sets `ke` of the materials named by `--emit`.
-fn apply_emit(materials: &mut [Material], emit: &[(String, Vec3)]) -> Result<(), SceneError> {
+pub(super) fn apply_emit(
+    materials: &mut [Material],
+    emit: &[(String, Vec3)],
+) -> Result<(), SceneError> {
     for (name, radiance) in emit {
         if !radiance.is_finite() || radiance.min_element() < 0.0 {
             return Err(SceneError::Light(format!(
@@ -587,7 +590,7 @@ impl Dropped {
     }
 
     /// One warning per reason that dropped any triangle of `path`.
-    fn warn(&self, path: &Path, warnings: &mut Vec<String>) {
+    pub(super) fn warn(&self, path: &Path, warnings: &mut Vec<String>) {
         let Self {
             non_finite,
             zero_area,
@@ -826,7 +829,6 @@ fn rewrite_for_tobj(text: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::assemble::NO_EMITTER;
     use crate::scene::test_util::TempDir;
 
     const QUAD_MTL: &str = "newmtl grey\nKd 0.4 0.4 0.4\n\nnewmtl lamp\nKd 0.78\nKe 10 5 2\n";
@@ -868,15 +870,14 @@ mod tests {
             assert!((e.n - Vec3::NEG_Y).length() < 1e-6, "{}", e.n);
             assert_eq!(e.le, Vec3::new(17.0, 12.0, 4.0));
             assert_eq!(
-                s.emitter_of_prim[e.prim as usize] as usize,
-                s.emitters.iter().position(|x| x == e).unwrap()
+                s.emitter_index(e.prim),
+                s.emitters.iter().position(|x| x == e)
             );
             assert!(e.p.iter().all(|p| (p.y - 548.7).abs() < 1e-3));
         }
         assert_eq!(
-            s.emitter_of_prim
-                .iter()
-                .filter(|&&i| i != NO_EMITTER)
+            (0..s.triangle_count() as u32)
+                .filter(|&p| s.emitter_index(p).is_some())
                 .count(),
             2
         );
@@ -1252,13 +1253,16 @@ mod tests {
             "{what}: normals"
         );
         assert_eq!(
-            a.mesh.materials(),
-            b.mesh.materials(),
+            (0..a.triangle_count() as u32)
+                .map(|p| a.mesh.material(p))
+                .collect::<Vec<_>>(),
+            (0..b.triangle_count() as u32)
+                .map(|p| b.mesh.material(p))
+                .collect::<Vec<_>>(),
             "{what}: triangle materials"
         );
         assert_eq!(a.materials, b.materials, "{what}: materials");
         assert_eq!(a.emitters, b.emitters, "{what}: emitters");
-        assert_eq!(a.emitter_of_prim, b.emitter_of_prim, "{what}");
         assert_eq!(a.point_lights, b.point_lights, "{what}");
         assert_eq!(a.warnings, b.warnings, "{what}: warnings");
         assert_eq!(

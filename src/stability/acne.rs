@@ -23,7 +23,7 @@ use crate::integrator::direct::area::sample_light_point;
 use crate::integrator::direct::connect::{prepare, shadow_ray, spawn_origin};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{sample_cosine_hemisphere, Frame, Rng};
-use crate::scene::{load_obj, Camera, PointLight, Scene, SceneError, SceneFile};
+use crate::scene::{load_mesh, Camera, PointLight, Scene, SceneError, SceneFile};
 
 /// A blocker closer than this fraction of the shadow segment counts as acne whatever it is.
 pub const TINY_T: f32 = 1e-6;
@@ -88,14 +88,16 @@ pub fn placed_scene(
     height: u32,
 ) -> Result<(Scene, Camera), SceneError> {
     let file = SceneFile::load(toml)?;
-    let base = load_obj(&file.obj_path(), &file.load_options())?;
+    let base = load_mesh(&file.obj_path(), &file.load_options())?;
     let m = &base.mesh;
     let positions = m.positions().iter().map(|&p| placement.apply(p)).collect();
     let mesh = TriangleMesh::new(
         positions,
         m.indices().to_vec(),
         m.normals().map(<[Vec3]>::to_vec),
-        m.materials().to_vec(),
+        (0..m.triangle_count() as u32)
+            .map(|p| m.material(p))
+            .collect(),
     )?;
     let lights = base
         .point_lights
@@ -195,7 +197,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     continue;
                 };
                 let sp = Surface::new(scene, &ray, &hit);
-                let bsdf = Bsdf::new(scene.material_of(sp.prim), sp.ns);
+                let bsdf = Bsdf::at(scene, &sp);
                 if bsdf.is_black() {
                     continue;
                 }

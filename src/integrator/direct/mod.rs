@@ -44,7 +44,7 @@ pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVe
 /// every occlusion ray traced at once.
 pub fn estimate(ctx: &Context, s: &Surface, rng: &mut Rng, stats: &mut Stats) -> Vec3 {
     let mut now = TraceNow::new(ctx.tracer);
-    let bsdf = Bsdf::new(ctx.scene.material_of(s.prim), s.ns);
+    let bsdf = Bsdf::at(ctx.scene, s);
     let mut vis = Occlusion::new(&mut now, Vec3::ONE, ctx.settings.samples);
     let (l, _) = estimate_with(ctx, s, &bsdf, rng, stats, &mut vis, false);
     l + now.sum
