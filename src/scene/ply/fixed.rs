@@ -46,7 +46,13 @@ struct Field {
 }
 
 /// Reads the mesh if the layout is fixed-size (see the module doc).
-pub(super) fn read(file: &File, header: &Header, layout: &Layout, file_len: u64) -> Outcome {
+pub(super) fn read(
+    file: &File,
+    header: &Header,
+    layout: &Layout,
+    file_len: u64,
+    window: usize,
+) -> Outcome {
     let big = match header.format {
         Format::Ascii => return Outcome::NotFixed,
         Format::BinaryLittleEndian => false,
@@ -90,14 +96,29 @@ pub(super) fn read(file: &File, header: &Header, layout: &Layout, file_len: u64)
     }
     let record = at;
     let mut vertices = Vertices::zeroed(layout);
-    if let Err(e) = read_vertices(file, vertex_offset, record, &fields, big, &mut vertices) {
+    if let Err(e) = read_vertices(
+        file,
+        vertex_offset,
+        record,
+        &fields,
+        big,
+        &mut vertices,
+        window,
+    ) {
         return Outcome::Failed(e);
     }
     let face_count = faces.count as usize;
     if face_offset + faces.count * tri.record as u64 > file_len {
         return Outcome::NotTriangles(vertices, layout.face, face_offset);
     }
-    match read_triangles(file, face_offset, face_count, &tri, &vertices.positions) {
+    match read_triangles(
+        file,
+        face_offset,
+        face_count,
+        &tri,
+        &vertices.positions,
+        window,
+    ) {
         Ok((indices, dropped)) => Outcome::Done(Parsed {
             vertices,
             indices,
@@ -136,8 +157,9 @@ fn read_vertices(
     fields: &[Field; 9],
     big: bool,
     out: &mut Vertices,
+    window: usize,
 ) -> Result<(), String> {
-    let per = (WINDOW_BYTES / record.max(1)).max(1);
+    let per = (window / record.max(1)).max(1);
     let (has_normals, has_colors) = (out.normals.is_some(), out.colors.is_some());
     let mut normals = out.normals.as_mut().map(|n| n.chunks_mut(per));
     let mut colors = out.colors.as_mut().map(|c| c.chunks_mut(per));
@@ -239,9 +261,10 @@ fn read_triangles(
     count: usize,
     tri: &Triangles,
     positions: &[Vec3],
+    window: usize,
 ) -> Result<(Vec<[u32; 3]>, Dropped), FaceError> {
     let record = tri.record;
-    let per = (WINDOW_BYTES / record).max(1);
+    let per = (window / record).max(1);
     let mut indices = vec![[0u32; 3]; count];
     let nv = positions.len();
     let results: Vec<Result<(usize, Dropped), FaceError>> = indices

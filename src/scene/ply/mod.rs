@@ -101,6 +101,11 @@ fn error(path: &Path, message: impl Into<String>) -> SceneError {
 
 /// Loads a PLY file. See the module doc for what is read, dropped and refused.
 pub fn load_ply(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
+    load_with(path, opts, Some(fixed::WINDOW_BYTES))
+}
+
+/// [`load_ply`] with the parallel reader's window size, or (`None`) the record reader only.
+fn load_with(path: &Path, opts: &LoadOptions, window: Option<usize>) -> Result<Scene, SceneError> {
     let io = |source| SceneError::Io {
         path: path.to_path_buf(),
         source,
@@ -114,7 +119,11 @@ pub fn load_ply(path: &Path, opts: &LoadOptions) -> Result<Scene, SceneError> {
     let layout = layout(&header, path, &mut warnings)?;
     check_sizes(&header, &layout, file_len).map_err(|m| error(path, m))?;
 
-    let parsed = match fixed::read(&file, &header, &layout, file_len) {
+    let outcome = match window {
+        Some(w) => fixed::read(&file, &header, &layout, file_len, w),
+        None => fixed::Outcome::NotFixed,
+    };
+    let parsed = match outcome {
         fixed::Outcome::Done(parsed) => parsed,
         fixed::Outcome::Failed(message) => return Err(error(path, message)),
         fixed::Outcome::NotTriangles(vertices, element, offset) => {
