@@ -399,3 +399,82 @@ fn impossible_packet_width() {
         &["packet width 4", "trace 8"],
     );
 }
+
+/// A PLY fixture of `tests/data/ply/` (written by `make_fixtures.py` with Python's `struct`),
+/// copied into `dir`.
+fn ply_fixture(dir: &TempDir, name: &str) -> std::path::PathBuf {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/ply")
+        .join(name);
+    let dst = dir.path(name);
+    std::fs::copy(&src, &dst).unwrap();
+    dst
+}
+
+#[test]
+fn bad_ply_files_are_clear_errors() {
+    for (name, needles) in [
+        (
+            "truncated.ply",
+            &["truncated.ply", "element face", "truncated"][..],
+        ),
+        (
+            "lying_count.ply",
+            &["4000000000000 records", "does not fit"][..],
+        ),
+        (
+            "index_out_of_range.ply",
+            &[
+                "face 1",
+                "vertex index 4 out of range (the file has 4 vertices)",
+            ][..],
+        ),
+        (
+            "two_vertex_face.ply",
+            &["record 1", "a face with 2 vertices"][..],
+        ),
+        (
+            "bad_format.ply",
+            &["header line 2", "unsupported format line"][..],
+        ),
+        ("no_z.ply", &["no property z"][..]),
+    ] {
+        let dir = TempDir::new("bad-input", name);
+        let p = ply_fixture(&dir, name);
+        let o = render(&dir, &p, &["--point-light", LIGHT]);
+        assert_fails(&dir, &o, needles, &[name]);
+    }
+}
+
+#[test]
+fn ply_with_a_nan_vertex_drops_its_triangle_with_a_warning() {
+    let dir = TempDir::new("bad-input", "ply-nan");
+    let p = ply_fixture(&dir, "nan.ply");
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_warns(
+        &dir,
+        &o,
+        &["nan.ply: 1 triangle(s) with a non-finite (NaN or infinite) vertex coordinate dropped"],
+    );
+}
+
+#[test]
+fn big_endian_and_ascii_ply_files_of_another_writer_render() {
+    for (name, triangles) in [("tetra_be.ply", 4), ("quad_ascii.ply", 4)] {
+        let dir = TempDir::new("bad-input", name);
+        let p = ply_fixture(&dir, name);
+        let o = render(&dir, &p, &["--point-light", "0.2,0.2,3,5,5,5"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let info = lumiere(&["info".as_ref(), p.as_os_str()]);
+        let out = String::from_utf8_lossy(&info.stdout);
+        assert!(
+            out.contains(&format!("triangles:  {triangles}\n")),
+            "{name}: {out}{}",
+            stderr(&info)
+        );
+        // A scene file names the PLY where it names an OBJ.
+        let toml = dir.write("s.toml", &format!("obj = \"{name}\"\n"));
+        let o = render(&dir, &toml, &["--point-light", "0.2,0.2,3,5,5,5"]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+}

@@ -162,31 +162,20 @@ impl Element {
             .sum()
     }
 
-    /// The fewest bytes (binary) a record can take; a list of `vertex_indices` counts as a
-    /// triangle, other lists as empty.
-    pub(super) fn min_binary_size(&self, indices: Option<usize>) -> usize {
+    /// The fewest bytes (binary) a record can take: lists empty.
+    pub(super) fn min_binary_size(&self) -> usize {
         self.properties
             .iter()
-            .enumerate()
-            .map(|(i, p)| match p.kind {
+            .map(|p| match p.kind {
                 Kind::Scalar(s) => s.size(),
-                Kind::List { count, item } if Some(i) == indices => count.size() + 3 * item.size(),
                 Kind::List { count, .. } => count.size(),
             })
             .sum()
     }
 
-    /// The fewest words (ASCII) a record can take, counted the same way.
-    pub(super) fn min_ascii_words(&self, indices: Option<usize>) -> usize {
-        self.properties
-            .iter()
-            .enumerate()
-            .map(|(i, p)| match p.kind {
-                Kind::Scalar(_) => 1,
-                Kind::List { .. } if Some(i) == indices => 4,
-                Kind::List { .. } => 1,
-            })
-            .sum()
+    /// The fewest words (ASCII) a record can take: one per property.
+    pub(super) fn min_ascii_words(&self) -> usize {
+        self.properties.len()
     }
 
     pub(super) fn property(&self, name: &str) -> Option<usize> {
@@ -349,8 +338,8 @@ mod tests {
             }
         );
         assert_eq!(h.elements[1].fixed_size(), None);
-        assert_eq!(h.elements[1].min_binary_size(Some(0)), 13);
-        assert_eq!(h.elements[1].min_ascii_words(Some(0)), 4);
+        assert_eq!(h.elements[1].min_binary_size(), 1);
+        assert_eq!(h.elements[1].min_ascii_words(), 1);
     }
 
     #[test]

@@ -117,7 +117,7 @@ fn load_with(path: &Path, opts: &LoadOptions, window: Option<usize>) -> Result<S
     drop(head);
     let mut warnings = Vec::new();
     let layout = layout(&header, path, &mut warnings)?;
-    check_sizes(&header, &layout, file_len).map_err(|m| error(path, m))?;
+    check_sizes(&header, file_len).map_err(|m| error(path, m))?;
 
     let outcome = match window {
         Some(w) => fixed::read(&file, &header, &layout, file_len, w),
@@ -269,17 +269,14 @@ fn layout(header: &Header, path: &Path, warnings: &mut Vec<String>) -> Result<La
 }
 
 /// Refuses element counts that need more bytes than the file has after its header (counting
-/// each record at its smallest, a face as a triangle), before anything is allocated for them.
-fn check_sizes(header: &Header, layout: &Layout, file_len: u64) -> Result<(), String> {
+/// each record at its smallest, lists empty), before anything is allocated for them.
+fn check_sizes(header: &Header, file_len: u64) -> Result<(), String> {
     let available = file_len.saturating_sub(header.data_offset as u64) as u128;
     let mut needed: u128 = 0;
-    for (i, e) in header.elements.iter().enumerate() {
-        let indices = (i == layout.face).then_some(layout.indices);
+    for e in &header.elements {
         let per_record = match header.format {
-            Format::Ascii => 2 * e.min_ascii_words(indices) as u128,
-            Format::BinaryLittleEndian | Format::BinaryBigEndian => {
-                e.min_binary_size(indices) as u128
-            }
+            Format::Ascii => 2 * e.min_ascii_words() as u128,
+            Format::BinaryLittleEndian | Format::BinaryBigEndian => e.min_binary_size() as u128,
         };
         needed += u128::from(e.count) * per_record;
         // ASCII: the last word of the file needs no separator after it.

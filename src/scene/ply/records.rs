@@ -168,6 +168,7 @@ pub(super) fn read(
             layout,
             vertices,
             first,
+            len.saturating_sub(offset),
         ),
         Format::BinaryLittleEndian | Format::BinaryBigEndian => read_with(
             &mut Binary {
@@ -179,6 +180,7 @@ pub(super) fn read(
             layout,
             vertices,
             first,
+            len.saturating_sub(offset),
         ),
     }
 }
@@ -189,13 +191,21 @@ fn read_with(
     layout: &Layout,
     vertices: Option<Vertices>,
     first: usize,
+    left: u64,
 ) -> Result<Parsed, String> {
+    let ascii = header.format == Format::Ascii;
     let have_vertices = vertices.is_some();
     let mut vertices = vertices.unwrap_or_else(|| Vertices::zeroed(layout));
     let nv = layout.vertex_count as u64;
     let faces = &header.elements[layout.face];
-    // Counts were checked against the file size; a fan can only add triangles past that.
-    let mut indices: Vec<[u32; 3]> = Vec::with_capacity(faces.count as usize);
+    // Counts were checked against the file size, lists counted empty: reserve for triangles
+    // only as many as the bytes left could hold (a fan of polygons grows the array).
+    let triangle_bytes = match faces.properties[layout.indices].kind {
+        Kind::List { count, item } if !ascii => (count.size() + 3 * item.size()) as u64,
+        _ => 8,
+    };
+    let room = usize::try_from(left / triangle_bytes).unwrap_or(usize::MAX);
+    let mut indices: Vec<[u32; 3]> = Vec::with_capacity((faces.count as usize).min(room));
     let mut polygon: Vec<u32> = Vec::new();
     for (ei, e) in header.elements.iter().enumerate().skip(first) {
         let is_vertex = ei == layout.vertex && !have_vertices;

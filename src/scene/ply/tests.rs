@@ -311,8 +311,8 @@ fn bad_files_are_clear_errors() {
     let good = grid_file("binary_little_endian", 3, false);
     let data_start = good.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
     let cases: Vec<(String, Vec<u8>, &str)> = vec![
-        ("truncated faces".into(), good[..good.len() - 5].to_vec(), "does not fit"),
-        ("truncated vertices".into(), good[..data_start + 30].to_vec(), "does not fit"),
+        ("truncated faces".into(), good[..good.len() - 5].to_vec(), "truncated"),
+        ("truncated vertices".into(), good[..data_start + 30].to_vec(), "truncated"),
         (
             "a lying count".into(),
             String::from_utf8_lossy(&good[..data_start])
