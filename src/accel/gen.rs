@@ -96,7 +96,11 @@ impl SphereGrid {
             let (i, j) = (1 + band / (2 * s), (band % (2 * s)) / 2);
             let (a, b) = (ring(i, j), ring(i, j + 1));
             let (c, d) = (ring(i + 1, j), ring(i + 1, j + 1));
-            return if band % 2 == 0 { [a, c, d] } else { [a, d, b] };
+            return if band.is_multiple_of(2) {
+                [a, c, d]
+            } else {
+                [a, d, b]
+            };
         }
         let j = band - 2 * s * (self.rings - 2);
         let south = (self.vertex_count() - 1) as u32;

@@ -150,6 +150,14 @@ fn read_window(file: &File, buf: &mut Vec<u8>, n: usize, offset: u64) -> Result<
     }
 }
 
+/// One window of vertices: its number and its slices of positions, normals and colours.
+type VertexJob<'a> = (
+    usize,
+    &'a mut [Vec3],
+    Option<&'a mut [Vec3]>,
+    Option<&'a mut [Vec3]>,
+);
+
 fn read_vertices(
     file: &File,
     offset: u64,
@@ -163,7 +171,7 @@ fn read_vertices(
     let (has_normals, has_colors) = (out.normals.is_some(), out.colors.is_some());
     let mut normals = out.normals.as_mut().map(|n| n.chunks_mut(per));
     let mut colors = out.colors.as_mut().map(|c| c.chunks_mut(per));
-    let jobs: Vec<(usize, &mut [Vec3], Option<&mut [Vec3]>, Option<&mut [Vec3]>)> = out
+    let jobs: Vec<VertexJob> = out
         .positions
         .chunks_mut(per)
         .enumerate()
