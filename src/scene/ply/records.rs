@@ -208,6 +208,10 @@ fn read_with(
     let mut indices: Vec<[u32; 3]> = Vec::with_capacity((faces.count as usize).min(room));
     let mut polygon: Vec<u32> = Vec::new();
     for (ei, e) in header.elements.iter().enumerate().skip(first) {
+        if e.properties.is_empty() {
+            // Nothing to read, whatever the count says (which no file size bounds).
+            continue;
+        }
         let is_vertex = ei == layout.vertex && !have_vertices;
         let is_face = ei == layout.face;
         for record in 0..e.count {

@@ -229,6 +229,28 @@ fn other_types_elements_and_properties_are_read_or_skipped_by_size() {
 }
 
 #[test]
+fn an_element_without_properties_is_skipped_whatever_its_count() {
+    let dir = TempDir::new("ply-empty-element");
+    let (v, f) = grid(1, false);
+    let header = format!(
+        "element nothing 18446744073709551615
+element vertex {}
+{GRID_HEADER}element face {}
+         property list uchar int vertex_indices
+",
+        v.len(),
+        f.len()
+    );
+    let records: Vec<Vec<V>> = v.into_iter().chain(f).collect();
+    for format in ["binary_little_endian", "ascii"] {
+        for window in [None, Some(1 << 20)] {
+            let s = load(&dir, &ply(format, &header, &records), window).unwrap();
+            assert_eq!(s.triangle_count(), 2, "{format} {window:?}");
+        }
+    }
+}
+
+#[test]
 fn normals_are_normalized_and_dropped_if_any_is_zero() {
     let dir = TempDir::new("ply-normals");
     let header = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
