@@ -71,10 +71,11 @@ impl TriangleMesh {
             });
         }
         use rayon::prelude::*;
-        if let Some(tri) = indices
-            .par_iter()
-            .position_first(|idx| idx.iter().any(|&i| i as usize >= count))
-        {
+        let bad = |idx: &[u32; 3]| idx.iter().any(|&i| i as usize >= count);
+        // Blocks of triangles per task: a plain scan each (a per-triangle parallel search costs
+        // far more than the comparisons); only a failing mesh is searched again for the first.
+        if indices.par_chunks(1 << 16).any(|c| c.iter().any(bad)) {
+            let tri = indices.iter().position(bad).unwrap_or(0);
             let index = *indices[tri].iter().max().unwrap_or(&0);
             return Err(MeshError::IndexOutOfRange { tri, index, count });
         }

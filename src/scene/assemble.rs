@@ -66,9 +66,15 @@ impl Scene {
             warnings.extend(m.conserve_energy());
         }
         let bad_material = match mesh.per_triangle_materials() {
+            // A plain scan per block of triangles; the first bad one is searched only on failure.
             Some(per) => per
-                .par_iter()
-                .position_first(|&m| m as usize >= materials.len()),
+                .par_chunks(1 << 16)
+                .any(|c| c.iter().any(|&m| m as usize >= materials.len()))
+                .then(|| {
+                    per.iter()
+                        .position(|&m| m as usize >= materials.len())
+                        .unwrap_or(0)
+                }),
             None => (mesh.triangle_count() > 0 && mesh.material(0) as usize >= materials.len())
                 .then_some(0),
         };
@@ -79,7 +85,11 @@ impl Scene {
                 materials.len()
             )));
         }
-        if let Some(p) = mesh.positions().par_iter().find_any(|p| !p.is_finite()) {
+        if let Some(p) = mesh
+            .positions()
+            .par_chunks(1 << 16)
+            .find_map_any(|c| c.iter().find(|p| !p.is_finite()))
+        {
             return Err(SceneError::Invalid(format!("vertex {p} is not finite")));
         }
         for l in &point_lights {

@@ -320,7 +320,10 @@ fn assemble(
     }
     let mut normals = normals;
     let mut colors = colors;
-    if positions.par_iter().any(|p| !p.is_finite()) {
+    if positions
+        .par_chunks(1 << 16)
+        .any(|c| c.iter().any(|p| !p.is_finite()))
+    {
         remove_unused_vertices(&mut positions, &mut indices, &mut normals, &mut colors);
     }
     let normals = normals.and_then(|mut n| {
