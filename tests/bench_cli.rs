@@ -93,7 +93,8 @@ fn bench_writes_every_file_with_consistent_rows() {
     // One reference per seed, cached.
     for seed in 1..=SEEDS {
         let r = dir.join(format!(
-            "reference-cornell-box-32x32-spp1-seed{seed}-area2048.pfm"
+            "reference-cornell-box-32x32-spp1-seed{seed}-area2048-{}.pfm",
+            lumiere::sampling::DEFAULT_SAMPLER
         ));
         assert!(r.exists(), "{}", r.display());
     }
@@ -146,7 +147,10 @@ fn bench_writes_every_file_with_consistent_rows() {
     }
 
     // A second run reuses a given reference; one of another size is refused, naming both sizes.
-    let reference = dir.join("reference-cornell-box-32x32-spp1-seed1-area2048.pfm");
+    let reference = dir.join(format!(
+        "reference-cornell-box-32x32-spp1-seed1-area2048-{}.pfm",
+        lumiere::sampling::DEFAULT_SAMPLER
+    ));
     let r = reference.display().to_string();
     let again = out_dir("bench-tiny-again");
     let a = again.display().to_string();

@@ -163,13 +163,8 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
         let ReferenceSpec::Render { samples } = cfg.reference else {
             unreachable!("a file reference is loaded above");
         };
-        let tag = if sampler == SamplerKind::Independent {
-            String::new()
-        } else {
-            format!("-{sampler}")
-        };
         let path = cfg.out_dir.join(format!(
-            "reference-{stem}-{width}x{height}-spp{}-seed{seed}-area{samples}{tag}.pfm",
+            "reference-{stem}-{width}x{height}-spp{}-seed{seed}-area{samples}-{sampler}.pfm",
             cfg.spp
         ));
         if let Ok(im) = read_image(&path) {
