@@ -226,20 +226,20 @@ fn missing_overlapping_and_incompatible_parts_are_refused() {
     assert!(e.contains("seed"), "{e}");
 
     // Incompatible: another sampler changes the scene hash.
-    let sobol = dir.path("sobol.exr");
+    let other = dir.path("other-sampler.exr");
     render(
-        &sobol,
+        &other,
         &[
             "--crop",
             WINDOWS[0],
             "--sample-range",
             RANGES[0],
             "--sampler",
-            "sobol",
+            "zsobol",
         ],
     );
     let mut mixed = parts.clone();
-    mixed[0] = sobol;
+    mixed[0] = other;
     let o = merge(&mixed, &out);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("scene hash"), "{}", stderr(&o));
