@@ -235,7 +235,7 @@ fn missing_overlapping_and_incompatible_parts_are_refused() {
             "--sample-range",
             RANGES[0],
             "--sampler",
-            "zsobol",
+            "sobol",
         ],
     );
     let mut mixed = parts.clone();

@@ -54,7 +54,7 @@ pub struct BenchArgs {
     /// The budget ladder: N per shading point, comma-separated, increasing (default 1,4,16,64,256).
     #[arg(long, value_delimiter = ',')]
     pub samples: Vec<u32>,
-    /// Samplers, comma-separated: each estimator runs with each (default: the renderer's, sobol;
+    /// Samplers, comma-separated: each estimator runs with each (default: the renderer's, zsobol;
     /// the lecture preset: independent,zsobol). With more than one, curves are named
     /// "estimator (sampler)".
     #[arg(long, value_delimiter = ',')]

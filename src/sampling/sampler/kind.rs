@@ -11,12 +11,13 @@ pub enum SamplerKind {
     ZSobol,
 }
 
-/// The renderer's sampler when none is named (`lumiere render`, `lumiere bench`): per-pixel
-/// Owen-scrambled Sobol, which measured the lowest relMSE at equal spp on the Cornell box (direct
-/// light and path tracing, against the independent sampler and zsobol; docs/sampling.md). The
-/// library's `Settings::default()` keeps the independent sampler, whose i.i.d. samples the
-/// estimators' textbook convergence tests assume.
-pub const DEFAULT_SAMPLER: SamplerKind = SamplerKind::Sobol;
+/// The renderer's sampler when none is named (`lumiere render`, `lumiere bench`): Morton-ordered
+/// Owen-scrambled Sobol. On the Cornell box (512², 4 seeds) it and per-pixel sobol have the same
+/// relMSE at equal spp within their standard errors, both below Mitsuba's ldsampler, and zsobol
+/// reached Mitsuba ldsampler's 64-spp error sooner on both rows (docs/sampling.md); it also
+/// spreads the remaining error as blue noise. The library's `Settings::default()` keeps the
+/// independent sampler, whose i.i.d. samples the estimators' textbook convergence tests assume.
+pub const DEFAULT_SAMPLER: SamplerKind = SamplerKind::ZSobol;
 
 /// Every sampler, in the order the command line lists them.
 pub const ALL_SAMPLERS: [SamplerKind; 3] = [
