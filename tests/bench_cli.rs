@@ -44,6 +44,9 @@ fn tiny_bench(dir: &Path, extra: &[&str]) -> Output {
         "3",
         "--reference-samples",
         "2048",
+        // The checks below are the estimators' behaviour under i.i.d. samples (relMSE ∝ 1/N).
+        "--samplers",
+        "independent",
         "--quiet",
         "--out-dir",
     ];
@@ -93,8 +96,7 @@ fn bench_writes_every_file_with_consistent_rows() {
     // One reference per seed, cached.
     for seed in 1..=SEEDS {
         let r = dir.join(format!(
-            "reference-cornell-box-32x32-spp1-seed{seed}-area2048-{}.pfm",
-            lumiere::sampling::DEFAULT_SAMPLER
+            "reference-cornell-box-32x32-spp1-seed{seed}-area2048-independent.pfm"
         ));
         assert!(r.exists(), "{}", r.display());
     }
@@ -147,10 +149,7 @@ fn bench_writes_every_file_with_consistent_rows() {
     }
 
     // A second run reuses a given reference; one of another size is refused, naming both sizes.
-    let reference = dir.join(format!(
-        "reference-cornell-box-32x32-spp1-seed1-area2048-{}.pfm",
-        lumiere::sampling::DEFAULT_SAMPLER
-    ));
+    let reference = dir.join("reference-cornell-box-32x32-spp1-seed1-area2048-independent.pfm");
     let r = reference.display().to_string();
     let again = out_dir("bench-tiny-again");
     let a = again.display().to_string();
