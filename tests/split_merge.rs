@@ -312,3 +312,57 @@ fn crop_and_sample_range_are_validated() {
         assert!(!out.exists(), "{extra:?} left a file");
     }
 }
+
+#[test]
+fn adaptive_renders_split_by_window_merge_exactly_and_refuse_sample_ranges() {
+    let dir = TempDir::new("split-merge", "adaptive");
+    let adaptive = [
+        "--target-error",
+        "0.05",
+        "--min-spp",
+        "8",
+        "--max-spp",
+        "32",
+    ];
+    let full = dir.path("full.exr");
+    render(&full, &adaptive);
+    let mut parts = Vec::new();
+    for (i, w) in WINDOWS.iter().enumerate() {
+        let p = dir.path(&format!("a-{i}.exr"));
+        render(&p, &[&["--crop", w][..], &adaptive].concat());
+        parts.push(p);
+    }
+    let merged = dir.path("merged.exr");
+    let o = merge(&parts, &merged);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        exr_bits(&merged).2 == exr_bits(&full).2,
+        "adaptive parts merge to a different image"
+    );
+    // Adaptive sampling took different counts in different pixels.
+    let meta: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.path("merged.exr.json")).unwrap()).unwrap();
+    assert_eq!(meta["adaptive"], serde_json::json!(true));
+
+    let scene = scene();
+    let o = lumiere(
+        &[
+            &[
+                "render",
+                scene.to_str().unwrap(),
+                "--size",
+                SIZE,
+                "--spp",
+                "32",
+                "--sample-range",
+                "0..8",
+                "--out",
+                dir.path("x.exr").to_str().unwrap(),
+            ][..],
+            &adaptive,
+        ]
+        .concat(),
+    );
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--sample-range cannot be combined with --target-error"));
+}
