@@ -565,6 +565,29 @@ fn merge_models(
     })
 }
 
+/// `normals`, normalized, when every one is finite and non-zero; else `None` and a warning that
+/// the mesh falls back to geometric normals. Shared by the OBJ and PLY loaders.
+pub(super) fn checked_normals(
+    mut normals: Vec<Vec3>,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Option<Vec<Vec3>> {
+    use rayon::prelude::*;
+    let bad = normals
+        .par_iter()
+        .filter(|n| !(n.is_finite() && n.length() > 0.0))
+        .count();
+    if bad > 0 {
+        warnings.push(format!(
+            "{}: {bad} vertex normal(s) are zero or not finite; using geometric normals",
+            path.display()
+        ));
+        return None;
+    }
+    normals.par_iter_mut().for_each(|v| *v = v.normalize());
+    Some(normals)
+}
+
 /// The vertex normals kept (normalized), or `None` with the warning that says why.
 fn final_normals(
     normals: Vec<Vec3>,
@@ -575,19 +598,7 @@ fn final_normals(
     warnings: &mut Vec<String>,
 ) -> Option<Vec<Vec3>> {
     if all_normals && !no_triangles {
-        let bad = normals
-            .iter()
-            .filter(|n| !(n.is_finite() && n.length() > 0.0))
-            .count();
-        if bad > 0 {
-            warnings.push(format!(
-                "{}: {bad} vertex normal(s) are zero or not finite; using geometric normals",
-                path.display()
-            ));
-            None
-        } else {
-            Some(normals.into_iter().map(Vec3::normalize).collect())
-        }
+        checked_normals(normals, path, warnings)
     } else {
         if some_normals {
             warnings.push(format!(

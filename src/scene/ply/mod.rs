@@ -40,7 +40,7 @@ use self::header::{Element, Format, Header, Kind, Scalar};
 use super::assemble::Scene;
 use super::dropped::Dropped;
 use super::material::Material;
-use super::obj::{apply_emit, LoadOptions};
+use super::obj::{apply_emit, checked_normals, LoadOptions};
 use super::SceneError;
 use crate::geometry::TriangleMesh;
 
@@ -327,21 +327,7 @@ fn assemble(
     {
         remove_unused_vertices(&mut positions, &mut indices, &mut normals, &mut colors);
     }
-    let normals = normals.and_then(|mut n| {
-        let bad = n
-            .par_iter()
-            .filter(|n| !(n.is_finite() && n.length() > 0.0))
-            .count();
-        if bad > 0 {
-            warnings.push(format!(
-                "{}: {bad} vertex normal(s) are zero or not finite; using geometric normals",
-                path.display()
-            ));
-            return None;
-        }
-        n.par_iter_mut().for_each(|v| *v = v.normalize());
-        Some(n)
-    });
+    let normals = normals.and_then(|n| checked_normals(n, path, &mut warnings));
     if let Some(c) = &mut colors {
         let clamped: usize = c
             .par_iter_mut()
