@@ -365,13 +365,9 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     // Per-pixel error estimates over the window, when the film's model gives them.
     let errors = out.film.model().can_estimate().then(|| {
         let e = out.film.relative_errors();
-        let [x0, y0, x1, y1] = window;
-        let w = width as usize;
-        let in_window: Vec<Option<f64>> = (y0..y1)
-            .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
+        lumiere::film::part::window_indices(window, width)
             .map(|i| e[i])
-            .collect();
-        in_window
+            .collect::<Vec<_>>()
     });
     if let Some(path) = &a.error_out {
         let Some(e) = errors.as_ref() else {
@@ -446,14 +442,9 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             "summary": summary,
         });
         if let Some(ad) = &adaptive {
-            let counts: Vec<u64> = {
-                let [x0, y0, x1, y1] = window;
-                let w = width as usize;
-                (y0..y1)
-                    .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
-                    .map(|i| out.film.counts()[i])
-                    .collect()
-            };
+            let counts: Vec<u64> = lumiere::film::part::window_indices(window, width)
+                .map(|i| out.film.counts()[i])
+                .collect();
             let total: u64 = counts.iter().sum();
             json["adaptive"] = serde_json::json!({
                 "target_error": ad.target,

@@ -438,15 +438,6 @@ impl FilmTile {
             self.rejected += 1;
         }
     }
-
-    /// Samples taken so far by pixel `(x, y)` (film coordinates) of this tile; 0 outside.
-    pub fn count(&self, x: u32, y: u32) -> u64 {
-        let inside = (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y);
-        if !inside {
-            return 0;
-        }
-        self.counts[(y - self.y0) as usize * (self.x1 - self.x0) as usize + (x - self.x0) as usize]
-    }
 }
 
 #[cfg(test)]

@@ -281,12 +281,15 @@ pub fn pixels_done(film: &Film, window: [u32; 4], per_pixel: u64) -> u64 {
     done
 }
 
+/// The row-major indices of the pixels of `window` in an image `width` pixels wide.
+pub fn window_indices([x0, y0, x1, y1]: [u32; 4], width: u32) -> impl Iterator<Item = usize> {
+    let w = width as usize;
+    (y0..y1).flat_map(move |y| (x0..x1).map(move |x| y as usize * w + x as usize))
+}
+
 /// Pixels of `window` holding at least one sample (a finished pixel of an adaptive part).
 pub fn pixels_with_samples(film: &Film, window: [u32; 4]) -> u64 {
-    let [x0, y0, x1, y1] = window;
-    let w = film.width() as usize;
-    (y0..y1)
-        .flat_map(|y| (x0..x1).map(move |x| y as usize * w + x as usize))
+    window_indices(window, film.width())
         .filter(|&i| film.counts()[i] > 0)
         .count() as u64
 }
