@@ -14,5 +14,6 @@ pub mod procstat;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod simd;
 pub mod stability;
 pub mod threads;

@@ -83,6 +83,10 @@ pub(crate) struct RenderArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub(crate) quiet: bool,
+    /// Instruction set of the lane kernels: auto (the widest this CPU has), avx512, avx2 or
+    /// scalar (no lane kernels). The image does not depend on it.
+    #[arg(long, value_name = "ISA", default_value = "auto")]
+    pub(crate) simd: lumiere::simd::Isa,
     /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
     #[arg(long, value_name = "X0,Y0,X1,Y1")]
     pub(crate) crop: Option<String>,
@@ -315,6 +319,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         crop: Some(window),
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
+        isa: a.simd,
     };
     let out = render(&ctx, &camera, &opts, Some(&cancel))?;
     let render_cpu = cpu_since(render_cpu_start);

@@ -13,6 +13,7 @@ use crate::integrator::path::Path;
 use crate::integrator::{Context, Stats};
 use crate::sampling::{SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
+use crate::simd::Isa;
 use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -41,6 +42,9 @@ pub struct RenderOptions {
     pub threads: Option<usize>,
     /// Draw a progress bar (on a terminal).
     pub progress: bool,
+    /// The instruction set of the lane kernels (default: the widest this CPU has). Images do
+    /// not depend on it.
+    pub isa: Isa,
 }
 
 /// Adaptive sampling: every pixel takes `min_spp` samples, then, pass after pass, the pixels
@@ -152,6 +156,7 @@ pub fn render(
         ctx,
         camera,
         sampler: &sampler,
+        isa: opts.isa,
         window,
         progress: opts.progress,
         cancel,
@@ -196,6 +201,7 @@ struct Pass<'a> {
     ctx: &'a Context<'a>,
     camera: &'a Camera,
     sampler: &'a Sampler,
+    isa: Isa,
     window: [u32; 4],
     progress: bool,
     cancel: Option<&'a AtomicBool>,
@@ -252,6 +258,7 @@ impl Pass<'_> {
                         self.ctx,
                         self.camera,
                         self.sampler,
+                        self.isa,
                         &samples,
                         mask,
                         &mut tile,
@@ -294,6 +301,7 @@ fn render_tile(
     ctx: &Context,
     camera: &Camera,
     sampler: &Sampler,
+    isa: Isa,
     samples: &std::ops::Range<u32>,
     active: Option<(&[bool], usize)>,
     tile: &mut FilmTile,
@@ -317,6 +325,19 @@ fn render_tile(
         let i = pix[k] as usize;
         (x0 + (i % tw) as u32, y0 + (i / tw) as u32)
     };
+    // The pixels' coordinates and their jitter, in lanes where the sampler allows it.
+    let (mut xs, mut ys) = ([0u32; TILE_PIXELS], [0u32; TILE_PIXELS]);
+    for k in 0..n {
+        (xs[k], ys[k]) = at(k);
+    }
+    let (mut jx, mut jy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
+    let (mut dx, mut dy, mut dz) = (
+        [0f32; TILE_PIXELS],
+        [0f32; TILE_PIXELS],
+        [0f32; TILE_PIXELS],
+    );
+    let mut index = [0u32; TILE_PIXELS];
+    let (mut ux, mut uy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
     let mut streams: [SampleStream; TILE_PIXELS] =
         std::array::from_fn(|_| sampler.stream(x0, y0, samples.start));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
@@ -327,12 +348,25 @@ fn render_tile(
     let mut live = [0u16; TILE_PIXELS];
     let mut shadows = ShadowQueue::default();
     for s in samples.clone() {
+        let px = (&xs[..n], &ys[..n]);
+        let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+        let lanes = sampler.pixel_jitters(isa, s, px, (&mut jx, &mut jy), first);
+        if lanes.is_some() {
+            camera.ray_directions(isa, px, (&jx, &jy), (&mut dx, &mut dy, &mut dz));
+        }
         for i in 0..n {
-            let (x, y) = at(i);
-            let mut stream = sampler.stream(x, y, s);
-            let j = stream.get_pixel_2d();
-            rays[i] = camera.generate_ray(x as f32 + j.x, y as f32 + j.y);
-            streams[i] = stream;
+            (streams[i], rays[i]) = match &lanes {
+                Some(tile) => (
+                    tile.stream(index[i], glam::Vec2::new(ux[i], uy[i])),
+                    Ray::new(camera.eye(), Vec3::new(dx[i], dy[i], dz[i])),
+                ),
+                None => {
+                    let (x, y) = (xs[i], ys[i]);
+                    let mut stream = sampler.stream(x, y, s);
+                    let j = stream.get_pixel_2d();
+                    (stream, camera.generate_ray(x as f32 + j.x, y as f32 + j.y))
+                }
+            };
             paths[i] = Path::default();
             radiance[i] = Vec3::ZERO;
             live[i] = i as u16;

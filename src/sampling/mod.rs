@@ -43,9 +43,12 @@ pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
 pub use sampler::{
     morton_2d, Batch, ParseSamplerError, SampleStream, Sampler, SamplerError, SamplerKind,
-    ALL_SAMPLERS, DEFAULT_SAMPLER,
+    TileStreams, ALL_SAMPLERS, DEFAULT_SAMPLER,
 };
-pub use sobol::{owen_scramble, scramble_index, sobol, to_unit_f32, SOBOL_DIMENSIONS};
+pub use sobol::{
+    owen_scramble, owen_scramble_reversed, scramble_index, scramble_index_32, sobol,
+    sobol_reversed, sobol_reversed_32, to_unit_f32, SOBOL_DIMENSIONS,
+};
 pub use spherical_triangle::{
     sample_spherical_triangle, spherical_triangle_solid_angle, SphericalTriangle, MIN_SOLID_ANGLE,
 };

@@ -78,10 +78,12 @@ const fn direction_numbers() -> [[u32; INDEX_BITS]; SOBOL_DIMENSIONS] {
 const INDEX_BYTES: usize = INDEX_BITS / 8;
 
 /// For each dimension, index byte b and byte value x: ⊕ of v_{d, 8b + j} over the set bits j of
-/// x. 4 × 8 × 256 × 4 bytes = 32 KiB, built at compile time.
-static BYTE_TABLES: [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] = byte_tables();
+/// x, bit-reversed (the scramble below works on reversed fractions, so the table saves it one
+/// reversal per point). 4 × 8 × 256 × 4 bytes = 32 KiB, built at compile time; indices below
+/// 2^24 touch 3 KiB per dimension.
+static REVERSED_TABLES: [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] = reversed_tables();
 
-const fn byte_tables() -> [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] {
+const fn reversed_tables() -> [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] {
     let v = direction_numbers();
     let mut t = [[[0u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS];
     let mut d = 0;
@@ -92,7 +94,7 @@ const fn byte_tables() -> [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] {
             while x < 256 {
                 // Entry x = entry of x without its lowest set bit, XOR that bit's direction.
                 let low = (x as u32).trailing_zeros() as usize;
-                t[d][b][x] = t[d][b][x & (x - 1)] ^ v[d][8 * b + low];
+                t[d][b][x] = t[d][b][x & (x - 1)] ^ v[d][8 * b + low].reverse_bits();
                 x += 1;
             }
             b += 1;
@@ -105,7 +107,45 @@ const fn byte_tables() -> [[[u32; 256]; INDEX_BYTES]; SOBOL_DIMENSIONS] {
 /// Point `index` of Sobol dimension `dim` (< [`SOBOL_DIMENSIONS`]) as a 32-bit fraction.
 #[inline(always)]
 pub fn sobol(index: u64, dim: usize) -> u32 {
-    let t = &BYTE_TABLES[dim];
+    sobol_reversed(index, dim).reverse_bits()
+}
+
+/// The direction numbers of the first 32 index bits, bit-reversed: the lane kernels' form of the
+/// tables, one XOR per index bit with no lookup.
+static REVERSED_DIRECTIONS: [[u32; 32]; SOBOL_DIMENSIONS] = reversed_directions();
+
+const fn reversed_directions() -> [[u32; 32]; SOBOL_DIMENSIONS] {
+    let v = direction_numbers();
+    let mut r = [[0u32; 32]; SOBOL_DIMENSIONS];
+    let mut d = 0;
+    while d < SOBOL_DIMENSIONS {
+        let mut k = 0;
+        while k < 32 {
+            r[d][k] = v[d][k].reverse_bits();
+            k += 1;
+        }
+        d += 1;
+    }
+    r
+}
+
+/// [`sobol_reversed`] of a 32-bit index by one masked XOR per index bit: no branch and no table
+/// lookup, so that a loop of them over lanes vectorizes. The same values.
+#[inline(always)]
+pub fn sobol_reversed_32(index: u32, dim: usize) -> u32 {
+    let v = &REVERSED_DIRECTIONS[dim];
+    let mut x = 0;
+    for (k, vk) in v.iter().enumerate() {
+        x ^= 0u32.wrapping_sub((index >> k) & 1) & vk;
+    }
+    x
+}
+
+/// [`sobol`] with the fraction's bits reversed (bit 0 holds 2^-1): the form
+/// [`owen_scramble_reversed`] takes.
+#[inline(always)]
+pub fn sobol_reversed(index: u64, dim: usize) -> u32 {
+    let t = &REVERSED_TABLES[dim];
     let mut x = 0;
     let mut i = index;
     let mut b = 0;
@@ -122,7 +162,15 @@ pub fn sobol(index: u64, dim: usize) -> u32 {
 /// aligned block of 2^m values.
 #[inline(always)]
 pub fn owen_scramble(x: u32, seed: u32) -> u32 {
-    let mut v = x.reverse_bits();
+    owen_scramble_reversed(x.reverse_bits(), seed)
+}
+
+/// [`owen_scramble`] of the fraction whose bit-reversal is `reversed`; the result is in the
+/// usual bit order. The hash flips each bit of the reversed value by a function of the bits
+/// below it only, that is each digit of the fraction by the digits above it.
+#[inline(always)]
+pub fn owen_scramble_reversed(reversed: u32, seed: u32) -> u32 {
+    let mut v = reversed;
     v ^= v.wrapping_mul(0x3D20_ADEA);
     v = v.wrapping_add(seed);
     v = v.wrapping_mul((seed >> 16) | 1);
@@ -143,6 +191,20 @@ pub fn scramble_index(index: u64, seed: u64) -> u64 {
     v = v.wrapping_mul((seed >> 32) | 1);
     v ^= v.wrapping_mul(0x0552_6C56_9E6B_4B3A);
     v ^= v.wrapping_mul(0x53A2_2864_D2B6_3F5E);
+    v.reverse_bits()
+}
+
+/// [`scramble_index`] for indices and masks of at most 32 bits, in 32-bit arithmetic (the
+/// same hash on a 32-bit reversal; the seed's two halves add and multiply): indices below
+/// 2^m, m ≤ 32, land in one aligned block of 2^m.
+#[inline(always)]
+pub fn scramble_index_32(index: u32, seed: u64) -> u32 {
+    let mut v = index.reverse_bits();
+    v ^= v.wrapping_mul(0x3D20_ADEA);
+    v = v.wrapping_add(seed as u32);
+    v = v.wrapping_mul((seed >> 32) as u32 | 1);
+    v ^= v.wrapping_mul(0x0552_6C56);
+    v ^= v.wrapping_mul(0x53A2_2864);
     v.reverse_bits()
 }
 
@@ -278,6 +340,58 @@ mod tests {
                     let low = (j & ((1 << m) - 1)) as usize;
                     assert!(!seen[low]);
                     seen[low] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn scrambled_32_bit_index_maps_prefixes_to_aligned_blocks() {
+        for seed in [0u64, 7, 0x0123_4567_89AB_CDEF] {
+            for m in [0u32, 1, 5, 9, 12] {
+                let mut seen = vec![false; 1 << m];
+                let block = u64::from(scramble_index_32(0, seed)) >> m;
+                for i in 0..(1u32 << m) {
+                    let j = u64::from(scramble_index_32(i, seed));
+                    assert_eq!(j >> m, block, "seed {seed} m {m}");
+                    let low = (j & ((1 << m) - 1)) as usize;
+                    assert!(!seen[low]);
+                    seen[low] = true;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_bitwise_32_bit_form_agrees_with_the_tables() {
+        for d in 0..SOBOL_DIMENSIONS {
+            for i in [
+                0u32,
+                1,
+                2,
+                3,
+                77,
+                0xFFFF,
+                0x0012_3456,
+                0x8000_0001,
+                u32::MAX,
+            ] {
+                assert_eq!(sobol_reversed_32(i, d), sobol_reversed(u64::from(i), d));
+            }
+        }
+    }
+
+    #[test]
+    fn reversed_forms_agree_with_the_plain_ones() {
+        for d in 0..SOBOL_DIMENSIONS {
+            for i in [0u64, 1, 2, 3, 77, 0xFFFF, 0x1234_5678_9ABC, u64::MAX] {
+                let x = sobol(i, d);
+                assert_eq!(sobol_reversed(i, d), x.reverse_bits());
+                for seed in [0u32, 9, 0xDEAD_BEEF] {
+                    assert_eq!(
+                        owen_scramble_reversed(x.reverse_bits(), seed),
+                        owen_scramble(x, seed)
+                    );
                 }
             }
         }

@@ -11,6 +11,7 @@ use glam::Vec3;
 
 use super::SceneError;
 use crate::geometry::Ray;
+use crate::simd::Isa;
 
 /// `|forward × up|` below this (for unit vectors) means `up` is parallel to the view direction.
 const PARALLEL_TOLERANCE: f32 = 1e-6;
@@ -96,6 +97,29 @@ impl Camera {
         Ray::new(self.eye, d)
     }
 
+    /// [`Camera::generate_ray`]'s directions for the pixel coordinates (xs[i] + jx[i],
+    /// ys[i] + jy[i]), computed in lanes with `isa` into (dx[i], dy[i], dz[i]): the same
+    /// operations in the same order, so the same values bit for bit (a test compares them).
+    #[allow(clippy::too_many_arguments)]
+    pub fn ray_directions(
+        &self,
+        isa: Isa,
+        (xs, ys): (&[u32], &[u32]),
+        (jx, jy): (&[f32], &[f32]),
+        (dx, dy, dz): (&mut [f32], &mut [f32], &mut [f32]),
+    ) {
+        isa.run(Directions {
+            camera: self,
+            xs,
+            ys,
+            jx,
+            jy,
+            dx,
+            dy,
+            dz,
+        });
+    }
+
     pub fn eye(&self) -> Vec3 {
         self.eye
     }
@@ -125,6 +149,45 @@ impl Camera {
 
     pub fn height(&self) -> u32 {
         self.height
+    }
+}
+
+/// The lane kernel of [`Camera::ray_directions`].
+struct Directions<'a> {
+    camera: &'a Camera,
+    xs: &'a [u32],
+    ys: &'a [u32],
+    jx: &'a [f32],
+    jy: &'a [f32],
+    dx: &'a mut [f32],
+    dy: &'a mut [f32],
+    dz: &'a mut [f32],
+}
+
+impl pulp::WithSimd for Directions<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let c = self.camera;
+        let (w, h) = (c.width as f32, c.height as f32);
+        let (f, r, u) = (c.forward, c.right, c.up);
+        let n = self.xs.len();
+        let (ys, jx, jy) = (&self.ys[..n], &self.jx[..n], &self.jy[..n]);
+        let (dx, dy, dz) = (&mut self.dx[..n], &mut self.dy[..n], &mut self.dz[..n]);
+        for i in 0..n {
+            let (x, y) = (self.xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
+            let sy = (1.0 - 2.0 * y / h) * c.tan_half_fov;
+            let sx = (2.0 * x / w - 1.0) * c.tan_half_fov * (w / h);
+            let (vx, vy, vz) = (
+                f.x + sx * r.x + sy * u.x,
+                f.y + sx * r.y + sy * u.y,
+                f.z + sx * r.z + sy * u.z,
+            );
+            // glam's normalize: v · (1 / |v|).
+            let inv = 1.0 / (vx * vx + vy * vy + vz * vz).sqrt();
+            (dx[i], dy[i], dz[i]) = (vx * inv, vy * inv, vz * inv);
+        }
     }
 }
 
@@ -258,5 +321,34 @@ mod tests {
             0
         )));
         assert!(Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0, 8, 8).is_ok());
+    }
+
+    #[test]
+    fn lane_directions_are_generate_rays_directions() {
+        let cam = Camera::look_at(
+            Vec3::new(0.3, 1.0, 3.5),
+            Vec3::new(0.0, 0.8, 0.0),
+            Vec3::Y,
+            39.3,
+            37,
+            23,
+        )
+        .unwrap();
+        let (xs, ys): (Vec<u32>, Vec<u32>) =
+            (0..23).flat_map(|y| (0..37).map(move |x| (x, y))).unzip();
+        let n = xs.len();
+        let jx: Vec<f32> = (0..n).map(|i| (i * 7919 % 1000) as f32 / 1000.0).collect();
+        let jy: Vec<f32> = (0..n).map(|i| (i * 104_729 % 997) as f32 / 997.0).collect();
+        for isa in [Some(Isa::Scalar), Isa::avx2(), Isa::avx512()]
+            .into_iter()
+            .flatten()
+        {
+            let (mut dx, mut dy, mut dz) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+            cam.ray_directions(isa, (&xs, &ys), (&jx, &jy), (&mut dx, &mut dy, &mut dz));
+            for i in 0..n {
+                let r = cam.generate_ray(xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
+                assert_eq!(Vec3::new(dx[i], dy[i], dz[i]), r.d, "{isa} pixel {i}");
+            }
+        }
     }
 }

@@ -49,6 +49,7 @@
 //! unbiased estimate of the error of their mean (`film::error_estimate`).
 
 mod kind;
+mod lanes;
 mod morton;
 mod sobol_stream;
 
@@ -75,6 +76,9 @@ pub struct Sampler {
     seed: u64,
     /// Image width: pixel keys are y · width + x.
     width: u32,
+    /// zsobol's key for the first block of samples before its batch is mixed in:
+    /// [`key`]`(seed, u64::MAX, batch)` = splitmix64(zsobol_key ^ batch).
+    zsobol_key: u64,
     /// Bits of the Morton code of a pixel (zsobol): 2 ⌈log2 max(width, height)⌉.
     pixel_bits: u32,
     /// Bits of a sample's index inside its batch: ⌈log2 ⌈spp / batches⌉⌉.
@@ -105,6 +109,7 @@ impl Sampler {
             kind,
             seed,
             width,
+            zsobol_key: key_prefix(seed, u64::MAX),
             pixel_bits: 2 * ceil_log2(side),
             sample_bits: ceil_log2(per_batch),
             batches,
@@ -117,6 +122,7 @@ impl Sampler {
             kind: SamplerKind::Independent,
             seed,
             width: 1,
+            zsobol_key: key_prefix(seed, u64::MAX),
             pixel_bits: 0,
             sample_bits: 0,
             batches: 1,
@@ -158,8 +164,13 @@ impl Sampler {
                     // gets a scramble of its own instead.
                     let (block, j) = (j >> self.sample_bits, j & ((1 << self.sample_bits) - 1));
                     let m = u64::from(morton_2d(x, y));
+                    let key = if block == 0 {
+                        super::splitmix64(self.zsobol_key ^ batch)
+                    } else {
+                        key(self.seed ^ block, u64::MAX, batch)
+                    };
                     SobolStream::new(
-                        key(self.seed ^ block, u64::MAX, batch),
+                        key,
                         (m << self.sample_bits) | j,
                         self.pixel_bits + self.sample_bits,
                     )
@@ -167,6 +178,37 @@ impl Sampler {
             }
         };
         SampleStream::new(source)
+    }
+
+    /// The pixel jitter of camera sample `sample` of the pixels (xs[i], ys[i]), computed in lanes
+    /// with `isa`: (jx[i], jy[i]) is what [`SampleStream::get_pixel_2d`] of that pixel's stream
+    /// returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i], uy[i]))` is that
+    /// stream, (ux[i], uy[i]) its dimensions 0–1 of set 0, which the jitter's scrambled index
+    /// also gives. `None`,
+    /// leaving the outputs alone, where there are no lanes: `isa` has none, the sampler is not
+    /// zsobol (independent and sobol streams have a key per pixel), the index has more than 32
+    /// bits, or the sample lies beyond the samples per pixel the sampler was made for. The
+    /// jitter needs no stream state, so callers that take these values do not draw them again.
+    pub fn pixel_jitters(
+        &self,
+        isa: crate::simd::Isa,
+        sample: u32,
+        pixels: (&[u32], &[u32]),
+        jitter: (&mut [f32], &mut [f32]),
+        (index, ux, uy): (&mut [u32], &mut [f32], &mut [f32]),
+    ) -> Option<TileStreams> {
+        let bits = self.pixel_bits + self.sample_bits;
+        let j = sample / self.batches;
+        if !isa.has_lanes() || self.kind != SamplerKind::ZSobol || bits > 32 {
+            return None;
+        }
+        if j >> self.sample_bits != 0 {
+            return None;
+        }
+        let key = super::splitmix64(self.zsobol_key ^ u64::from(self.batch_of(sample)));
+        let keys = lanes::JitterKeys::new(key, j, self.sample_bits, bits);
+        lanes::jitter(isa, keys, pixels, jitter, (index, ux, uy));
+        Some(TileStreams { key, bits })
     }
 
     /// The stream of a one-off query keyed by `(key, sample)` (for [`Sampler::independent`], the
@@ -178,11 +220,41 @@ impl Sampler {
     }
 }
 
+/// What the zsobol streams of one camera sample index share across pixels, from
+/// [`Sampler::pixel_jitters`].
+#[derive(Clone, Copy, Debug)]
+pub struct TileStreams {
+    key: u64,
+    bits: u32,
+}
+
+impl TileStreams {
+    /// The stream of the pixel whose sequence index `pixel_jitters` gave as `index`: the one
+    /// [`Sampler::stream`] makes; `first_pair` is `pixel_jitters`' value of its dimensions 0–1
+    /// of set 0.
+    #[inline]
+    pub fn stream(&self, index: u32, first_pair: Vec2) -> SampleStream {
+        let mut s = SampleStream::new(Source::Sobol(SobolStream::new(
+            self.key,
+            u64::from(index),
+            self.bits,
+        )));
+        s.first_pair = Some(first_pair);
+        s
+    }
+}
+
 /// The scramble key of a (seed, pixel, batch) triple.
 #[inline(always)]
 fn key(seed: u64, pixel: u64, batch: u64) -> u64 {
+    super::splitmix64(key_prefix(seed, pixel) ^ batch)
+}
+
+/// [`key`] before the batch is mixed in.
+#[inline(always)]
+fn key_prefix(seed: u64, pixel: u64) -> u64 {
     use super::splitmix64;
-    splitmix64(splitmix64(splitmix64(seed ^ 0x5EED_50B0) ^ pixel) ^ batch)
+    splitmix64(splitmix64(seed ^ 0x5EED_50B0) ^ pixel)
 }
 
 /// ⌈log2 n⌉ for n ≥ 1 (0 for 1).
@@ -205,6 +277,9 @@ pub struct SampleStream {
     /// The set requests are drawn from now, and which of its four dimensions are taken (bit d).
     set: u32,
     used: u8,
+    /// Dimensions 0–1 of set 0 when the lane kernel computed them with the jitter (they share
+    /// its scrambled index): the first 2D request returns them instead of computing them again.
+    first_pair: Option<Vec2>,
 }
 
 /// Dimensions reserved for N points drawn at one path vertex (see [`SampleStream::batch`]).
@@ -226,6 +301,7 @@ impl SampleStream {
             source,
             set: 0,
             used: 0b11 << PIXEL_DIMS,
+            first_pair: None,
         }
     }
 
@@ -280,6 +356,9 @@ impl SampleStream {
 
     #[inline]
     fn pair(&mut self, dim: u32, sub: Option<(u32, u32)>) -> Vec2 {
+        if let (0, None, Some(u)) = (dim, sub, self.first_pair) {
+            return u;
+        }
         match &mut self.source {
             Source::Independent(rng) => rng.next_2d(),
             Source::Sobol(s) => s.get_pair(dim, sub),

@@ -1,9 +1,13 @@
 //! The numbers of one camera sample from padded, Owen-scrambled 4D Sobol points (Burley 2020):
 //! dimension d lies in set ⌊d/4⌋; each set scrambles the sample's index with a key of its own
 //! (decorrelating the sets) and takes Sobol dimension d mod 4 of that index, Owen-scrambled with
-//! a key per (set, dimension).
+//! a key per (set, dimension): the two halves of one hash per dimension pair (0, 1) or (2, 3).
+//! Indices of at most 32 bits, every image up to 4096² at 256 samples per pixel, scramble in
+//! 32-bit arithmetic.
 
-use crate::sampling::sobol::{owen_scramble, scramble_index, sobol, to_unit_f32};
+use crate::sampling::sobol::{
+    owen_scramble_reversed, scramble_index, scramble_index_32, sobol_reversed, to_unit_f32,
+};
 use crate::sampling::splitmix64;
 use glam::Vec2;
 
@@ -28,7 +32,8 @@ impl SobolStream {
     #[inline(always)]
     pub fn get(&self, dim: u32, sub: Option<(u32, u32)>) -> f32 {
         let (set_key, shuffled) = self.set_index(dim / 4, sub);
-        point(set_key, shuffled, dim % 4)
+        let d = dim % 4;
+        point(shuffled, d, pair_key(set_key, d) >> (32 * (d & 1)))
     }
 
     /// Dimensions `dim` and `dim + 1` (of one set) at once: the set's scrambled index is computed
@@ -36,10 +41,10 @@ impl SobolStream {
     #[inline(always)]
     pub fn get_pair(&self, dim: u32, sub: Option<(u32, u32)>) -> Vec2 {
         let (set_key, shuffled) = self.set_index(dim / 4, sub);
-        Vec2::new(
-            point(set_key, shuffled, dim % 4),
-            point(set_key, shuffled, dim % 4 + 1),
-        )
+        let d = dim % 4;
+        debug_assert!(d.is_multiple_of(2), "pairs start at even dimensions");
+        let keys = pair_key(set_key, d);
+        Vec2::new(point(shuffled, d, keys), point(shuffled, d + 1, keys >> 32))
     }
 
     /// The key of set `set` and this sample's scrambled index in it.
@@ -55,20 +60,37 @@ impl SobolStream {
                 )
             }
         };
-        let set_key = splitmix64(self.key ^ u64::from(set).wrapping_mul(0x9E37_79B9_7F4A_7C15));
-        let mask = if bits >= 64 {
-            u64::MAX
+        let set_key = set_key(self.key, set);
+        let shuffled = if bits <= 32 {
+            let mask = ((1u64 << bits) - 1) as u32;
+            u64::from(scramble_index_32(index as u32, set_key) & mask)
+        } else if bits < 64 {
+            scramble_index(index, set_key) & ((1u64 << bits) - 1)
         } else {
-            (1u64 << bits) - 1
+            scramble_index(index, set_key)
         };
-        (set_key, scramble_index(index, set_key) & mask)
+        (set_key, shuffled)
     }
 }
 
-/// Sobol dimension `d` of the scrambled index, Owen-scrambled with a key of (set, d).
+/// The key of set `set` of the stream keyed `key`.
 #[inline(always)]
-fn point(set_key: u64, shuffled: u64, d: u32) -> f32 {
-    let x = sobol(shuffled, d as usize);
-    let dim_key = splitmix64(set_key.wrapping_add(u64::from(d) + 1)) as u32;
-    to_unit_f32(owen_scramble(x, dim_key))
+pub(super) fn set_key(key: u64, set: u32) -> u64 {
+    splitmix64(key ^ u64::from(set).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+/// The value-scramble keys of the set's dimension pair holding `d`: dimension 2k in the low
+/// half, 2k + 1 in the high half.
+#[inline(always)]
+pub(super) fn pair_key(set_key: u64, d: u32) -> u64 {
+    splitmix64(set_key.wrapping_add(u64::from(d / 2) + 1))
+}
+
+/// Sobol dimension `d` of the scrambled index, Owen-scrambled with the low 32 bits of `key`.
+#[inline(always)]
+fn point(shuffled: u64, d: u32, key: u64) -> f32 {
+    to_unit_f32(owen_scramble_reversed(
+        sobol_reversed(shuffled, d as usize),
+        key as u32,
+    ))
 }

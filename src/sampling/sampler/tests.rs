@@ -186,3 +186,67 @@ fn bad_settings_are_errors() {
         assert_eq!(k.name().parse::<SamplerKind>(), Ok(k));
     }
 }
+
+#[test]
+fn lane_jitter_is_each_streams_pixel_jitter() {
+    use crate::simd::Isa;
+    for isa in [Isa::avx2(), Isa::avx512()].into_iter().flatten() {
+        for (size, spp, batches) in [((37, 21), 16, 1), ((64, 64), 64, 8), ((300, 7), 5, 2)] {
+            let sampler = Sampler::new(SamplerKind::ZSobol, 11, size, spp, batches).unwrap();
+            let (xs, ys): (Vec<u32>, Vec<u32>) = (0..size.1)
+                .flat_map(|y| (0..size.0).map(move |x| (x, y)))
+                .filter(|(x, y)| (x * 7 + y * 3) % 5 != 0)
+                .unzip();
+            let n = xs.len();
+            for s in [0, 1, spp / 2, spp - 1] {
+                let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+                let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
+                let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+                let tile = sampler
+                    .pixel_jitters(isa, s, (&xs, &ys), (&mut jx, &mut jy), first)
+                    .unwrap();
+                for i in 0..n {
+                    let mut stream = sampler.stream(xs[i], ys[i], s);
+                    let j = stream.get_pixel_2d();
+                    assert_eq!((jx[i], jy[i]), (j.x, j.y), "{isa} pixel {i} sample {s}");
+                    // The same stream: the same numbers after the jitter, the first pair from
+                    // the kernel.
+                    let mut lane = tile.stream(index[i], Vec2::new(ux[i], uy[i]));
+                    for _ in 0..3 {
+                        assert_eq!(lane.get_2d(), stream.get_2d());
+                        assert_eq!(lane.get_1d(), stream.get_1d());
+                    }
+                }
+            }
+            // Beyond the declared spp the streams change scramble: no lanes.
+            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
+            let beyond = spp.next_power_of_two() * batches;
+            let jitter = (&mut jx[..], &mut jy[..]);
+            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+            assert!(sampler
+                .pixel_jitters(isa, beyond, (&xs, &ys), jitter, first)
+                .is_none());
+        }
+        let independent = Sampler::new(SamplerKind::Independent, 1, (4, 4), 4, 1).unwrap();
+        let (mut a, mut b, mut i) = ([0.0f32; 1], [0.0f32; 1], [0u32; 1]);
+        let (mut c, mut d) = ([0.0f32; 1], [0.0f32; 1]);
+        let px: (&[u32], &[u32]) = (&[0], &[0]);
+        assert!(independent
+            .pixel_jitters(isa, 0, px, (&mut a, &mut b), (&mut i, &mut c, &mut d))
+            .is_none());
+    }
+    let z = Sampler::new(SamplerKind::ZSobol, 1, (4, 4), 4, 1).unwrap();
+    let (mut a, mut b, mut i) = ([0.0f32; 1], [0.0f32; 1], [0u32; 1]);
+    let (mut c, mut d) = ([0.0f32; 1], [0.0f32; 1]);
+    let px: (&[u32], &[u32]) = (&[0], &[0]);
+    assert!(z
+        .pixel_jitters(
+            Isa::Scalar,
+            0,
+            px,
+            (&mut a, &mut b),
+            (&mut i, &mut c, &mut d)
+        )
+        .is_none());
+}
