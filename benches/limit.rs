@@ -51,6 +51,8 @@ fn settings(direct: DirectMethod, samples: u32) -> Settings {
         max_depth: 1,
         onb: OnbKind::Duff,
         seed: 1,
+        // The command line's default sampler, whose camera samples run in lanes.
+        sampler: lumiere::sampling::DEFAULT_SAMPLER,
         ..Settings::default()
     }
 }

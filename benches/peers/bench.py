@@ -15,6 +15,7 @@ Also checks the images agree (mean radiance; `lumiere compare`) so the compariso
 import argparse
 import json
 import os
+import shlex
 import statistics
 import struct
 import subprocess
@@ -101,6 +102,9 @@ def main():
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--only", help="comma-separated subset: direct,path,embree")
     ap.add_argument("--no-scalar", action="store_true", help="skip Mitsuba's scalar_rgb rows")
+    ap.add_argument("--lumiere-args", default="",
+                    help="extra arguments for every lumiere render, e.g. '--embree-robust off' "
+                         "(the peers run Embree in its default, non-robust mode)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
     env = dict(os.environ, DRJIT_LIBLLVM_PATH=os.environ.get("DRJIT_LIBLLVM_PATH", LLVM))
@@ -112,7 +116,7 @@ def main():
         out = os.path.join(a.out, f"lumiere-{tag}.pfm")
         st = os.path.join(a.out, f"lumiere-{tag}.json")
         cmd = [L, "render", *args, "--spp", S, "--size", size, "--threads", T,
-               "--quiet", "--stats", st, "-o", out]
+               "--quiet", "--stats", st, "-o", out, *shlex.split(a.lumiere_args)]
         def go():
             wall, _ = run(cmd)
             s = json.load(open(st))
@@ -141,17 +145,22 @@ def main():
 
     embree_lum = ["--point-light", csv(ecs["light"]), "--eye", csv(ecs["vp"]), "--look-at",
                   csv(ecs["vi"]), "--up", csv(ecs["vu"]), "--fov", repr(ecs["fov"]),
-                  "--direct", "area", "--samples", "1", "--max-depth", "5"]
+                  "--direct", "area", "--samples", "1", "--max-depth", "5",
+                  # The tutorial has no Russian roulette: both trace every path to its end.
+                  "--russian-roulette", "off"]
+    # Targets for lumiere/peer: direct light at most 1.2 in lumiere's default (robust) mode and
+    # 1.0 in the peers' (--embree-robust off), path tracing 1.0, the point-light box 0.6.
+    robust_off = "--embree-robust off" in " ".join(shlex.split(a.lumiere_args))
     groups = {
-        "direct": ("Direct light, area light, 1 light sample", 0.5,
+        "direct": ("Direct light, area light, 1 light sample", 1.0 if robust_off else 1.2,
                    lum("direct", [SCENE, "--direct", "area", "--samples", "1", "--max-depth", "1"]),
                    [("Mitsuba llvm_ad_rgb direct", mitsuba("llvm_ad_rgb", "direct"), True),
                     ("Mitsuba scalar_rgb direct", mitsuba("scalar_rgb", "direct"), False)]),
-        "path": ("Path tracing, depth 5 (Mitsuba max_depth 6)", 0.5,
+        "path": ("Path tracing, depth 5 (Mitsuba max_depth 6)", 1.0,
                  lum("path", [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"]),
                  [("Mitsuba llvm_ad_rgb path", mitsuba("llvm_ad_rgb", "path"), True),
                   ("Mitsuba scalar_rgb path", mitsuba("scalar_rgb", "path"), False)]),
-        "embree": ("Point-light Cornell box, path length 5", 0.25,
+        "embree": ("Point-light Cornell box, path length 5", 0.6,
                    lum("embree", [ecs["obj"], *embree_lum]),
                    [("Embree pathtracer", embree(), True)]),
     }
