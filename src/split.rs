@@ -133,6 +133,24 @@ pub fn scene_hash(obj: &Path, settings: &str) -> Result<String> {
     Ok(h.hex())
 }
 
+/// [`scene_hash`] of a scene file of many meshes: the scene file's bytes (its transforms and
+/// materials), then each mesh file with its MTL libraries, then the settings.
+pub fn scene_hash_of_files(
+    scene_file: &Path,
+    meshes: &[PathBuf],
+    settings: &str,
+) -> Result<String> {
+    let mut h = Fnv64::default();
+    let text =
+        std::fs::read(scene_file).with_context(|| format!("reading {}", scene_file.display()))?;
+    h.field(&text);
+    for m in meshes {
+        h.field(scene_hash(m, "")?.as_bytes());
+    }
+    h.field(settings.as_bytes());
+    Ok(h.hex())
+}
+
 /// What a render held, for its outputs' sidecars.
 pub struct PartInfo {
     pub window: [u32; 4],

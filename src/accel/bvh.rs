@@ -2,7 +2,8 @@
 //! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs") built and traversed by the
 //! [`obvhs`] crate, with our own watertight triangle test ([`watertight`], Woop et al. 2013) so
 //! the answers match Embree's: `t` in units of `|d|`, barycentrics of vertices 1 and 2, Embree's
-//! `ng` orientation, `prim_id` of the mesh, `geom_id` 0.
+//! `ng` orientation, `prim_id` of the mesh, `geom_id` and `inst_id` 0. Scenes of instances go
+//! through [`instanced::InstancedBvhTracer`], a top-level BVH over these.
 //!
 //! # Why `obvhs`
 //! Both candidates build here (`obvhs` 0.4.0, `bvh` 0.13.0). Measured on this machine (2 shared
@@ -32,6 +33,7 @@
 
 #![forbid(unsafe_code)]
 
+pub mod instanced;
 pub mod watertight;
 
 use super::Tracer;
@@ -242,6 +244,7 @@ impl Tracer for BvhTracer {
                 v,
                 geom_id: 0,
                 prim_id: tri.prim,
+                inst_id: 0,
                 ng: geometric_normal(tri.p[0], tri.p[1], tri.p[2]),
             }
         })
@@ -301,6 +304,7 @@ impl Tracer for BruteForceTracer {
                         v: h.v,
                         geom_id: 0,
                         prim_id: prim,
+                        inst_id: 0,
                         ng: geometric_normal(a, b, c),
                     });
                 }

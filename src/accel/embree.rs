@@ -1,8 +1,16 @@
-//! The Embree backend: one shared-buffer triangle geometry over the renderer's own mesh arrays.
+//! The Embree backend: shared-buffer triangle geometries over the renderer's own mesh arrays.
+//!
+//! A scene of instances ([`EmbreeTracer::build_instances`]) becomes Embree's two-level structure:
+//! each mesh that is placed more than once, or moved, is committed once into its own Embree scene,
+//! and the top-level scene holds one `RTC_GEOMETRY_TYPE_INSTANCE` geometry per placement, with
+//! the placement's transform (Embree's instancing documentation; pbrt-v4 §7.1.4). A mesh placed
+//! once with the identity is attached to the top level directly. Either way the top-level
+//! geometry id is the instance's index, so a hit's instance is Embree's `instID[0]`, or its
+//! `geomID` for a directly attached mesh.
 
 use super::Tracer;
 use crate::embree::{self as rtc, BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
-use crate::geometry::{Hit, Ray, TriangleMesh};
+use crate::geometry::{Hit, Instances, Ray, TriangleMesh, NO_INSTANCE};
 use std::sync::Arc;
 
 /// How to build the Embree scene.
@@ -69,15 +77,74 @@ pub struct EmbreeTracer {
     scene: Scene,
 }
 
+/// The renderer's ids for an Embree hit: the instance is `instID[0]`, or the top-level `geomID`
+/// of a mesh attached directly (both are the instance's index); `geom_id` is 0, as each mesh is
+/// one geometry.
+#[inline(always)]
+fn renderer_ids(mut h: Hit) -> Hit {
+    if h.inst_id == NO_INSTANCE {
+        h.inst_id = h.geom_id;
+    }
+    h.geom_id = 0;
+    h
+}
+
 impl EmbreeTracer {
     /// Builds the BVH over `mesh` (read in place; the tracer keeps the `Arc` alive).
     pub fn build(mesh: Arc<TriangleMesh>, options: &EmbreeOptions) -> Result<Self, rtc::Error> {
-        let device = match options.max_memory {
-            Some(limit) => Device::with_memory_limit(&options.config, limit)?,
-            None => Device::with_config(&options.config)?,
-        };
+        let device = Self::device(options)?;
         let mut builder = SceneBuilder::with_options(&device, options.quality, options.flags)?;
         builder.attach_triangles(mesh)?;
+        Self::finish(builder, options)
+    }
+
+    /// Builds the two-level structure over `geometry` (see the module doc): one Embree scene per
+    /// mesh that is instanced, shared by all its instances, and one top-level geometry per
+    /// instance. Every scene gets `options`' quality and flags.
+    pub fn build_instances(
+        geometry: &Instances,
+        options: &EmbreeOptions,
+    ) -> Result<Self, rtc::Error> {
+        let device = Self::device(options)?;
+        let uses = geometry.uses();
+        let mut prototypes: Vec<Option<Arc<Scene>>> = vec![None; geometry.meshes.len()];
+        let mut builder = SceneBuilder::with_options(&device, options.quality, options.flags)?;
+        for (i, inst) in geometry.instances.iter().enumerate() {
+            let id = u32::try_from(i)
+                .ok()
+                .filter(|&id| id <= rtc::MAX_GEOMETRY_ID)
+                .ok_or_else(|| rtc::Error::InvalidInstance(format!("{i} instances")))?;
+            let m = inst.mesh as usize;
+            let mesh = &geometry.meshes[m];
+            if inst.transform.is_identity() && uses[m] == 1 {
+                builder.attach_triangles_with_id(Arc::clone(mesh), id)?;
+                continue;
+            }
+            let prototype = match &prototypes[m] {
+                Some(p) => Arc::clone(p),
+                None => {
+                    let mut b =
+                        SceneBuilder::with_options(&device, options.quality, options.flags)?;
+                    b.attach_triangles_with_id(Arc::clone(mesh), 0)?;
+                    let p = Arc::new(b.commit()?);
+                    prototypes[m] = Some(Arc::clone(&p));
+                    p
+                }
+            };
+            builder.attach_instance(&prototype, &inst.transform.to_world(), id)?;
+        }
+        drop(prototypes);
+        Self::finish(builder, options)
+    }
+
+    fn device(options: &EmbreeOptions) -> Result<Device, rtc::Error> {
+        match options.max_memory {
+            Some(limit) => Device::with_memory_limit(&options.config, limit),
+            None => Device::with_config(&options.config),
+        }
+    }
+
+    fn finish(builder: SceneBuilder, options: &EmbreeOptions) -> Result<Self, rtc::Error> {
         let mut scene = builder.commit()?;
         if let Some(w) = options.packet_width {
             scene.set_packet_width(w)?;
@@ -99,7 +166,7 @@ impl EmbreeTracer {
 impl Tracer for EmbreeTracer {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.scene.intersect(ray)
+        self.scene.intersect(ray).map(renderer_ids)
     }
 
     #[inline]
@@ -108,7 +175,10 @@ impl Tracer for EmbreeTracer {
     }
 
     fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
-        self.scene.intersect_batch(rays, hits, coherent)
+        self.scene.intersect_batch(rays, hits, coherent);
+        for h in hits.iter_mut() {
+            *h = h.map(renderer_ids);
+        }
     }
 
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {

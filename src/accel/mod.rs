@@ -6,10 +6,11 @@ pub mod bvh;
 mod embree;
 pub mod gen;
 
+pub use self::bvh::instanced::InstancedBvhTracer;
 pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
 pub use self::embree::{auto_build, EmbreeOptions, EmbreeTracer, LARGE_MESH_TRIANGLES};
 
-use crate::geometry::{Hit, Ray, TriangleMesh};
+use crate::geometry::{Hit, Instances, Ray, TriangleMesh};
 use std::sync::Arc;
 
 /// Which acceleration structure traces the rays (`--accel embree|bvh`).
@@ -74,7 +75,25 @@ pub fn build(
     })
 }
 
-/// Closest-hit and occlusion queries over a committed scene, single or batched.
+/// Builds the chosen backend over a scene of instances: Embree's instances, or the BVH's two
+/// levels; one mesh placed once with the identity is built as a plain mesh, as [`build`] does.
+pub fn build_instances(
+    backend: Backend,
+    geometry: &Instances,
+    embree: &EmbreeOptions,
+) -> Result<Box<dyn Tracer>, AccelError> {
+    if let Some(mesh) = geometry.as_single() {
+        return build(backend, Arc::clone(mesh), embree);
+    }
+    Ok(match backend {
+        Backend::Embree => Box::new(EmbreeTracer::build_instances(geometry, embree)?),
+        Backend::Bvh => Box::new(InstancedBvhTracer::build(geometry, BvhQuality::default())?),
+    })
+}
+
+/// Closest-hit and occlusion queries over a committed scene, single or batched. Hits name the
+/// instance (`inst_id`), the triangle of its mesh (`prim_id`) and carry `geom_id` 0 (see
+/// [`Hit`]).
 pub trait Tracer: Send + Sync {
     /// The closest hit along `ray` within `[tnear, tfar]`.
     fn intersect(&self, ray: &Ray) -> Option<Hit>;

@@ -51,7 +51,7 @@ pub fn load_bench_scene(path: &Path, size: Option<(u32, u32)>) -> Result<BenchSc
         None
     };
     let scene = match &file {
-        Some(f) => load_mesh(&f.obj_path(), &f.load_options())?,
+        Some(f) => f.load_scene(&f.load_options())?,
         None => load_mesh(path, &LoadOptions::default())?,
     };
     let (cam, rs) = file.map(|f| (f.camera, f.render)).unwrap_or_default();
@@ -136,8 +136,11 @@ pub fn run_config(cfg: &BenchConfig) -> Result<BenchOutput, BenchError> {
     }
     let (width, height) = (bs.camera.width(), bs.camera.height());
     // The renderer's own build (robust, auto quality), so times match `lumiere render`'s.
-    let options = EmbreeOptions::render_default(bs.scene.mesh.triangle_count());
-    let tracer = EmbreeTracer::build(Arc::clone(&bs.scene.mesh), &options)?;
+    let options = EmbreeOptions::render_default(bs.scene.triangle_count());
+    let tracer = match bs.scene.geometry.as_single() {
+        Some(mesh) => EmbreeTracer::build(Arc::clone(mesh), &options)?,
+        None => EmbreeTracer::build_instances(&bs.scene.geometry, &options)?,
+    };
     let r = Renderer {
         scene: &bs.scene,
         camera: &bs.camera,

@@ -4,7 +4,6 @@ use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use lumiere::accel::{self, Backend, EmbreeOptions, Tracer};
 use lumiere::embree::{BuildQuality, SceneFlags};
-use std::sync::Arc;
 
 /// How the acceleration structure is built.
 #[derive(Args, Clone)]
@@ -71,13 +70,14 @@ impl AccelArgs {
         })
     }
 
+    /// The chosen backend over the scene's meshes and instances.
     pub(crate) fn build(
         &self,
-        mesh: Arc<lumiere::geometry::TriangleMesh>,
+        geometry: &lumiere::geometry::Instances,
         options: &EmbreeOptions,
     ) -> Result<Box<dyn Tracer>> {
         let backend: Backend = self.accel.parse()?;
-        Ok(accel::build(backend, mesh, options)?)
+        Ok(accel::build_instances(backend, geometry, options)?)
     }
 }
 

@@ -55,12 +55,25 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
     let options = a.accel.embree_options(s.triangle_count(), None)?;
     let start = Instant::now();
     let build_cpu_start = procstat::process_cpu_seconds();
-    let tracer = EmbreeTracer::build(Arc::clone(&s.mesh), &options)?;
+    let tracer = match s.geometry.as_single() {
+        Some(mesh) => EmbreeTracer::build(Arc::clone(mesh), &options)?,
+        None => EmbreeTracer::build_instances(&s.geometry, &options)?,
+    };
     let build = start.elapsed().as_secs_f64();
     let build_cpu = cpu_since(build_cpu_start);
     println!("scene:      {}", a.scene.scene.display());
     println!("triangles:  {}", s.triangle_count());
-    println!("vertices:   {}", s.mesh.vertex_count());
+    if s.geometry.as_single().is_none() {
+        println!(
+            "instances:  {} of {} meshes, {} triangles placed",
+            s.geometry.instances.len(),
+            s.geometry.meshes.len(),
+            s.instanced_triangle_count()
+        );
+    }
+    let vertices: usize = s.geometry.meshes.iter().map(|m| m.vertex_count()).sum();
+    let mesh_bytes: usize = s.geometry.meshes.iter().map(|m| m.heap_bytes()).sum();
+    println!("vertices:   {vertices}");
     println!("materials:  {}", s.materials.len());
     println!(
         "emitters:   {} triangles, {} point lights",
@@ -68,7 +81,7 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
         s.point_lights.len()
     );
     println!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
-    println!("mesh bytes: {}", s.mesh.heap_bytes());
+    println!("mesh bytes: {mesh_bytes}");
     println!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
     println!(
         "bvh build:  quality {:?}, compact {}, robust {}",

@@ -12,10 +12,9 @@ use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::procstat;
 use lumiere::render::{render, RenderOptions};
 use lumiere::sampling::{OnbKind, SamplerKind, DEFAULT_SAMPLER};
-use lumiere::scene::{Camera, SceneFile};
+use lumiere::scene::Camera;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
 use std::time::Instant;
 
 /// Without settings a scene renders with MIS path tracing at depth 8.
@@ -294,7 +293,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let build_cpu_start = procstat::process_cpu_seconds();
     let tracer = a
         .accel
-        .build(Arc::clone(&scene.mesh), &embree_options)
+        .build(&scene.geometry, &embree_options)
         .context("building the BVH")?;
     let tracer: &dyn Tracer = tracer.as_ref();
     let build_seconds = build_start.elapsed().as_secs_f64();
@@ -330,16 +329,19 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
              sampler={sampler} error_batches={error_batches} adaptive={adaptive:?} options={:?}",
             loaded.options
         );
-        let obj = loaded
-            .file
-            .as_ref()
-            .map_or_else(|| a.scene.scene.clone(), SceneFile::obj_path);
+        let scene_hash = match loaded.file.as_ref() {
+            Some(f) if f.is_instanced() => {
+                split::scene_hash_of_files(&a.scene.scene, &f.mesh_paths(), &settings)?
+            }
+            Some(f) => split::scene_hash(&f.obj_path(), &settings)?,
+            None => split::scene_hash(&a.scene.scene, &settings)?,
+        };
         let info = split::PartInfo {
             window,
             samples: sample_range.clone(),
             spp,
             seed,
-            scene_hash: split::scene_hash(&obj, &settings)?,
+            scene_hash,
             interrupted: out.cancelled,
             adaptive: adaptive.is_some(),
         };
@@ -490,6 +492,8 @@ pub(crate) fn stats_json(
         "accel": tracer.name(),
         "embree_build": phases.embree,
         "triangles": loaded.scene.triangle_count(),
+        "instances": loaded.scene.geometry.instances.len(),
+        "instanced_triangles": loaded.scene.instanced_triangle_count(),
         "emitters": loaded.scene.emitters.len(),
         "seconds": { "load": loaded.seconds, "build": phases.build, "render": phases.render },
         "cpu_seconds": { "load": phases.cpu[0], "build": phases.cpu[1], "render": phases.cpu[2] },

@@ -98,13 +98,13 @@ pub(crate) fn load_scene(a: &SceneArgs) -> Result<Loaded> {
             intensity: Vec3::new(v[3], v[4], v[5]),
         });
     }
-    let obj = file
-        .as_ref()
-        .map_or_else(|| a.scene.clone(), SceneFile::obj_path);
     if a.obj_parser == "tobj" {
         opts.parser = ObjParser::Tobj;
     }
-    let scene = load_mesh(&obj, &opts)?;
+    let scene = match &file {
+        Some(f) => f.load_scene(&opts)?,
+        None => load_mesh(&a.scene, &opts)?,
+    };
     for w in &scene.warnings {
         eprintln!("warning: {w}");
     }

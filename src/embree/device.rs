@@ -174,6 +174,11 @@ impl Device {
         Ok(device)
     }
 
+    /// Whether `other` is a clone of this device (the same Embree handle).
+    pub fn same(&self, other: &Device) -> bool {
+        Arc::ptr_eq(&self.inner, &other.inner)
+    }
+
     pub(crate) fn raw(&self) -> sys::RTCDevice {
         self.inner.raw
     }

@@ -74,6 +74,10 @@ pub enum Error {
     /// A mesh the wrapper refused to hand to Embree.
     #[error("invalid mesh: {0}")]
     InvalidMesh(String),
+    /// An instance the wrapper refused to hand to Embree (a transform that is not finite and
+    /// invertible, a scene of another device).
+    #[error("invalid instance: {0}")]
+    InvalidInstance(String),
     /// A query form this Embree build or CPU does not provide.
     #[error("unsupported: {0}")]
     Unsupported(String),

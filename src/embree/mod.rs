@@ -2,8 +2,9 @@
 //!
 //! Three types carry the whole API, following Embree's own life cycle:
 //! [`Device`] (a refcounted handle whose errors become [`Error`]s), [`SceneBuilder`] (attach
-//! triangle meshes that Embree reads in place through shared buffers) and [`Scene`] (committed,
-//! query-only, `Send + Sync`). Rays and hits are glam types from [`crate::geometry`]; no sys
+//! triangle meshes that Embree reads in place through shared buffers, and instances of committed
+//! scenes: `RTC_GEOMETRY_TYPE_INSTANCE`, see Embree's instancing documentation) and [`Scene`]
+//! (committed, query-only, `Send + Sync`). Rays and hits are glam types from [`crate::geometry`]; no sys
 //! struct appears in a public signature. Device errors are checked after create, attach and
 //! commit, never per ray. The Embree 3 and Embree 4 call forms are chosen by the `embree4` cfg
 //! that the root `build.rs` sets from the version `embree-sys` found.
@@ -16,7 +17,7 @@ mod scene;
 pub use device::Device;
 pub use error::{Error, ErrorCode};
 pub use ftz::{enable_flush_to_zero, flush_to_zero_enabled};
-pub use scene::{BuildQuality, Scene, SceneBuilder, SceneFlags, TriangleSource};
+pub use scene::{BuildQuality, Scene, SceneBuilder, SceneFlags, TriangleSource, MAX_GEOMETRY_ID};
 
 /// The Embree version the bindings were generated from, e.g. `"3.13.5"`.
 pub fn version() -> &'static str {

@@ -6,7 +6,7 @@ use super::device::Device;
 use super::error::Error;
 use crate::geometry::{Hit, Ray, TriangleMesh};
 use embree_sys as sys;
-use glam::Vec3;
+use glam::{Affine3A, Vec3};
 use std::sync::Arc;
 
 /// Embree's BVH build quality.
@@ -94,7 +94,38 @@ pub struct SceneBuilder {
     quality: sys::RTCBuildQuality,
     flags: SceneFlags,
     sources: Vec<Arc<dyn TriangleSource>>,
+    /// Committed scenes that instance geometries of this one refer to.
+    children: Vec<Arc<Scene>>,
     device: Device,
+}
+
+/// The largest geometry id the wrapper hands to `rtcAttachGeometryByID` (below Embree's
+/// `RTC_INVALID_GEOMETRY_ID`).
+pub const MAX_GEOMETRY_ID: u32 = u32::MAX - 1;
+
+fn check_id(id: u32) -> Result<(), Error> {
+    if id > MAX_GEOMETRY_ID {
+        return Err(Error::InvalidMesh(format!(
+            "geometry id {id} is Embree's invalid id"
+        )));
+    }
+    Ok(())
+}
+
+/// `to_world` as RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR: the three columns of the linear part, then
+/// the translation.
+fn column_major_3x4(m: &Affine3A) -> [f32; 12] {
+    let c = [
+        m.matrix3.x_axis,
+        m.matrix3.y_axis,
+        m.matrix3.z_axis,
+        m.translation,
+    ];
+    let mut out = [0.0; 12];
+    for (k, col) in c.iter().enumerate() {
+        out[3 * k..3 * k + 3].copy_from_slice(&col.to_array());
+    }
+    out
 }
 
 impl SceneBuilder {
@@ -138,11 +169,103 @@ impl SceneBuilder {
             quality,
             flags,
             sources: Vec::new(),
+            children: Vec::new(),
         })
     }
 
     /// Attaches a triangle mesh that Embree reads in place (no copy); returns its geometry id.
     pub fn attach_triangles<T: TriangleSource>(&mut self, mesh: Arc<T>) -> Result<u32, Error> {
+        let geometry = self.triangle_geometry(&*mesh)?;
+        // SAFETY: scene and geometry are alive; the scene takes its own reference.
+        let id = unsafe { sys::rtcAttachGeometry(self.handle.0, geometry.0) };
+        self.device.check("rtcAttachGeometry")?;
+        self.sources.push(mesh);
+        Ok(id)
+    }
+
+    /// Attaches a triangle mesh as [`SceneBuilder::attach_triangles`] does, under the geometry id
+    /// `id` (`rtcAttachGeometryByID`); an id already taken is an Embree error.
+    pub fn attach_triangles_with_id<T: TriangleSource>(
+        &mut self,
+        mesh: Arc<T>,
+        id: u32,
+    ) -> Result<(), Error> {
+        check_id(id)?;
+        let geometry = self.triangle_geometry(&*mesh)?;
+        // SAFETY: scene and geometry are alive; the scene takes its own reference.
+        unsafe { sys::rtcAttachGeometryByID(self.handle.0, geometry.0, id) };
+        self.device.check("rtcAttachGeometryByID")?;
+        self.sources.push(mesh);
+        Ok(())
+    }
+
+    /// Attaches an instance of the committed scene `child` (built on the same device) under the
+    /// geometry id `id`, placed by the object-to-world map `to_world` (Embree's
+    /// `RTC_GEOMETRY_TYPE_INSTANCE`, given as a 3×4 column-major matrix). A hit on it reports
+    /// `inst_id` = `id` and the child's own geometry and primitive ids; its `ng` is in the child's
+    /// space, its `t` in the world ray's units. The transform must be finite and invertible.
+    ///
+    /// The child is shared, not copied: every instance of it reads the same BVH and buffers.
+    pub fn attach_instance(
+        &mut self,
+        child: &Arc<Scene>,
+        to_world: &Affine3A,
+        id: u32,
+    ) -> Result<(), Error> {
+        check_id(id)?;
+        if !child.device.same(&self.device) {
+            return Err(Error::InvalidInstance(
+                "the instanced scene was built on another device".into(),
+            ));
+        }
+        let xfm = column_major_3x4(to_world);
+        let det = to_world.matrix3.determinant();
+        if !(xfm.iter().all(|x| x.is_finite()) && det.is_finite() && det != 0.0) {
+            return Err(Error::InvalidInstance(format!(
+                "the transform {xfm:?} is not finite and invertible (determinant {det})"
+            )));
+        }
+        let device = &self.device;
+        // SAFETY: the device is alive.
+        let raw = unsafe {
+            sys::rtcNewGeometry(
+                device.raw(),
+                sys::RTCGeometryType::RTC_GEOMETRY_TYPE_INSTANCE,
+            )
+        };
+        device.check("rtcNewGeometry (instance)")?;
+        if raw.is_null() {
+            return Err(Error::InvalidInstance(
+                "rtcNewGeometry returned no instance geometry".into(),
+            ));
+        }
+        let geometry = GeometryHandle(raw);
+        // SAFETY: `raw` is a live instance geometry not yet committed; the child scene is
+        // committed (a `Scene` exists only after commit) and kept alive by `self.children` (then
+        // by the committed parent) for as long as the instance may be traversed; `xfm` holds the
+        // 12 floats that RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR reads and outlives the call (Embree
+        // copies it).
+        unsafe {
+            sys::rtcSetGeometryInstancedScene(raw, child.handle.0);
+            sys::rtcSetGeometryTransform(
+                raw,
+                0,
+                sys::RTCFormat::RTC_FORMAT_FLOAT3X4_COLUMN_MAJOR,
+                xfm.as_ptr().cast(),
+            );
+            sys::rtcCommitGeometry(raw);
+        }
+        device.check("instance geometry")?;
+        // SAFETY: scene and geometry are alive; the scene takes its own reference.
+        unsafe { sys::rtcAttachGeometryByID(self.handle.0, geometry.0, id) };
+        device.check("rtcAttachGeometryByID (instance)")?;
+        self.children.push(Arc::clone(child));
+        Ok(())
+    }
+
+    /// A committed triangle geometry over `mesh`'s arrays (not attached yet). The caller keeps the
+    /// mesh alive for as long as the scene it is attached to.
+    fn triangle_geometry<T: TriangleSource>(&self, mesh: &T) -> Result<GeometryHandle, Error> {
         let vertices = mesh.vertices_padded();
         let count = mesh.vertex_count();
         let triangles = mesh.triangles();
@@ -175,10 +298,10 @@ impl SceneBuilder {
         // SAFETY: `raw` is a live geometry not yet committed.
         unsafe { sys::rtcSetGeometryBuildQuality(raw, self.quality) };
         device.check("geometry build quality")?;
-        // SAFETY: both buffers live in `mesh`, which `self.sources` (then the Scene) keeps alive
-        // for as long as Embree may read them; the vertex array holds a padding vertex past the
-        // last one Embree is told about, so its 16-byte loads stay in bounds; strides and
-        // offsets are 4-byte aligned as Embree requires.
+        // SAFETY: both buffers live in `mesh`, which the caller keeps alive (in `self.sources`,
+        // then the Scene) for as long as Embree may read them; the vertex array holds a padding
+        // vertex past the last one Embree is told about, so its 16-byte loads stay in bounds;
+        // strides and offsets are 4-byte aligned as Embree requires.
         unsafe {
             sys::rtcSetSharedGeometryBuffer(
                 raw,
@@ -203,11 +326,7 @@ impl SceneBuilder {
             sys::rtcCommitGeometry(raw);
         }
         device.check("triangle geometry")?;
-        // SAFETY: scene and geometry are alive; the scene takes its own reference.
-        let id = unsafe { sys::rtcAttachGeometry(self.handle.0, geometry.0) };
-        device.check("rtcAttachGeometry")?;
-        self.sources.push(mesh);
-        Ok(id)
+        Ok(geometry)
     }
 
     /// Builds the BVH. The returned scene can only be queried.
@@ -218,13 +337,17 @@ impl SceneBuilder {
         let mut bounds = sys::RTCBounds::default();
         // SAFETY: committed scene; `bounds` is a valid out pointer.
         unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut bounds) };
-        let wide16 = packet16_allowed(&self.device, self.flags);
+        let compact_and_robust = (self.flags.compact && self.flags.robust)
+            || self.children.iter().any(|c| c.compact_and_robust);
+        let wide16 = self.device.native_ray16() && !compact_and_robust;
         Ok(Scene {
             packet_width: if wide16 { 16 } else { 8 },
             packet16: wide16,
+            compact_and_robust,
             device: self.device,
             handle: self.handle,
             _sources: self.sources,
+            _children: self.children,
             bounds: (
                 Vec3::new(bounds.lower_x, bounds.lower_y, bounds.lower_z),
                 Vec3::new(bounds.upper_x, bounds.upper_y, bounds.upper_z),
@@ -238,22 +361,24 @@ impl SceneBuilder {
 pub struct Scene {
     handle: SceneHandle,
     _sources: Vec<Arc<dyn TriangleSource>>,
+    /// Instanced scenes, released after this one.
+    _children: Vec<Arc<Scene>>,
     device: Device,
     bounds: (Vec3, Vec3),
     /// Rays per packet of the batched queries: 8 or 16.
     packet_width: usize,
-    /// Whether 16-wide packets may be used (see [`packet16_allowed`]).
+    /// Whether 16-wide packets may be used (see the note below).
     packet16: bool,
+    /// Whether this scene or a scene it instances is both compact and robust.
+    compact_and_robust: bool,
 }
 
-/// Whether this scene may trace 16-wide packets: Embree must support them natively, and the
-/// scene must not be both compact and robust. With `RTC_SCENE_FLAG_COMPACT |
-/// RTC_SCENE_FLAG_ROBUST`, Embree 3.13.5's `rtcOccluded16` never returns (measured here with
-/// AVX-512, at every build quality, on the Cornell box as on 10^7 triangles; `rtcOccluded8`,
-/// `rtcIntersect16` and either flag alone are fine), so such scenes use 8-wide packets.
-fn packet16_allowed(device: &Device, flags: SceneFlags) -> bool {
-    device.native_ray16() && !(flags.compact && flags.robust)
-}
+// Whether a scene may trace 16-wide packets (decided in `SceneBuilder::commit`): Embree must
+// support them natively, and neither the scene nor a scene it instances may be both compact and
+// robust. With `RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST`, Embree 3.13.5's `rtcOccluded16`
+// never returns (measured here with AVX-512, at every build quality, on the Cornell box as on
+// 10^7 triangles; `rtcOccluded8`, `rtcIntersect16` and either flag alone are fine), so such
+// scenes use 8-wide packets.
 
 // SAFETY: a committed Embree scene may be queried from any number of threads at once (Embree's
 // documented contract); this type exposes no mutation after commit.
@@ -268,6 +393,7 @@ fn to_hit(hit: &sys::RTCHit, t: f32) -> Option<Hit> {
         v: hit.v,
         geom_id: hit.geomID,
         prim_id: hit.primID,
+        inst_id: hit.instID[0],
         ng: Vec3::new(hit.Ng_x, hit.Ng_y, hit.Ng_z),
     })
 }
@@ -342,6 +468,7 @@ macro_rules! intersect_packets {
             }
             p.hit.geomID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; $w];
             p.hit.primID = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; $w];
+            p.hit.instID[0] = [sys::LUMIERE_RTC_INVALID_GEOMETRY_ID; $w];
             let valid = valid_first!($valid, $w, rays.len());
             // SAFETY: committed scene; `valid` has the alignment the packet call requires;
             // inactive lanes are ignored.
@@ -353,6 +480,7 @@ macro_rules! intersect_packets {
                     v: p.hit.v[i],
                     geom_id: p.hit.geomID[i],
                     prim_id: p.hit.primID[i],
+                    inst_id: p.hit.instID[0][i],
                     ng: Vec3::new(p.hit.Ng_x[i], p.hit.Ng_y[i], p.hit.Ng_z[i]),
                 });
             }
@@ -633,7 +761,7 @@ impl Scene {
 
     /// Chooses the packet width of the batched queries: 8, or 16 where
     /// [`Device::native_ray16`] says Embree supports it and the scene is not both compact and
-    /// robust (see [`packet16_allowed`]). Any other width is refused.
+    /// robust, nor instances such a scene. Any other width is refused.
     pub fn set_packet_width(&mut self, width: usize) -> Result<(), Error> {
         match width {
             8 => {}

@@ -166,6 +166,20 @@ impl TriangleMesh {
         ]
     }
 
+    /// The normalized interpolated vertex normal of triangle `prim` at barycentrics `(u, v)` (the
+    /// weights of vertices 1 and 2), in the mesh's own space; `None` without vertex normals or
+    /// where the interpolation vanishes.
+    #[inline]
+    pub fn interpolated_normal(&self, prim: u32, u: f32, v: f32) -> Option<Vec3> {
+        let normals = self.normals.as_deref()?;
+        let [i0, i1, i2] = self.indices[prim as usize];
+        let n = (1.0 - u - v) * normals[i0 as usize]
+            + u * normals[i1 as usize]
+            + v * normals[i2 as usize];
+        let len = n.length();
+        (len > 1e-12 && len.is_finite()).then(|| n / len)
+    }
+
     /// Bytes held by the mesh arrays (capacity, not length).
     pub fn heap_bytes(&self) -> usize {
         self.positions.capacity() * 12

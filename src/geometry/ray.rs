@@ -33,8 +33,17 @@ impl Ray {
     }
 }
 
+/// [`Hit::inst_id`] of a hit on geometry that Embree's top-level scene holds directly (Embree's
+/// `RTC_INVALID_GEOMETRY_ID`). Only the Embree wrapper reports it; tracers report the instance.
+pub const NO_INSTANCE: u32 = u32::MAX;
+
 /// The closest hit of a ray: distance, barycentrics of the hit triangle, its ids and its
-/// (unnormalized) geometric normal, oriented as Embree orients it: `(p1 - p0) × (p2 - p0)`.
+/// (unnormalized) geometric normal, oriented as Embree orients it: `(p1 - p0) × (p2 - p0)`, in the
+/// space of the hit triangle's mesh (Embree's convention for instances: object space).
+///
+/// Through a [`Tracer`](crate::accel::Tracer), `inst_id` is the index of the hit instance in the
+/// scene's [`Instances`](super::Instances) (0 for a scene of one mesh), `prim_id` the triangle in
+/// that instance's mesh and `geom_id` 0. The raw Embree wrapper reports Embree's ids instead.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hit {
     pub t: f32,
@@ -44,5 +53,7 @@ pub struct Hit {
     pub v: f32,
     pub geom_id: u32,
     pub prim_id: u32,
+    /// The instance (see above).
+    pub inst_id: u32,
     pub ng: Vec3,
 }

@@ -43,7 +43,7 @@ impl Bsdf {
     /// colour (where the mesh has colours) as the diffuse albedo.
     #[inline]
     pub fn at(scene: &Scene, s: &Surface) -> Self {
-        let mut b = Self::new(scene.material_of(s.prim), s.ns);
+        let mut b = Self::new(scene.material_at(s.inst, s.prim), s.ns);
         if let Some(kd) = s.albedo {
             b.kd = kd;
         }

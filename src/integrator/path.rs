@@ -97,7 +97,7 @@ impl Path {
             self.l += s.le(ctx.scene);
         } else if let Some((p, pdf)) = self.mis_bsdf.take() {
             // MIS's BSDF strategy at the previous vertex: β already holds f |cos θ| / pdf.
-            if let Some(index) = ctx.scene.emitter_index(s.prim) {
+            if let Some(index) = ctx.scene.emitter_index_at(s.inst, s.prim) {
                 let e = &ctx.scene.emitters[index];
                 if e.n.dot(ray.d) < 0.0 {
                     let n = ctx.settings.samples;

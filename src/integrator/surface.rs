@@ -1,6 +1,15 @@
 //! What an integrator knows about the point a ray hit: position, normals oriented towards the
 //! viewer, the outgoing direction, the material and, on meshes with vertex colours, the
 //! interpolated diffuse albedo.
+//!
+//! Under an instance's transform (pbrt-v4 §6.2.6) the hit triangle's corners are carried to world
+//! space first, and position, geometric normal and ray-offset scale come from the world corners,
+//! exactly as for the same triangle in a flattened mesh: the winding normal of the world triangle
+//! is `det M · (M⁻¹)ᵀ n`, right under non-uniform scale, and reversed by a mirroring transform.
+//! Vertex normals go through the inverse transpose. The front (emitting) side is the side the
+//! mesh's own winding normal is carried to, so a mirroring instance flips `front` against the
+//! world winding (see [`Emitter`](crate::scene::Emitter)). Vertex colours are interpolated in the
+//! mesh, as a transform does not change them.
 
 use crate::geometry::{triangle_scale, Hit, Ray};
 use crate::scene::geometric_normal;
@@ -19,37 +28,43 @@ pub struct Surface {
     /// Unit direction towards the viewer (−ray direction).
     pub wo: Vec3,
     pub prim: u32,
-    /// The triangle's scale (largest vertex coordinate magnitude), for ray-origin offsets.
+    /// The instance of the hit triangle (0 in a scene of one mesh).
+    pub inst: u32,
+    /// The triangle's scale (largest world vertex coordinate magnitude), for ray-origin offsets.
     pub scale: f32,
-    /// Whether the hit side is the front of the triangle (the side its winding normal points to).
+    /// Whether the hit side is the front of the triangle: the side its winding normal points to
+    /// in its mesh, carried to world space (for a mirroring instance, the side opposite the world
+    /// winding normal). Emitters emit on their front.
     pub front: bool,
-    /// The vertex colours interpolated at the hit (barycentric weights), which replace the
-    /// material's `kd`; `None` on a mesh without colours.
+    /// The vertex colours of the hit triangle's mesh interpolated at the hit (barycentric
+    /// weights), which replace the material's `kd` (an instance's override material's too);
+    /// `None` on a mesh without colours.
     pub albedo: Option<Vec3>,
 }
 
 impl Surface {
     #[inline(always)]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
-        let tri = scene.mesh.triangle(hit.prim_id);
+        let (mesh, transform) = scene.geometry.get(hit.inst_id);
+        let tri = transform.triangle(mesh.triangle(hit.prim_id));
         let [a, b, c] = tri;
         let p = (1.0 - hit.u - hit.v) * a + hit.u * b + hit.v * c;
         let wo = -ray.d.normalize();
         let ng_raw = geometric_normal(tri);
-        let front = ng_raw.dot(wo) >= 0.0;
+        let front = (ng_raw.dot(wo) >= 0.0) != transform.is_mirrored();
         // Flips as multiplications by ±1 keep the normals in registers (a branch made the
         // compiler store them piecewise and reload them whole: a store-forwarding stall).
-        let ng = ng_raw * if front { 1.0 } else { -1.0 };
+        let ng = ng_raw * if ng_raw.dot(wo) >= 0.0 { 1.0 } else { -1.0 };
         // Without vertex normals the shading normal is the geometric one: reuse it.
-        let ns = match scene.mesh.normals() {
+        let ns = match mesh.normals() {
             Some(_) => {
-                let n = scene.shading_normal(hit.prim_id, hit.u, hit.v);
+                let n = scene.shading_normal_at(hit.inst_id, hit.prim_id, hit.u, hit.v);
                 n * if n.dot(ng) < 0.0 { -1.0 } else { 1.0 }
             }
             None => ng,
         };
-        let albedo = scene.mesh.colors().map(|c| {
-            let [i0, i1, i2] = scene.mesh.indices()[hit.prim_id as usize];
+        let albedo = mesh.colors().map(|c| {
+            let [i0, i1, i2] = mesh.indices()[hit.prim_id as usize];
             (1.0 - hit.u - hit.v) * c[i0 as usize] + hit.u * c[i1 as usize] + hit.v * c[i2 as usize]
         });
         Self {
@@ -58,6 +73,7 @@ impl Surface {
             ns,
             wo,
             prim: hit.prim_id,
+            inst: hit.inst_id,
             scale: triangle_scale(tri),
             front,
             albedo,
@@ -67,7 +83,7 @@ impl Surface {
     /// Emitted radiance towards the viewer: emitters are one-sided, emitting on their front.
     #[inline]
     pub fn le(&self, scene: &Scene) -> Vec3 {
-        match scene.emitter_of(self.prim) {
+        match scene.emitter_at(self.inst, self.prim) {
             Some(e) if self.front => e.le,
             _ => Vec3::ZERO,
         }

@@ -1,7 +1,11 @@
-//! `.toml` scene files: an OBJ file plus camera, render settings and extra lights.
+//! `.toml` scene files: one mesh file, or many meshes placed by instances, plus camera, render
+//! settings and extra lights.
+//!
+//! The one-mesh form names a mesh file (OBJ, or PLY by its extension, as for
+//! [`load_mesh`](super::load_mesh)):
 //!
 //! ```toml
-//! obj = "cornell-box.obj"            # required; relative to the .toml file's directory
+//! obj = "cornell-box.obj"            # relative to the .toml file's directory
 //! [camera]
 //! eye = [278, 273, -800]
 //! look_at = [278, 273, 0]
@@ -24,7 +28,57 @@
 //! material = "light"
 //! radiance = [17, 12, 4]
 //! ```
-//! Every field but `obj` is optional; unknown keys are errors (naming the key and line).
+//!
+//! The many-mesh form lists `[[mesh]]` tables instead of `obj` (the two are exclusive); each
+//! distinct file is loaded once and shared by every placement of it (instancing):
+//!
+//! ```toml
+//! [[material]]                       # scene-level materials, for overrides
+//! name = "granite"
+//! kd = [0.4, 0.4, 0.38]              # each of kd, ks, ke defaults to [0, 0, 0], ns to 0
+//! ks = [0.05, 0.05, 0.05]
+//! ns = 40
+//! ke = [0, 0, 0]
+//!
+//! [[mesh]]
+//! file = "floor.obj"                 # placed once; transform keys optional
+//! scale = [10, 1, 10]
+//!
+//! [[mesh]]
+//! file = "rock.obj"
+//! scale = 0.01                       # the mesh's own transform, applied before each instance's
+//! [[mesh.instance]]
+//! translate = [1, 0, 2]
+//! [[mesh.instance]]
+//! translate = [-3, 0, 1]
+//! rotate = { axis = [0, 1, 0], degrees = 30 }
+//! scale = [1, 2, 1]
+//! material = "granite"               # this placement only
+//! [[mesh.instance]]
+//! matrix = [[1, 0, 0, 4], [0, 1, 0, 0], [0, 0, -1, 0]]   # mirrored in z
+//! ```
+//!
+//! - `file`: a mesh file, relative to the scene file, loaded as `obj` is: OBJ (with its MTL
+//!   libraries) or PLY (with its vertex colours), by the extension.
+//! - Transform keys (`[[mesh]]` and `[[mesh.instance]]` alike): `translate = [x, y, z]`;
+//!   `rotate = [rx, ry, rz]` (degrees about the fixed X, then Y, then Z axis) or
+//!   `rotate = { axis = [x, y, z], degrees = a }` (right-handed); `scale = s` or `[sx, sy, sz]`;
+//!   or a full `matrix` of three rows of four (optionally a fourth `[0, 0, 0, 1]`), rows as
+//!   written, applied to column vectors, not combinable with the other three. Without `matrix`
+//!   a table's map is `translate · rotate · scale` (scale first). A placement's object-to-world
+//!   map is the instance's map times the mesh's: `world = instance · mesh`. Singular (a zero
+//!   scale) and non-finite maps are errors.
+//! - `material = "name"` on a `[[mesh]]` (every placement) or a `[[mesh.instance]]` (that one):
+//!   every triangle of the placement gets that material instead of its MTL's, looked up first
+//!   among the `[[material]]` tables, then among the mesh's own MTL materials. An emissive
+//!   override makes every triangle of the placement an emitter.
+//! - A `[[mesh]]` without `[[mesh.instance]]` entries is placed once with its own transform; an
+//!   explicitly empty list (`instance = []`) is an error. `instance = [{ translate = [...] }, ...]`
+//!   is the same list written inline.
+//! - `[[emit]]` (and `--emit`) sets `ke` of every material of that name, scene-level or from any
+//!   mesh; `[[point_light]]`, `[camera]` and `[render]` are as in the one-mesh form.
+//!
+//! Unknown keys are errors (naming the key and line), in every table.
 
 use std::path::{Path, PathBuf};
 
@@ -33,14 +87,22 @@ use serde::Deserialize;
 
 use super::light::PointLight;
 use super::obj::LoadOptions;
+use super::placement::{Rotation, Scale, TransformKeys};
 use super::SceneError;
 
 /// A parsed scene file.
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct SceneFile {
-    /// The OBJ file, as written (see [`SceneFile::obj_path`]).
-    pub obj: PathBuf,
+    /// The mesh file of the one-mesh form, as written (see [`SceneFile::obj_path`]).
+    #[serde(default)]
+    pub obj: Option<PathBuf>,
+    /// The `[[mesh]]` tables of the many-mesh form.
+    #[serde(default, rename = "mesh")]
+    pub meshes: Vec<MeshSpec>,
+    /// The `[[material]]` tables (many-mesh form only).
+    #[serde(default, rename = "material")]
+    pub materials: Vec<MaterialSpec>,
     #[serde(default)]
     pub camera: CameraSpec,
     #[serde(default)]
@@ -52,6 +114,127 @@ pub struct SceneFile {
     /// The directory of the .toml file (empty if it has none).
     #[serde(skip)]
     pub dir: PathBuf,
+}
+
+/// A `[[mesh]]` table, checked: its file, optional material override, its own transform and its
+/// placements.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(try_from = "RawMesh")]
+pub struct MeshSpec {
+    /// The mesh file, as written (relative to the scene file's directory).
+    pub file: PathBuf,
+    /// The material of every placement without its own.
+    pub material: Option<String>,
+    /// The mesh's own object-to-scene map (identity without transform keys).
+    pub transform: glam::DAffine3,
+    /// The `[[mesh.instance]]` entries, or one identity placement when there are none.
+    pub instances: Vec<InstanceSpec>,
+}
+
+/// A `[[mesh.instance]]` entry, checked.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(try_from = "RawInstance")]
+pub struct InstanceSpec {
+    /// The placement's map, applied after the mesh's own.
+    pub transform: glam::DAffine3,
+    pub material: Option<String>,
+}
+
+/// A `[[material]]` table; missing colours are black, a missing `ns` 0 (as in MTL files).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub name: String,
+    pub kd: Option<[f32; 3]>,
+    pub ks: Option<[f32; 3]>,
+    pub ns: Option<f32>,
+    pub ke: Option<[f32; 3]>,
+}
+
+impl MaterialSpec {
+    /// The material (its values are checked when the scene is assembled).
+    pub fn to_material(&self) -> super::Material {
+        let v = |c: Option<[f32; 3]>| Vec3::from(c.unwrap_or([0.0; 3]));
+        super::Material {
+            name: self.name.clone(),
+            kd: v(self.kd),
+            ks: v(self.ks),
+            ns: self.ns.unwrap_or(0.0),
+            ke: v(self.ke),
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawMesh {
+    file: PathBuf,
+    material: Option<String>,
+    translate: Option<[f64; 3]>,
+    rotate: Option<Rotation>,
+    scale: Option<Scale>,
+    matrix: Option<Vec<Vec<f64>>>,
+    instance: Option<Vec<InstanceSpec>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawInstance {
+    material: Option<String>,
+    translate: Option<[f64; 3]>,
+    rotate: Option<Rotation>,
+    scale: Option<Scale>,
+    matrix: Option<Vec<Vec<f64>>>,
+}
+
+impl TryFrom<RawMesh> for MeshSpec {
+    type Error = String;
+    fn try_from(r: RawMesh) -> Result<Self, String> {
+        let keys = TransformKeys {
+            translate: r.translate,
+            rotate: r.rotate,
+            scale: r.scale,
+            matrix: r.matrix,
+        };
+        let transform = keys
+            .to_affine()
+            .map_err(|e| format!("mesh {}: {e}", r.file.display()))?;
+        let instances = match r.instance {
+            None => vec![InstanceSpec {
+                transform: glam::DAffine3::IDENTITY,
+                material: None,
+            }],
+            Some(list) if list.is_empty() => {
+                return Err(format!(
+                    "mesh {}: the instance list is empty (leave `instance` out to place the mesh                      once)",
+                    r.file.display()
+                ))
+            }
+            Some(list) => list,
+        };
+        Ok(Self {
+            file: r.file,
+            material: r.material,
+            transform,
+            instances,
+        })
+    }
+}
+
+impl TryFrom<RawInstance> for InstanceSpec {
+    type Error = String;
+    fn try_from(r: RawInstance) -> Result<Self, String> {
+        let keys = TransformKeys {
+            translate: r.translate,
+            rotate: r.rotate,
+            scale: r.scale,
+            matrix: r.matrix,
+        };
+        Ok(Self {
+            transform: keys.to_affine().map_err(|e| format!("instance: {e}"))?,
+            material: r.material,
+        })
+    }
 }
 
 /// `[camera]`; missing fields are left to the command line's defaults.
@@ -111,15 +294,75 @@ impl SceneFile {
 
     /// Parses scene-file text; `path` is only used in messages (the directory stays empty).
     pub fn parse(text: &str, path: &Path) -> Result<SceneFile, SceneError> {
-        toml::from_str(text).map_err(|e: toml::de::Error| SceneError::Toml {
+        let err = |message: String| SceneError::Toml {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().to_string(),
-        })
+            message,
+        };
+        let file: SceneFile = toml::from_str(text)
+            .map_err(|e: toml::de::Error| err(e.to_string().trim_end().to_string()))?;
+        match (&file.obj, file.meshes.is_empty()) {
+            (Some(_), false) => {
+                return Err(err(
+                    "give either `obj = \"...\"` or [[mesh]] tables, not both".into(),
+                ))
+            }
+            (None, true) => {
+                return Err(err(
+                    "missing field `obj`: a scene file names a mesh file (`obj = \"...\"`) or \
+                     lists [[mesh]] tables"
+                        .into(),
+                ))
+            }
+            _ => {}
+        }
+        if file.obj.is_some() && !file.materials.is_empty() {
+            return Err(err(
+                "[[material]] tables need [[mesh]] tables (the one-mesh form takes its materials \
+                 from its mesh file; overrides are `material = \"...\"` on a [[mesh]])"
+                    .into(),
+            ));
+        }
+        Ok(file)
     }
 
-    /// The OBJ file's path, resolved against the scene file's directory (absolute paths stay).
+    /// The mesh file's path, resolved against the scene file's directory (absolute paths stay).
+    /// For the many-mesh form, the first mesh's file ([`SceneFile::mesh_paths`] lists them all;
+    /// [`SceneFile::load_scene`] loads the whole scene).
     pub fn obj_path(&self) -> PathBuf {
-        self.dir.join(&self.obj)
+        match (&self.obj, self.meshes.first()) {
+            (Some(obj), _) => self.dir.join(obj),
+            (None, Some(m)) => self.dir.join(&m.file),
+            (None, None) => self.dir.clone(),
+        }
+    }
+
+    /// Every mesh file the scene reads, resolved as [`SceneFile::obj_path`] is, each once, in
+    /// the order of first mention.
+    pub fn mesh_paths(&self) -> Vec<PathBuf> {
+        let mut out: Vec<PathBuf> = Vec::new();
+        let all = self
+            .obj
+            .iter()
+            .chain(self.meshes.iter().map(|m| &m.file))
+            .map(|f| self.dir.join(f));
+        for p in all {
+            if !out.contains(&p) {
+                out.push(p);
+            }
+        }
+        out
+    }
+
+    /// Loads the scene: the mesh file, or every `[[mesh]]` placed as instances (see
+    /// [`load_scene_file`](super::load_scene_file)); `opts` as [`SceneFile::load_options`] gives
+    /// them, with any command-line additions.
+    pub fn load_scene(&self, opts: &LoadOptions) -> Result<super::Scene, SceneError> {
+        super::compose::load_scene_file(self, opts)
+    }
+
+    /// Whether this is the many-mesh form.
+    pub fn is_instanced(&self) -> bool {
+        self.obj.is_none()
     }
 
     /// The `[[emit]]` and `[[point_light]]` entries as load options (checked when loading).

@@ -4,19 +4,24 @@ use std::f32::consts::PI;
 
 use glam::{DVec3, Vec3};
 
-/// One emissive triangle of the mesh.
+/// One emissive triangle of one instance, in world space.
 ///
 /// Emitters are **one-sided**: a point on the triangle emits the radiance `le` into every direction
 /// `w` of the hemisphere around `n` (`w · n > 0`) and nothing on the other side. `n` is the unit
 /// geometric normal `(p1 - p0) × (p2 - p0)` normalized, the orientation Embree's `Ng` has, so an
-/// OBJ face emits on the side from which its vertices appear counter-clockwise.
+/// OBJ face emits on the side from which its vertices appear counter-clockwise. An instance whose
+/// transform mirrors (negative determinant) reverses every triangle's winding in world space; its
+/// emitters keep emitting towards the side the face's front was carried to (the mirror image of
+/// the light, as a mirror shows it), so there `n` is the opposite of the world winding normal.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Emitter {
-    /// The triangle's index in the scene mesh.
+    /// The instance the triangle belongs to (0 in a scene of one mesh).
+    pub instance: u32,
+    /// The triangle's index in its mesh.
     pub prim: u32,
-    /// Its corners, in mesh order.
+    /// Its corners in world space, in mesh order.
     pub p: [Vec3; 3],
-    /// Unit geometric normal; the emitting side.
+    /// Unit normal of the emitting side.
     pub n: Vec3,
     /// Area, positive and finite.
     pub area: f32,
@@ -31,6 +36,20 @@ impl Emitter {
     /// `None` if the area is zero or not finite in single precision (the emitter would be useless
     /// for sampling: its pdf `1 / area` would be infinite or zero).
     pub fn new(prim: u32, p: [Vec3; 3], le: Vec3) -> Option<Self> {
+        Self::new_in_instance(0, prim, p, le, false)
+    }
+
+    /// The emitter of triangle `prim` of instance `instance`, whose world-space corners are `p`;
+    /// `mirrored` when the instance's transform has a negative determinant (the emitting side is
+    /// then the opposite of the world winding normal, see the type's doc). `None` as for
+    /// [`Emitter::new`].
+    pub fn new_in_instance(
+        instance: u32,
+        prim: u32,
+        p: [Vec3; 3],
+        le: Vec3,
+        mirrored: bool,
+    ) -> Option<Self> {
         let [a, b, c] = p.map(|v| v.as_dvec3());
         let cross: DVec3 = (b - a).cross(c - a);
         let len = cross.length();
@@ -38,8 +57,10 @@ impl Emitter {
         if !(area > 0.0 && area.is_finite()) {
             return None;
         }
-        let n = (cross / len).as_vec3();
+        let sign = if mirrored { -1.0 } else { 1.0 };
+        let n = (cross / len * sign).as_vec3();
         Some(Self {
+            instance,
             prim,
             p,
             n,
@@ -108,6 +129,8 @@ mod tests {
         assert_eq!(e.area, 3.0);
         assert!((e.power() - 3.0 * 3.0 * PI).abs() < 1e-4);
         assert!(Emitter::new(0, [Vec3::ZERO, Vec3::X, Vec3::X * 2.0], Vec3::ONE).is_none());
+        let m = Emitter::new_in_instance(3, 7, p, Vec3::ONE, true).unwrap();
+        assert_eq!((m.instance, m.prim, m.n, m.area), (3, 7, Vec3::Y, 3.0));
     }
 
     #[test]

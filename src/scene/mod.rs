@@ -1,12 +1,14 @@
 //! Scenes: OBJ/MTL loading (our parallel parser, with `tobj` as the checked fallback), PLY
 //! loading (binary and ASCII, a parallel reader for the common binary layout), materials,
-//! emitters, point lights, the pinhole camera and `.toml` scene files. [`load_mesh`] picks the
-//! loader by the file's extension.
+//! emitters, point lights, the pinhole camera and `.toml` scene files, which place many meshes
+//! by instancing. [`load_mesh`] picks the loader by the file's extension; scene files, the
+//! command line and instancing load every mesh through it.
 //!
 //! Everything read from a file is checked here, so the renderer can trust a [`Scene`]: one
-//! [`TriangleMesh`](crate::geometry::TriangleMesh) for the whole file with finite vertices and no
-//! exactly degenerate triangle, a material for every triangle (energy conserving), one [`Emitter`]
-//! per emissive triangle and a list of warnings for the command line to print. Bad input is a
+//! [`TriangleMesh`](crate::geometry::TriangleMesh) per mesh file (stored once however often it is
+//! placed) with finite vertices and no exactly degenerate triangle, checked transforms, a material
+//! for every triangle (energy conserving), one [`Emitter`] per emissive triangle of every instance
+//! and a list of warnings for the command line to print. Bad input is a
 //! [`SceneError`] naming the file and, where there is one, the line; this module never panics on
 //! input data and never prints.
 
@@ -14,6 +16,7 @@
 
 mod assemble;
 mod camera;
+mod compose;
 mod dropped;
 mod file;
 mod light;
@@ -21,6 +24,7 @@ mod material;
 mod mtl;
 mod obj;
 mod obj_fast;
+mod placement;
 mod ply;
 
 #[cfg(test)]
@@ -28,12 +32,17 @@ mod test_util;
 
 use std::path::{Path, PathBuf};
 
-pub use assemble::{geometric_normal, Scene};
+pub use assemble::{geometric_normal, InstanceShading, MeshPart, Placement, Scene, NO_OVERRIDE};
 pub use camera::Camera;
-pub use file::{CameraSpec, EmitSpec, PointLightSpec, RenderSpec, SceneFile};
+pub use compose::load_scene_file;
+pub use file::{
+    CameraSpec, EmitSpec, InstanceSpec, MaterialSpec, MeshSpec, PointLightSpec, RenderSpec,
+    SceneFile,
+};
 pub use light::{Emitter, PointLight};
 pub use material::Material;
 pub use obj::{load_obj, load_obj_str, LoadOptions, ObjParser};
+pub use placement::{Rotation, Scale, TransformKeys};
 pub use ply::load_ply;
 
 /// Loads a mesh file into a scene: `.ply` (any case) with [`load_ply`], anything else as a

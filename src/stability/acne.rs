@@ -225,7 +225,10 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     };
                     if coplanar(scene, h.prim_id, sp.prim) || h.t < TINY_T {
                         r.acne_receiver += 1;
-                    } else if light.prim.is_some_and(|lp| coplanar(scene, h.prim_id, lp)) {
+                    } else if light
+                        .prim
+                        .is_some_and(|(_, lp)| coplanar(scene, h.prim_id, lp))
+                    {
                         r.acne_light += 1;
                     }
                 }

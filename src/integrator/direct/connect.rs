@@ -21,8 +21,8 @@ pub struct LightPoint {
     pub n: Option<Vec3>,
     /// Radiance L_e (area light) or intensity I (point light).
     pub emission: Vec3,
-    /// The emitter's triangle, to skip samples on the receiver's own triangle.
-    pub prim: Option<u32>,
+    /// The emitter's (instance, triangle), to skip samples on the receiver's own triangle.
+    pub prim: Option<(u32, u32)>,
     /// Scale of the emitter's triangle, to offset the shadow ray's end off it (unused for a
     /// point light).
     pub scale: f32,
@@ -36,7 +36,7 @@ impl LightPoint {
             y,
             n: Some(e.n),
             emission: e.le,
-            prim: Some(e.prim),
+            prim: Some((e.instance, e.prim)),
             scale: e.scale,
         }
     }
@@ -63,7 +63,7 @@ pub fn prepare(
     light: &LightPoint,
     stats: &mut Stats,
 ) -> Option<Connection> {
-    if light.prim == Some(s.prim) {
+    if light.prim == Some((s.inst, s.prim)) {
         stats.skipped_self += 1;
         return None;
     }

@@ -42,7 +42,7 @@ pub fn sample_direction(
     let Some(hit) = ctx.tracer.intersect(&ray) else {
         return Vec3::ZERO;
     };
-    let Some(e) = ctx.scene.emitter_of(hit.prim_id) else {
+    let Some(e) = ctx.scene.emitter_at(hit.inst_id, hit.prim_id) else {
         return Vec3::ZERO;
     };
     // One-sided emitters: the ray must arrive on the side the emitter's normal points to.

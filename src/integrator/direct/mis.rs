@@ -71,7 +71,7 @@ pub fn estimate<S: ShadowSink>(
         let Some(hit) = ctx.tracer.intersect(&ray) else {
             continue;
         };
-        let Some(index) = ctx.scene.emitter_index(hit.prim_id) else {
+        let Some(index) = ctx.scene.emitter_index_at(hit.inst_id, hit.prim_id) else {
             continue;
         };
         let e = &ctx.scene.emitters[index];
