@@ -311,3 +311,171 @@ fn compact_robust_scenes_answer_batched_occlusion() {
         }
     }
 }
+
+/// A committed scene of the 4×4 grid on [0,1]², for instancing.
+fn grid_scene(device: &Device, flags: SceneFlags) -> Arc<Scene> {
+    let mut b = SceneBuilder::with_options(device, BuildQuality::Medium, flags).unwrap();
+    b.attach_triangles(Arc::new(grid_mesh(4))).unwrap();
+    Arc::new(b.commit().unwrap())
+}
+
+#[test]
+fn instances_report_their_id_child_ids_world_t_and_object_normal() {
+    use glam::Affine3A;
+    let device = Device::new().unwrap();
+    let child = grid_scene(&device, SceneFlags::default());
+    let mut top = SceneBuilder::new(&device).unwrap();
+    // Instance 7: the grid stretched 2× in x, lifted to z = 3. Instance 9: mirrored in z and
+    // moved to z = -2. A plain triangle as geometry 4 at z = 1, outside the grid's [0,1]² in x.
+    top.attach_instance(
+        &child,
+        &Affine3A::from_scale_rotation_translation(
+            Vec3::new(2.0, 1.0, 1.0),
+            glam::Quat::IDENTITY,
+            Vec3::new(0.0, 0.0, 3.0),
+        ),
+        7,
+    )
+    .unwrap();
+    top.attach_instance(
+        &child,
+        &Affine3A::from_scale_rotation_translation(
+            Vec3::new(1.0, 1.0, -1.0),
+            glam::Quat::IDENTITY,
+            Vec3::new(0.0, 0.0, -2.0),
+        ),
+        9,
+    )
+    .unwrap();
+    let tri = TriangleMesh::new(
+        vec![
+            Vec3::new(5.0, 0.0, 1.0),
+            Vec3::new(6.0, 0.0, 1.0),
+            Vec3::new(5.0, 1.0, 1.0),
+        ],
+        vec![[0, 1, 2]],
+        None,
+        vec![0],
+    )
+    .unwrap();
+    top.attach_triangles_with_id(Arc::new(tri), 4).unwrap();
+    let s = top.commit().unwrap();
+
+    // Down onto the stretched grid at x = 1.5 (object x = 0.75): t = 10 - 3 = 7 in world units.
+    let h = s
+        .intersect(&Ray::new(Vec3::new(1.5, 0.3, 10.0), -Vec3::Z))
+        .expect("hits instance 7");
+    assert_eq!((h.inst_id, h.geom_id), (7, 0));
+    assert!((h.t - 7.0).abs() < 1e-5, "{}", h.t);
+    // Object space: the grid's own +z winding normal, not stretched.
+    assert!(h.ng.normalize().abs_diff_eq(Vec3::Z, 1e-6), "{}", h.ng);
+    // Up onto the mirrored instance from below.
+    let h = s
+        .intersect(&Ray::new(Vec3::new(0.3, 0.6, -10.0), Vec3::Z))
+        .expect("hits instance 9");
+    assert_eq!((h.inst_id, h.geom_id), (9, 0));
+    assert!((h.t - 8.0).abs() < 1e-5, "{}", h.t);
+    let h = s
+        .intersect(&Ray::new(Vec3::new(5.2, 0.2, 4.0), -Vec3::Z))
+        .expect("hits the plain triangle");
+    assert_eq!(
+        (h.inst_id, h.geom_id, h.prim_id),
+        (lumiere::geometry::NO_INSTANCE, 4, 0)
+    );
+    assert!(s.occluded(&Ray::segment(Vec3::new(1.5, 0.3, 10.0), -Vec3::Z, 0.0, 7.5)));
+    assert!(!s.occluded(&Ray::segment(Vec3::new(1.5, 0.3, 10.0), -Vec3::Z, 0.0, 6.5)));
+    // Outside the stretched grid (x = 2.5 > 2): nothing.
+    assert!(s
+        .intersect(&Ray::new(Vec3::new(2.5, 0.3, 10.0), -Vec3::Z))
+        .is_none());
+}
+
+#[test]
+fn instances_refuse_bad_transforms_foreign_scenes_and_taken_ids() {
+    use glam::Affine3A;
+    let device = Device::new().unwrap();
+    let child = grid_scene(&device, SceneFlags::default());
+    let mut top = SceneBuilder::new(&device).unwrap();
+    for bad in [
+        Affine3A::from_scale(Vec3::new(1.0, 0.0, 1.0)),
+        Affine3A::from_translation(Vec3::new(f32::NAN, 0.0, 0.0)),
+    ] {
+        let e = top.attach_instance(&child, &bad, 0).unwrap_err();
+        assert!(matches!(e, Error::InvalidInstance(_)), "{e}");
+    }
+    let other = Device::new().unwrap();
+    let foreign = grid_scene(&other, SceneFlags::default());
+    let e = top
+        .attach_instance(&foreign, &Affine3A::IDENTITY, 0)
+        .unwrap_err();
+    assert!(e.to_string().contains("another device"), "{e}");
+    top.attach_instance(&child, &Affine3A::IDENTITY, 0).unwrap();
+    let e = top
+        .attach_instance(&child, &Affine3A::IDENTITY, 0)
+        .unwrap_err();
+    assert!(matches!(e, Error::Embree { .. }), "{e}");
+    assert!(top
+        .attach_instance(&child, &Affine3A::IDENTITY, u32::MAX)
+        .is_err());
+}
+
+/// Scenes of instances trace 8-wide packets (Embree 3.13.5's `rtcOccluded16` hung on one traced
+/// by two threads) and refuse 16; their batched answers from several threads agree with single
+/// rays. Traced on helper threads so that a regression fails here instead of hanging the suite.
+#[test]
+fn instanced_scenes_answer_batched_queries_from_many_threads() {
+    use glam::Affine3A;
+    let device = Device::new().unwrap();
+    let flags = SceneFlags {
+        robust: true,
+        compact: false,
+    };
+    let child = grid_scene(&device, flags);
+    let mut top = SceneBuilder::with_options(&device, BuildQuality::Medium, flags).unwrap();
+    for k in 0..9u32 {
+        let t = Affine3A::from_scale_rotation_translation(
+            Vec3::new(1.0, 1.0 + 0.1 * k as f32, 1.0),
+            glam::Quat::from_rotation_z(0.2 * k as f32),
+            Vec3::new((k % 3) as f32 * 0.4, (k / 3) as f32 * 0.4, 0.05 * k as f32),
+        );
+        top.attach_instance(&child, &t, k).unwrap();
+    }
+    let mut s = top.commit().unwrap();
+    assert_eq!(s.packet_width(), 8);
+    if device.native_ray16() {
+        let e = s.set_packet_width(16).unwrap_err();
+        assert!(e.to_string().contains("instances"), "{e}");
+    }
+    let s = Arc::new(s);
+    let rays = random_rays(3001, 13);
+    let (tx, rx) = std::sync::mpsc::channel();
+    for _ in 0..2 {
+        let (s2, r2, tx) = (Arc::clone(&s), rays.clone(), tx.clone());
+        std::thread::spawn(move || {
+            let mut occ = vec![false; r2.len()];
+            let mut hits = vec![None; r2.len()];
+            for round in 0..20 {
+                s2.occluded_batch(&r2, &mut occ, round % 2 == 0);
+                s2.intersect_batch(&r2, &mut hits, round % 2 == 1);
+            }
+            let _ = tx.send((occ, hits));
+        });
+    }
+    for _ in 0..2 {
+        let (occ, hits) = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("batched queries on instances did not return in 120 s");
+        let mut hit_count = 0;
+        for (i, r) in rays.iter().enumerate() {
+            let single = s.intersect(r);
+            hit_count += usize::from(single.is_some());
+            assert_eq!(occ[i], s.occluded(r), "ray {i}");
+            assert_eq!(
+                single.map(|h| (h.inst_id, h.prim_id)),
+                hits[i].map(|h| (h.inst_id, h.prim_id)),
+                "ray {i}"
+            );
+        }
+        assert!(hit_count > 100, "{hit_count} hits");
+    }
+}

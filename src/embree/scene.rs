@@ -339,10 +339,18 @@ impl SceneBuilder {
         unsafe { sys::rtcGetSceneBounds(self.handle.0, &mut bounds) };
         let compact_and_robust = (self.flags.compact && self.flags.robust)
             || self.children.iter().any(|c| c.compact_and_robust);
-        let wide16 = self.device.native_ray16() && !compact_and_robust;
+        let narrow = if compact_and_robust {
+            Some(NARROW_COMPACT_ROBUST)
+        } else if !self.children.is_empty() {
+            Some(NARROW_INSTANCES)
+        } else {
+            None
+        };
+        let wide16 = self.device.native_ray16() && narrow.is_none();
         Ok(Scene {
             packet_width: if wide16 { 16 } else { 8 },
             packet16: wide16,
+            narrow,
             compact_and_robust,
             device: self.device,
             handle: self.handle,
@@ -369,16 +377,31 @@ pub struct Scene {
     packet_width: usize,
     /// Whether 16-wide packets may be used (see the note below).
     packet16: bool,
+    /// Why 16-wide packets are refused on this scene, if they are.
+    narrow: Option<&'static str>,
     /// Whether this scene or a scene it instances is both compact and robust.
     compact_and_robust: bool,
 }
 
 // Whether a scene may trace 16-wide packets (decided in `SceneBuilder::commit`): Embree must
-// support them natively, and neither the scene nor a scene it instances may be both compact and
-// robust. With `RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST`, Embree 3.13.5's `rtcOccluded16`
-// never returns (measured here with AVX-512, at every build quality, on the Cornell box as on
-// 10^7 triangles; `rtcOccluded8`, `rtcIntersect16` and either flag alone are fine), so such
-// scenes use 8-wide packets.
+// support them natively, and the scene must be neither of these two kinds, where Embree 3.13.5's
+// `rtcOccluded16` was measured never to return (with AVX-512), so they use 8-wide packets:
+//
+// - compact and robust (`RTC_SCENE_FLAG_COMPACT | RTC_SCENE_FLAG_ROBUST`), or instancing such a
+//   scene: at every build quality, on the Cornell box as on 10^7 triangles; `rtcOccluded8`,
+//   `rtcIntersect16` and either flag alone are fine;
+// - holding instances: 25 rotated and scaled instances of a 2·10^4-triangle sphere rendered at
+//   128x128 by two threads (robust or not) hung in `rtcOccluded16` on both threads; the same
+//   render on one thread, or with 8-wide packets, returned, and so did random segments traced
+//   from two threads. The cause is not known; 8-wide packets are the measured safe choice (also
+//   applied with Embree 4, where it was not measured).
+
+/// Why [`Scene::set_packet_width`] refuses 16 on a compact and robust scene.
+const NARROW_COMPACT_ROBUST: &str = "packet width 16 on a compact and robust scene (Embree's \
+    rtcOccluded16 does not return on such scenes, measured with 3.13.5; 8 works)";
+/// Why it refuses 16 on a scene of instances.
+const NARROW_INSTANCES: &str = "packet width 16 on a scene of instances (Embree's rtcOccluded16 \
+    did not return on such a scene traced by two threads, measured with 3.13.5; 8 works)";
 
 // SAFETY: a committed Embree scene may be queried from any number of threads at once (Embree's
 // documented contract); this type exposes no mutation after commit.
@@ -760,17 +783,17 @@ impl Scene {
     }
 
     /// Chooses the packet width of the batched queries: 8, or 16 where
-    /// [`Device::native_ray16`] says Embree supports it and the scene is not both compact and
-    /// robust, nor instances such a scene. Any other width is refused.
+    /// [`Device::native_ray16`] says Embree supports it and the scene is neither compact and
+    /// robust nor a scene of instances (see the note on the type). Any other width is refused.
     pub fn set_packet_width(&mut self, width: usize) -> Result<(), Error> {
         match width {
             8 => {}
             16 if self.packet16 => {}
-            16 if self.device.native_ray16() => return Err(Error::Unsupported(
-                "packet width 16 on a compact and robust scene (Embree's rtcOccluded16 does not \
-                     return on such scenes, measured with 3.13.5; 8 works)"
-                    .into(),
-            )),
+            16 if self.device.native_ray16() => {
+                return Err(Error::Unsupported(
+                    self.narrow.unwrap_or("packet width 16").into(),
+                ))
+            }
             _ => {
                 return Err(Error::Unsupported(format!(
                     "packet width {width} (this Embree and CPU trace 8{})",
