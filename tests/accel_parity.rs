@@ -332,3 +332,163 @@ fn backend_names_parse_and_unknown_ones_list_the_valid_values() {
         "{msg}"
     );
 }
+
+/// A scene of instances: the sphere six times (rotated, stretched, one mirrored), the soup twice
+/// and the grid once untransformed (Embree attaches that one directly).
+fn instanced_scene() -> lumiere::geometry::Instances {
+    use glam::{DAffine3, DQuat, DVec3};
+    use lumiere::geometry::{Instance, Instances, Transform};
+    let t = |s: DVec3, axis: DVec3, angle: f64, at: DVec3| {
+        Transform::new(DAffine3::from_scale_rotation_translation(
+            s,
+            DQuat::from_axis_angle(axis.normalize(), angle),
+            at,
+        ))
+        .unwrap()
+    };
+    let mut instances = Vec::new();
+    for k in 0..6 {
+        let kf = k as f64;
+        let mirror = if k == 4 { -1.0 } else { 1.0 };
+        instances.push(Instance {
+            mesh: 0,
+            transform: t(
+                DVec3::new(0.5 + 0.2 * kf, 1.0, 0.7) * DVec3::new(mirror, 1.0, 1.0),
+                DVec3::new(1.0, kf, 2.0),
+                0.5 * kf,
+                DVec3::new(2.5 * (kf - 2.5), 0.3 * kf, 1.0),
+            ),
+        });
+    }
+    for k in 0..2 {
+        instances.push(Instance {
+            mesh: 1,
+            transform: t(
+                DVec3::splat(1.5),
+                DVec3::Y,
+                1.0 + k as f64,
+                DVec3::new(-3.0 + 6.0 * k as f64, -3.0, 0.0),
+            ),
+        });
+    }
+    instances.push(Instance {
+        mesh: 2,
+        transform: Transform::IDENTITY,
+    });
+    Instances::new(vec![sphere(), soup(), grid()], instances).unwrap()
+}
+
+/// Every instance's triangles in world space, merged, with each flattened triangle's (instance,
+/// triangle).
+fn flattened(g: &lumiere::geometry::Instances) -> (Arc<TriangleMesh>, Vec<(u32, u32)>) {
+    let (mut p, mut idx, mut ids) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, inst) in g.instances.iter().enumerate() {
+        let mesh = &g.meshes[inst.mesh as usize];
+        let base = p.len() as u32;
+        p.extend(mesh.positions().iter().map(|&v| inst.transform.point(v)));
+        idx.extend(mesh.indices().iter().map(|t| t.map(|v| v + base)));
+        ids.extend((0..mesh.triangle_count() as u32).map(|prim| (i as u32, prim)));
+    }
+    let n = idx.len();
+    (
+        Arc::new(TriangleMesh::new(p, idx, None, vec![0; n]).unwrap()),
+        ids,
+    )
+}
+
+/// Embree's instances and the BVH's two levels against brute force over the flattened scene:
+/// the same (instance, triangle), the same `t` and hit point (within [`T_REL`] of the ray's
+/// scale); between the two backends also the same object-space normal; single and batched; the
+/// same occlusion.
+#[test]
+fn instanced_scenes_agree_on_instance_primitive_and_t() {
+    let g = instanced_scene();
+    let (flat, ids) = flattened(&g);
+    let reference = BruteForceTracer::new(Arc::clone(&flat));
+    let sets = all_sets(&flat);
+    let tracers: Vec<Box<dyn Tracer>> = vec![
+        accel::build_instances(Backend::Embree, &g, &EmbreeOptions::default()).unwrap(),
+        Box::new(EmbreeTracer::build_instances(&g, &robust()).unwrap()),
+        accel::build_instances(Backend::Bvh, &g, &EmbreeOptions::default()).unwrap(),
+    ];
+    let mut hits_total = 0;
+    let mut problems = Vec::new();
+    for (set, rays) in &sets {
+        let mut batches = Vec::new();
+        for t in &tracers {
+            let mut hits = vec![None; rays.len()];
+            t.intersect_batch(rays, &mut hits, *set == "camera");
+            let mut occ = vec![false; rays.len()];
+            t.occluded_batch(rays, &mut occ, false);
+            batches.push((hits, occ));
+        }
+        for (i, ray) in rays.iter().enumerate() {
+            let want = reference.intersect(ray);
+            hits_total += usize::from(want.is_some());
+            let want_occ = reference.occluded(ray);
+            let mut answers = Vec::new();
+            for (k, t) in tracers.iter().enumerate() {
+                let what = format!("{set} ray {i} ({ray:?}) {}", t.name());
+                let got = t.intersect(ray);
+                if got != batches[k].0[i] {
+                    problems.push(format!("{what}: batched {:?} vs {got:?}", batches[k].0[i]));
+                }
+                if t.occluded(ray) != want_occ || batches[k].1[i] != want_occ {
+                    problems.push(format!("{what}: occluded should be {want_occ}"));
+                }
+                match (want, got) {
+                    (None, None) => {}
+                    (Some(w), Some(g)) => {
+                        if !close(ray, w.t, g.t) {
+                            problems.push(format!("{what}: t {} vs {}", w.t, g.t));
+                        }
+                        let (inst, prim) = ids[w.prim_id as usize];
+                        if (g.inst_id, g.prim_id) == (inst, prim) {
+                            // The same point of the world triangle: barycentrics of small
+                            // triangles far from the origin carry the rounding of the
+                            // coordinates, so the points are compared, within t's tolerance.
+                            let [a, b, c] = flat.triangle(w.prim_id);
+                            let at = |u: f32, v: f32| (1.0 - u - v) * a + u * b + v * c;
+                            let gap = (at(w.u, w.v) - at(g.u, g.v)).length();
+                            let scale = (w.t.abs() * ray.d.length()).max(ray.o.length());
+                            if gap > T_REL * scale {
+                                problems.push(format!(
+                                    "{what}: uv ({}, {}) vs ({}, {}): points {gap} apart",
+                                    w.u, w.v, g.u, g.v
+                                ));
+                            }
+                            answers.push(g);
+                        }
+                        // Else a tie on a shared edge: t agrees, either is right.
+                    }
+                    (w, g) => problems.push(format!(
+                        "{what}: hit {:?} vs {:?}",
+                        w.map(|h| ids[h.prim_id as usize]),
+                        g.map(|h| (h.inst_id, h.prim_id))
+                    )),
+                }
+            }
+            // Object-space normals agree between the backends (the reference's are in world space).
+            if let Some(first) = answers.first() {
+                for a in &answers[1..] {
+                    if (a.inst_id, a.prim_id) == (first.inst_id, first.prim_id)
+                        && (a.ng - first.ng).length() > NG_REL * first.ng.length()
+                    {
+                        problems.push(format!("{set} ray {i}: ng {} vs {}", a.ng, first.ng));
+                    }
+                }
+            }
+        }
+    }
+    let total: usize = sets.iter().map(|(_, r)| r.len()).sum();
+    assert!(
+        hits_total > total / 20 && hits_total < total,
+        "{hits_total} of {total} rays hit"
+    );
+    assert!(
+        problems.is_empty(),
+        "{} disagreements, first ones:\n{}",
+        problems.len(),
+        problems[..problems.len().min(10)].join("\n")
+    );
+}
