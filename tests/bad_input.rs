@@ -337,6 +337,98 @@ fn toml_errors_name_the_key() {
     );
 }
 
+/// Scene files of many meshes: every mistake a clear error naming the key, the line or the file.
+#[test]
+fn instanced_scene_files_name_what_is_wrong() {
+    let mesh = "[[mesh]]\nfile = \"s.obj\"\n";
+    toml_case(
+        "inst-singular",
+        &format!("{mesh}[[mesh.instance]]\nscale = [1, 0, 1]\n"),
+        &["s.toml", "line 3", "scale", "singular"],
+    );
+    toml_case(
+        "inst-nan",
+        &format!("{mesh}[[mesh.instance]]\ntranslate = [0, nan, 0]\n"),
+        &["s.toml", "translate", "non-finite"],
+    );
+    toml_case(
+        "inst-inf-matrix",
+        &format!("{mesh}matrix = [[1, 0, 0, inf], [0, 1, 0, 0], [0, 0, 1, 0]]\n"),
+        &["s.toml", "matrix", "non-finite"],
+    );
+    toml_case(
+        "inst-matrix-row",
+        &format!("{mesh}matrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]]\n"),
+        &["s.toml", "fourth row must be [0, 0, 0, 1]"],
+    );
+    toml_case(
+        "inst-matrix-and-scale",
+        &format!("{mesh}scale = 2\nmatrix = [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]\n"),
+        &["s.toml", "cannot be combined"],
+    );
+    toml_case(
+        "inst-empty",
+        &format!("{mesh}instance = []\n"),
+        &["s.toml", "line 1", "instance list is empty"],
+    );
+    toml_case(
+        "inst-unknown-key",
+        &format!("{mesh}[[mesh.instance]]\ntranslate = [1, 2, 3]\nshear = 0.5\n"),
+        &["s.toml", "line 5", "shear"],
+    );
+    toml_case(
+        "inst-unknown-mesh-key",
+        &format!("{mesh}colour = \"red\"\n"),
+        &["s.toml", "line 3", "colour"],
+    );
+    toml_case(
+        "inst-bad-rotate",
+        &format!("{mesh}rotate = {{ axis = [0, 1, 0] }}\n"),
+        &["s.toml", "line 3", "degrees"],
+    );
+    toml_case(
+        "inst-zero-axis",
+        &format!("{mesh}rotate = {{ axis = [0, 0, 0], degrees = 30 }}\n"),
+        &["s.toml", "axis"],
+    );
+    toml_case(
+        "inst-missing-file",
+        "[[mesh]]\nfile = \"gone.obj\"\n",
+        &["gone.obj", "No such file"],
+    );
+    toml_case(
+        "inst-obj-and-mesh",
+        &format!("obj = \"s.obj\"\n{mesh}"),
+        &["s.toml", "either `obj"],
+    );
+    toml_case(
+        "inst-material-needs-mesh",
+        "obj = \"s.obj\"\n[[material]]\nname = \"red\"\n",
+        &["s.toml", "[[material]] tables need [[mesh]]"],
+    );
+    toml_case(
+        "inst-unknown-material",
+        &format!("{mesh}material = \"marble\"\n"),
+        &["no material named \"marble\""],
+    );
+    toml_case("inst-no-file", "[[mesh]]\nscale = 2\n", &["s.toml", "file"]);
+    // Placed meshes load as on the command line: a bad PLY placed twice names itself.
+    let dir = TempDir::new("bad-input", "inst-bad-ply");
+    ply_fixture(&dir, "truncated.ply");
+    let p = dir.write(
+        "s.toml",
+        "[[mesh]]\nfile = \"truncated.ply\"\n[[mesh.instance]]\ntranslate = [1, 0, 0]\n\
+         [[mesh.instance]]\nscale = 2\n",
+    );
+    let o = render(&dir, &p, &["--point-light", LIGHT]);
+    assert_fails(
+        &dir,
+        &o,
+        &["truncated.ply", "element face", "truncated"],
+        &["s.toml", "truncated.ply"],
+    );
+}
+
 #[test]
 fn missing_scene_file() {
     let dir = TempDir::new("bad-input", "missing");

@@ -206,9 +206,9 @@ impl TryFrom<RawMesh> for MeshSpec {
             }],
             Some(list) if list.is_empty() => {
                 return Err(format!(
-                    "mesh {}: the instance list is empty (leave `instance` out to place the mesh                      once)",
-                    r.file.display()
-                ))
+                "mesh {}: the instance list is empty (leave `instance` out to place the mesh once)",
+                r.file.display()
+            ))
             }
             Some(list) => list,
         };
