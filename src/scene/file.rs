@@ -414,6 +414,56 @@ mod tests {
     }
 
     #[test]
+    fn committed_instances_toml() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-instances.toml");
+        let f = SceneFile::load(&path).unwrap();
+        assert!(f.is_instanced());
+        assert_eq!(f.mesh_paths(), vec![f.obj_path()]);
+        assert!(f.obj_path().is_file());
+        assert_eq!(f.meshes[0].instances.len(), 3);
+        let s = f.load_scene(&f.load_options()).unwrap();
+        assert_eq!(s.geometry.meshes.len(), 1);
+        assert_eq!(s.geometry.instances.len(), 3);
+        let mirrored: Vec<bool> = s
+            .geometry
+            .instances
+            .iter()
+            .map(|i| i.transform.is_mirrored())
+            .collect();
+        assert_eq!(mirrored, vec![false, true, false]);
+        assert_eq!(
+            s.emitters.len(),
+            3 * 2,
+            "the ceiling light of each placement"
+        );
+    }
+
+    #[test]
+    fn many_meshes_form() {
+        let f = SceneFile::parse(
+            "[[material]]\nname = \"m\"\nkd = [0.5, 0.5, 0.5]\n\
+             [[mesh]]\nfile = \"a.obj\"\nscale = 2\n\
+             [[mesh.instance]]\ntranslate = [1, 0, 0]\nmaterial = \"m\"\n\
+             [[mesh]]\nfile = \"b.obj\"\ninstance = [{ scale = [1, 2, 3] }, { rotate = [0, 90, 0] }]\n",
+            Path::new("x.toml"),
+        )
+        .unwrap();
+        assert!(f.obj.is_none());
+        assert_eq!(f.meshes.len(), 2);
+        assert_eq!(
+            f.meshes[0].transform,
+            glam::DAffine3::from_scale(glam::DVec3::splat(2.0))
+        );
+        assert_eq!(f.meshes[0].instances[0].material.as_deref(), Some("m"));
+        assert_eq!(f.meshes[1].instances.len(), 2);
+        assert_eq!(f.materials[0].to_material().kd, Vec3::splat(0.5));
+        assert_eq!(
+            f.mesh_paths(),
+            vec![PathBuf::from("a.obj"), PathBuf::from("b.obj")]
+        );
+    }
+
+    #[test]
     fn lights_and_paths_relative_to_the_file() {
         let dir = TempDir::new("toml");
         let p = dir.write(
