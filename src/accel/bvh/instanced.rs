@@ -5,8 +5,8 @@
 //! (`o' = M⁻¹ o`, `d' = M⁻¹ d`, so `t` needs no conversion) and traced through that mesh's BVH
 //! with the closest `t` found so far as its `tfar`.
 //!
-//! Memory: each mesh's BVH and leaf triangles once (about 110 bytes per stored triangle with the
-//! `medium` preset, see `docs/accel.md`), plus per instance a transform (176 bytes) and a box;
+//! Memory: each mesh's BVH and leaf triangles once (bytes per triangle: `docs/accel.md`; the
+//! leaves copy 40 bytes per triangle), plus per instance a transform (192 bytes) and a box;
 //! nothing is copied per instance.
 //!
 //! Hits carry `inst_id` (the instance's index), `prim_id` in its mesh and `ng` in the mesh's
