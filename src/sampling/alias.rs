@@ -24,6 +24,8 @@ pub enum AliasError {
     NonFinite { index: usize, value: f32 },
     #[error("alias table weights are all zero: no index can be sampled")]
     AllZero,
+    #[error("alias table of {0} weights: at most 2^32 - 1 (indices are 32-bit)")]
+    TooMany(usize),
 }
 
 /// One column: probability of keeping the column's own index, and the index it defers to.
@@ -38,6 +40,8 @@ struct Column {
 pub struct AliasTable {
     columns: Vec<Column>,
     pmf: Vec<f32>,
+    /// 1 / keep and 1 / (1 − keep) per column (0 where the side is empty), for `sample_reuse`.
+    rescale: Vec<[f64; 2]>,
 }
 
 impl AliasTable {
@@ -45,6 +49,9 @@ impl AliasTable {
     pub fn new(weights: &[f32]) -> Result<AliasTable, AliasError> {
         if weights.is_empty() {
             return Err(AliasError::Empty);
+        }
+        if u32::try_from(weights.len()).is_err() {
+            return Err(AliasError::TooMany(weights.len()));
         }
         for (index, &value) in weights.iter().enumerate() {
             if !value.is_finite() {
@@ -98,9 +105,15 @@ impl AliasTable {
                 }
             };
         }
+        let inverse = |x: f64| if x > 0.0 { 1.0 / x } else { 0.0 };
+        let rescale = columns
+            .iter()
+            .map(|c| [inverse(c.keep), inverse(1.0 - c.keep)])
+            .collect();
         Ok(AliasTable {
             columns,
             pmf: p.iter().map(|&pi| pi as f32).collect(),
+            rescale,
         })
     }
 
@@ -124,15 +137,20 @@ impl AliasTable {
     /// pieces, so a stratified u stays stratified in u' (sample reuse, as in Mitsuba's and pbrt-v3's
     /// light selection). u' keeps the 24 − log2 n bits of u that the choice did not use.
     pub fn sample_reuse(&self, u: f32) -> (usize, f32, f32) {
-        let n = self.columns.len();
-        let x = f64::from(u) * n as f64;
-        let i = (x as usize).min(n - 1);
-        let coin = x - i as f64;
+        // Columns are indexed by u32 (as the aliases are): 32-bit conversions are single
+        // instructions, the 64-bit unsigned ones a sequence of them on x86-64.
+        let n = self.columns.len() as u32;
+        let x = f64::from(u) * f64::from(n);
+        let i = (x as u32).min(n - 1);
+        let coin = x - f64::from(i);
+        let i = i as usize;
         let col = self.columns[i];
+        // Multiplications by the column's precomputed reciprocals: a division's latency sits on
+        // the path from u to the light point.
         let (index, rest) = if coin < col.keep {
-            (i, coin / col.keep)
+            (i, coin * self.rescale[i][0])
         } else {
-            (col.alias as usize, (coin - col.keep) / (1.0 - col.keep))
+            (col.alias as usize, (coin - col.keep) * self.rescale[i][1])
         };
         let rest = (rest as f32).min(crate::sampling::ONE_MINUS_EPSILON);
         (index, self.pmf[index], rest)
