@@ -234,6 +234,38 @@ mod tests {
     }
 
     #[test]
+    fn reused_numbers_are_uniform_given_the_index() {
+        // sample_reuse picks with the pmf, and the part of u it returns is uniform on [0, 1)
+        // whatever index was picked: 16 bins per index against a chi-square test.
+        let weights = [1.0, 0.0, 3.0, 0.5, 10.0, 2.0, 7.0];
+        let table = AliasTable::new(&weights).unwrap();
+        const N: usize = 400_000;
+        const BINS: usize = 16;
+        let mut counts = vec![0u64; weights.len()];
+        let mut bins = vec![vec![0u64; BINS]; weights.len()];
+        let mut rng = Rng::new(82, 0, 0);
+        for _ in 0..N {
+            let (i, p, rest) = table.sample_reuse(rng.next_f32());
+            assert_eq!(p, table.pmf(i));
+            assert!((0.0..1.0).contains(&rest), "{rest}");
+            counts[i] += 1;
+            bins[i][(rest * BINS as f32) as usize] += 1;
+        }
+        let sum: f32 = weights.iter().sum();
+        let expected: Vec<f64> = weights
+            .iter()
+            .map(|&w| N as f64 * f64::from(w / sum))
+            .collect();
+        let r = chi2_test(&counts, &expected);
+        assert!(r.p_value > SIGNIFICANCE, "{r:?}");
+        for (i, b) in bins.iter().enumerate().filter(|(i, _)| counts[*i] > 0) {
+            let flat = vec![counts[i] as f64 / BINS as f64; BINS];
+            let r = chi2_test(b, &flat);
+            assert!(r.p_value > SIGNIFICANCE, "index {i}: {r:?}");
+        }
+    }
+
+    #[test]
     fn zero_weights_are_never_sampled() {
         // Sweep u over every f32 step of a fine grid, including the top of [0, 1).
         let table = AliasTable::new(&[0.0, 1.0, 0.0, 2.0, 0.0]).unwrap();
