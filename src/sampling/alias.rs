@@ -33,6 +33,19 @@ pub enum AliasError {
 struct Column {
     keep: f64,
     alias: u32,
+    /// 1 / keep and 1 / (1 − keep) (0 where that side is empty), for `sample_reuse`.
+    rescale: [f64; 2],
+}
+
+impl Column {
+    fn new(keep: f64, alias: u32) -> Column {
+        let inverse = |x: f64| if x > 0.0 { 1.0 / x } else { 0.0 };
+        Column {
+            keep,
+            alias,
+            rescale: [inverse(keep), inverse(1.0 - keep)],
+        }
+    }
 }
 
 /// Walker's alias table over weights w_0 .. w_{n−1}.
@@ -40,8 +53,6 @@ struct Column {
 pub struct AliasTable {
     columns: Vec<Column>,
     pmf: Vec<f32>,
-    /// 1 / keep and 1 / (1 − keep) per column (0 where the side is empty), for `sample_reuse`.
-    rescale: Vec<[f64; 2]>,
 }
 
 impl AliasTable {
@@ -68,20 +79,11 @@ impl AliasTable {
         let n = weights.len();
         let p: Vec<f64> = weights.iter().map(|&w| f64::from(w) / sum).collect();
         let mut q: Vec<f64> = p.iter().map(|&pi| pi * n as f64).collect();
-        let mut columns = vec![
-            Column {
-                keep: 1.0,
-                alias: 0
-            };
-            n
-        ];
+        let mut columns = vec![Column::new(1.0, 0); n];
         let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| q[i] < 1.0);
         while let (Some(&s), Some(&l)) = (small.last(), large.last()) {
             small.pop();
-            columns[s] = Column {
-                keep: q[s],
-                alias: l as u32,
-            };
+            columns[s] = Column::new(q[s], l as u32);
             // l gives 1 − q_s of its mass to column s.
             q[l] -= 1.0 - q[s];
             if q[l] < 1.0 {
@@ -94,35 +96,20 @@ impl AliasTable {
         let positive = p.iter().position(|&pi| pi > 0.0).expect("sum > 0") as u32;
         for i in large.into_iter().chain(small) {
             columns[i] = if p[i] > 0.0 {
-                Column {
-                    keep: 1.0,
-                    alias: i as u32,
-                }
+                Column::new(1.0, i as u32)
             } else {
-                Column {
-                    keep: 0.0,
-                    alias: positive,
-                }
+                Column::new(0.0, positive)
             };
         }
-        let inverse = |x: f64| if x > 0.0 { 1.0 / x } else { 0.0 };
-        let rescale = columns
-            .iter()
-            .map(|c| [inverse(c.keep), inverse(1.0 - c.keep)])
-            .collect();
         Ok(AliasTable {
             columns,
             pmf: p.iter().map(|&pi| pi as f32).collect(),
-            rescale,
         })
     }
 
     /// The index for u ∈ [0, 1) and its probability.
     pub fn sample(&self, u: f32) -> (usize, f32) {
-        let n = self.columns.len();
-        let x = f64::from(u) * n as f64;
-        let i = (x as usize).min(n - 1);
-        let coin = x - i as f64;
+        let (i, coin) = self.column_of(u);
         let col = self.columns[i];
         let index = if coin < col.keep {
             i
@@ -137,23 +124,28 @@ impl AliasTable {
     /// pieces, so a stratified u stays stratified in u' (sample reuse, as in Mitsuba's and pbrt-v3's
     /// light selection). u' keeps the 24 − log2 n bits of u that the choice did not use.
     pub fn sample_reuse(&self, u: f32) -> (usize, f32, f32) {
-        // Columns are indexed by u32 (as the aliases are): 32-bit conversions are single
-        // instructions, the 64-bit unsigned ones a sequence of them on x86-64.
-        let n = self.columns.len() as u32;
-        let x = f64::from(u) * f64::from(n);
-        let i = (x as u32).min(n - 1);
-        let coin = x - f64::from(i);
-        let i = i as usize;
+        let (i, coin) = self.column_of(u);
         let col = self.columns[i];
         // Multiplications by the column's precomputed reciprocals: a division's latency sits on
         // the path from u to the light point.
         let (index, rest) = if coin < col.keep {
-            (i, coin * self.rescale[i][0])
+            (i, coin * col.rescale[0])
         } else {
-            (col.alias as usize, (coin - col.keep) * self.rescale[i][1])
+            (col.alias as usize, (coin - col.keep) * col.rescale[1])
         };
         let rest = (rest as f32).min(crate::sampling::ONE_MINUS_EPSILON);
         (index, self.pmf[index], rest)
+    }
+
+    /// The column u ∈ [0, 1) falls in and u's position in it, in [0, 1). Columns are indexed by
+    /// u32 (as the aliases are): 32-bit conversions are single instructions, the 64-bit unsigned
+    /// ones a sequence of them on x86-64.
+    #[inline(always)]
+    fn column_of(&self, u: f32) -> (usize, f64) {
+        let n = self.columns.len() as u32;
+        let x = f64::from(u) * f64::from(n);
+        let i = (x as u32).min(n - 1);
+        (i as usize, x - f64::from(i))
     }
 
     /// Probability of index i (0 outside the table).
@@ -225,12 +217,17 @@ mod tests {
         for (i, &w) in weights.iter().enumerate() {
             assert!((table.pmf(i) - w / sum).abs() < 1e-6);
         }
-        let expected: Vec<f64> = weights
-            .iter()
-            .map(|&w| N as f64 * f64::from(w / sum))
-            .collect();
-        let r = chi2_test(&counts, &expected);
+        let r = chi2_test(&counts, &expected_counts(&weights, N));
         assert!(r.p_value > SIGNIFICANCE, "{r:?}");
+    }
+
+    /// Draws of each index expected in `n` samples of the table over `weights`.
+    fn expected_counts(weights: &[f32], n: usize) -> Vec<f64> {
+        let sum: f32 = weights.iter().sum();
+        weights
+            .iter()
+            .map(|&w| n as f64 * f64::from(w / sum))
+            .collect()
     }
 
     #[test]
@@ -251,12 +248,7 @@ mod tests {
             counts[i] += 1;
             bins[i][(rest * BINS as f32) as usize] += 1;
         }
-        let sum: f32 = weights.iter().sum();
-        let expected: Vec<f64> = weights
-            .iter()
-            .map(|&w| N as f64 * f64::from(w / sum))
-            .collect();
-        let r = chi2_test(&counts, &expected);
+        let r = chi2_test(&counts, &expected_counts(&weights, N));
         assert!(r.p_value > SIGNIFICANCE, "{r:?}");
         for (i, b) in bins.iter().enumerate().filter(|(i, _)| counts[*i] > 0) {
             let flat = vec![counts[i] as f64 / BINS as f64; BINS];
