@@ -170,13 +170,19 @@ pub fn owen_scramble(x: u32, seed: u32) -> u32 {
 /// below it only, that is each digit of the fraction by the digits above it.
 #[inline(always)]
 pub fn owen_scramble_reversed(reversed: u32, seed: u32) -> u32 {
-    let mut v = reversed;
+    laine_karras_32(reversed, seed, seed >> 16).reverse_bits()
+}
+
+/// Vegdahl's 32-bit Laine–Karras hash of `v`, keyed by an addend and a multiplier (made odd): each
+/// bit of the result is that bit of `v` flipped by a function of the bits below it only.
+#[inline(always)]
+fn laine_karras_32(mut v: u32, add: u32, mul: u32) -> u32 {
     v ^= v.wrapping_mul(0x3D20_ADEA);
-    v = v.wrapping_add(seed);
-    v = v.wrapping_mul((seed >> 16) | 1);
+    v = v.wrapping_add(add);
+    v = v.wrapping_mul(mul | 1);
     v ^= v.wrapping_mul(0x0552_6C56);
     v ^= v.wrapping_mul(0x53A2_2864);
-    v.reverse_bits()
+    v
 }
 
 /// The same nested scramble on a 64-bit index, keyed by `seed`: a bijection in which bit k of the
@@ -199,13 +205,7 @@ pub fn scramble_index(index: u64, seed: u64) -> u64 {
 /// 2^m, m ≤ 32, land in one aligned block of 2^m.
 #[inline(always)]
 pub fn scramble_index_32(index: u32, seed: u64) -> u32 {
-    let mut v = index.reverse_bits();
-    v ^= v.wrapping_mul(0x3D20_ADEA);
-    v = v.wrapping_add(seed as u32);
-    v = v.wrapping_mul((seed >> 32) as u32 | 1);
-    v ^= v.wrapping_mul(0x0552_6C56);
-    v ^= v.wrapping_mul(0x53A2_2864);
-    v.reverse_bits()
+    laine_karras_32(index.reverse_bits(), seed as u32, (seed >> 32) as u32).reverse_bits()
 }
 
 /// A 32-bit fraction as an f32 in [0, 1): its top 24 bits, so the result never rounds to 1.
