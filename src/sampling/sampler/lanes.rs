@@ -9,7 +9,7 @@
 //! [`SampleStream::get_pixel_2d`]: super::SampleStream::get_pixel_2d
 
 use super::morton::morton_2d;
-use super::sobol_stream::{pair_key, set_key};
+use super::sobol_stream::{low_mask_32, pair_key, set_key};
 use super::PIXEL_DIMS;
 use crate::sampling::sobol::{
     owen_scramble_reversed, scramble_index_32, sobol_reversed_32, to_unit_f32,
@@ -28,8 +28,8 @@ pub(super) struct JitterKeys {
     /// The sample's index inside the pixel's block of the sequence.
     pub j: u32,
     pub sample_bits: u32,
-    /// Bits of the index: the scrambled index is masked to them.
-    pub bits: u32,
+    /// The index's bits: the scrambled index is masked to them.
+    pub mask: u32,
 }
 
 impl JitterKeys {
@@ -41,7 +41,7 @@ impl JitterKeys {
             first_key: pair_key(set_key, 0),
             j,
             sample_bits,
-            bits,
+            mask: low_mask_32(bits),
         }
     }
 }
@@ -64,11 +64,6 @@ impl pulp::WithSimd for Jitter<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let k = self.keys;
-        let mask = if k.bits >= 32 {
-            u32::MAX
-        } else {
-            (1u32 << k.bits) - 1
-        };
         let (k2, k3) = (k.pair_key as u32, (k.pair_key >> 32) as u32);
         let (k0, k1) = (k.first_key as u32, (k.first_key >> 32) as u32);
         let n = self.xs.len();
@@ -78,7 +73,9 @@ impl pulp::WithSimd for Jitter<'_> {
         for i in 0..n {
             let index = (morton_2d(self.xs[i], ys[i]) << k.sample_bits) | k.j;
             indices[i] = index;
-            let shuffled = scramble_index_32(index, k.set_key) & mask;
+            let shuffled = scramble_index_32(index, k.set_key) & k.mask;
+            // Written out: the same four calls through a closure were not vectorized (the
+            // binary's AVX-512 instructions went from 502 to 79, direct light 1.27x slower).
             jx[i] = to_unit_f32(owen_scramble_reversed(sobol_reversed_32(shuffled, 2), k2));
             jy[i] = to_unit_f32(owen_scramble_reversed(sobol_reversed_32(shuffled, 3), k3));
             ux[i] = to_unit_f32(owen_scramble_reversed(sobol_reversed_32(shuffled, 0), k0));

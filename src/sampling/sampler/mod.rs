@@ -164,13 +164,8 @@ impl Sampler {
                     // gets a scramble of its own instead.
                     let (block, j) = (j >> self.sample_bits, j & ((1 << self.sample_bits) - 1));
                     let m = u64::from(morton_2d(x, y));
-                    let key = if block == 0 {
-                        super::splitmix64(self.zsobol_key ^ batch)
-                    } else {
-                        key(self.seed ^ block, u64::MAX, batch)
-                    };
                     SobolStream::new(
-                        key,
+                        self.zsobol_stream_key(block, batch),
                         (m << self.sample_bits) | j,
                         self.pixel_bits + self.sample_bits,
                     )
@@ -184,11 +179,11 @@ impl Sampler {
     /// with `isa`: (jx[i], jy[i]) is what [`SampleStream::get_pixel_2d`] of that pixel's stream
     /// returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i], uy[i]))` is that
     /// stream, (ux[i], uy[i]) its dimensions 0–1 of set 0, which the jitter's scrambled index
-    /// also gives. `None`,
-    /// leaving the outputs alone, where there are no lanes: `isa` has none, the sampler is not
-    /// zsobol (independent and sobol streams have a key per pixel), the index has more than 32
-    /// bits, or the sample lies beyond the samples per pixel the sampler was made for. The
-    /// jitter needs no stream state, so callers that take these values do not draw them again.
+    /// also gives. `None`, leaving the outputs alone, where there are no lanes: `isa` has none,
+    /// the sampler is not zsobol (independent and sobol streams have a key per pixel), the index
+    /// has more than 32 bits, or the sample lies beyond the samples per pixel the sampler was
+    /// made for. The jitter needs no stream state, so callers that take these values do not
+    /// draw them again.
     pub fn pixel_jitters(
         &self,
         isa: crate::simd::Isa,
@@ -205,10 +200,21 @@ impl Sampler {
         if j >> self.sample_bits != 0 {
             return None;
         }
-        let key = super::splitmix64(self.zsobol_key ^ u64::from(self.batch_of(sample)));
+        let key = self.zsobol_stream_key(0, u64::from(self.batch_of(sample)));
         let keys = lanes::JitterKeys::new(key, j, self.sample_bits, bits);
         lanes::jitter(isa, keys, pixels, jitter, (index, ux, uy));
         Some(TileStreams { key, bits })
+    }
+
+    /// The key of zsobol's streams in block `block` of samples (each 2^sample_bits samples of a
+    /// pixel) and error batch `batch`: the first block's from the precomputed prefix.
+    #[inline]
+    fn zsobol_stream_key(&self, block: u64, batch: u64) -> u64 {
+        if block == 0 {
+            super::splitmix64(self.zsobol_key ^ batch)
+        } else {
+            key(self.seed ^ block, u64::MAX, batch)
+        }
     }
 
     /// The stream of a one-off query keyed by `(key, sample)` (for [`Sampler::independent`], the

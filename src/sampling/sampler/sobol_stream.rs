@@ -62,8 +62,7 @@ impl SobolStream {
         };
         let set_key = set_key(self.key, set);
         let shuffled = if bits <= 32 {
-            let mask = ((1u64 << bits) - 1) as u32;
-            u64::from(scramble_index_32(index as u32, set_key) & mask)
+            u64::from(scramble_index_32(index as u32, set_key) & low_mask_32(bits))
         } else if bits < 64 {
             scramble_index(index, set_key) & ((1u64 << bits) - 1)
         } else {
@@ -71,6 +70,12 @@ impl SobolStream {
         };
         (set_key, shuffled)
     }
+}
+
+/// The low `bits` (≤ 32) bits set.
+#[inline(always)]
+pub(super) fn low_mask_32(bits: u32) -> u32 {
+    ((1u64 << bits) - 1) as u32
 }
 
 /// The key of set `set` of the stream keyed `key`.
