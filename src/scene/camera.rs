@@ -90,17 +90,30 @@ impl Camera {
     /// The primary ray through continuous pixel coordinates `(x, y)` (see the module doc), from the
     /// eye, with a unit direction.
     pub fn generate_ray(&self, x: f32, y: f32) -> Ray {
+        let [dx, dy, dz] = self.direction(x, y);
+        Ray::new(self.eye, Vec3::new(dx, dy, dz))
+    }
+
+    /// The unit direction through `(x, y)`, component by component so that the lane kernel
+    /// runs the same operations: forward + sx · right + sy · up, times 1 / its length.
+    #[inline(always)]
+    fn direction(&self, x: f32, y: f32) -> [f32; 3] {
         let (w, h) = (self.width as f32, self.height as f32);
         let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov;
         let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * (w / h);
-        let d = (self.forward + sx * self.right + sy * self.up).normalize();
-        Ray::new(self.eye, d)
+        let (f, r, u) = (self.forward, self.right, self.up);
+        let v = [
+            f.x + sx * r.x + sy * u.x,
+            f.y + sx * r.y + sy * u.y,
+            f.z + sx * r.z + sy * u.z,
+        ];
+        let inv = 1.0 / (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|c| c * inv)
     }
 
     /// [`Camera::generate_ray`]'s directions for the pixel coordinates (xs[i] + jx[i],
     /// ys[i] + jy[i]), computed in lanes with `isa` into (dx[i], dy[i], dz[i]): the same
-    /// operations in the same order, so the same values bit for bit (a test compares them).
-    #[allow(clippy::too_many_arguments)]
+    /// [`Camera::direction`], so the same values bit for bit (a test compares them).
     pub fn ray_directions(
         &self,
         isa: Isa,
@@ -170,23 +183,12 @@ impl pulp::WithSimd for Directions<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let c = self.camera;
-        let (w, h) = (c.width as f32, c.height as f32);
-        let (f, r, u) = (c.forward, c.right, c.up);
         let n = self.xs.len();
         let (ys, jx, jy) = (&self.ys[..n], &self.jx[..n], &self.jy[..n]);
         let (dx, dy, dz) = (&mut self.dx[..n], &mut self.dy[..n], &mut self.dz[..n]);
         for i in 0..n {
-            let (x, y) = (self.xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
-            let sy = (1.0 - 2.0 * y / h) * c.tan_half_fov;
-            let sx = (2.0 * x / w - 1.0) * c.tan_half_fov * (w / h);
-            let (vx, vy, vz) = (
-                f.x + sx * r.x + sy * u.x,
-                f.y + sx * r.y + sy * u.y,
-                f.z + sx * r.z + sy * u.z,
-            );
-            // glam's normalize: v · (1 / |v|).
-            let inv = 1.0 / (vx * vx + vy * vy + vz * vz).sqrt();
-            (dx[i], dy[i], dz[i]) = (vx * inv, vy * inv, vz * inv);
+            let [x, y, z] = c.direction(self.xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
+            (dx[i], dy[i], dz[i]) = (x, y, z);
         }
     }
 }
