@@ -347,6 +347,7 @@ fn render_tile(
     // Indices of the paths still alive, in pixel order.
     let mut live = [0u16; TILE_PIXELS];
     let mut shadows = ShadowQueue::default();
+    shadows.isa = isa;
     for s in samples.clone() {
         let px = (&xs[..n], &ys[..n]);
         let first = (&mut index[..], &mut ux[..], &mut uy[..]);

@@ -88,6 +88,7 @@ impl Rng {
     }
 
     /// A point uniform in [0, 1)²: `x` is drawn first, then `y`.
+    #[inline]
     pub fn next_2d(&mut self) -> Vec2 {
         let x = self.next_f32();
         let y = self.next_f32();

@@ -4,8 +4,8 @@
 //! L ≈ (1/N) Σ L_e f_r V |cos θ| |cos θ_y| / d² / p_A(y).
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
-use super::connect::{prepare, LightPoint};
-use super::geometry_weight;
+use super::area_lanes;
+use super::connect::LightPoint;
 use super::shadow::{Occlusion, ShadowSink};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, SampleStream};
@@ -48,7 +48,8 @@ pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightP
     }
 }
 
-/// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray.
+/// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray. The samples
+/// run in lanes ([`super::area_lanes`]), with the instruction set the sink names.
 pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
@@ -57,16 +58,6 @@ pub fn estimate<S: ShadowSink>(
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
-    let batch = stream.batch(vis.n);
-    for k in 0..vis.n {
-        let Some((light, pdf)) = sample_light_point(ctx, stream.batch_2d(batch, k)) else {
-            break;
-        };
-        let Some(c) = prepare(s, bsdf, &light, stats) else {
-            continue;
-        };
-        let w = geometry_weight(c.le_f, c.cos_theta, c.cos_light, c.dist2, pdf);
-        vis.test(s, &light, w, stats);
-    }
+    area_lanes::estimate(vis.sink.isa(), ctx, s, bsdf, stream, stats, vis);
     Vec3::ZERO
 }

@@ -5,6 +5,7 @@
 //! ray; [`mis`] combines light and BSDF samples.
 
 pub mod area;
+mod area_lanes;
 pub mod connect;
 pub mod cosine;
 pub mod directions;

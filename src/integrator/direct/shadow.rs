@@ -10,11 +10,18 @@ use super::mean_radiance;
 use crate::accel::Tracer;
 use crate::geometry::Ray;
 use crate::integrator::{Stats, Surface};
+use crate::simd::Isa;
 use glam::{DVec3, Vec3};
 
 /// Receives occlusion tests: `value` counts towards the estimate if `ray` is unoccluded.
 pub trait ShadowSink {
     fn push(&mut self, ray: Ray, value: Vec3);
+
+    /// The instruction set of the lane kernels that fill this sink (the widest this CPU has,
+    /// unless the sink was told otherwise).
+    fn isa(&self) -> Isa {
+        Isa::detect()
+    }
 }
 
 /// The occlusion tests of one shading point: each light sample's weight w is scaled to the
@@ -76,6 +83,8 @@ pub struct ShadowQueue {
     occluded: Vec<bool>,
     /// The path whose tests are being pushed.
     pub slot: u32,
+    /// The instruction set of the kernels that queue the tests.
+    pub isa: Isa,
 }
 
 impl ShadowSink for ShadowQueue {
@@ -84,6 +93,10 @@ impl ShadowSink for ShadowQueue {
         self.rays.push(ray);
         self.values.push(value);
         self.slots.push(self.slot);
+    }
+
+    fn isa(&self) -> Isa {
+        self.isa
     }
 }
 

@@ -360,7 +360,7 @@ impl SampleStream {
         4 * self.set
     }
 
-    #[inline]
+    #[inline(always)]
     fn pair(&mut self, dim: u32, sub: Option<(u32, u32)>) -> Vec2 {
         if let (0, None, Some(u)) = (dim, sub, self.first_pair) {
             return u;
@@ -393,7 +393,7 @@ impl SampleStream {
 
     /// Point `k` (< n) of `batch`. Independent streams return their next numbers, so a batch's
     /// points must be drawn in the order the caller wants them stored.
-    #[inline]
+    #[inline(always)]
     pub fn batch_2d(&mut self, batch: Batch, k: u32) -> Vec2 {
         let sub = (batch.n > 1).then_some((k, batch.n));
         self.pair(batch.dim, sub)

@@ -1,0 +1,382 @@
+//! Lecture method 5 ([`super::area`]) over the N light samples of one shading point, in lanes.
+//!
+//! The samples of a shading point share its surface and BSDF and differ only in their numbers, so
+//! they are a natural batch. Each chunk of [`LANES`] samples (one lane per chunk when N is small,
+//! where a chunk's set-up costs more than its lanes save) runs in four passes:
+//! 1. one at a time: the numbers, the light choice (the alias table's data-dependent branch) and
+//!    the loads of the chosen light, into arrays of lanes;
+//! 2. over the lanes: the point on the triangle, the connection checks and the geometry, with no
+//!    branch (every lane computes, a status code says which pass);
+//! 3. one at a time, and only for a glossy BSDF: the Phong lobe's power;
+//! 4. over the lanes: L_e f_r, the f64 weight, the radiance it adds and the shadow ray; then, one
+//!    at a time, the counts and the shadow rays handed to the sink.
+//!
+//! Passes 2 and 4 are plain loops over arrays inside a function compiled for the instruction set
+//! of [`crate::simd::Isa`], which LLVM vectorizes (16 lanes per AVX-512 register). Every lane
+//! computes exactly the operations the one-sample functions compute, in the same order
+//! ([`sample_uniform_triangle`], [`triangle_point`], [`super::connect::prepare`]'s checks,
+//! [`super::geometry_weight`], [`super::mean_radiance`], [`super::connect::shadow_ray`]): IEEE
+//! operations give the same bits in a lane as alone, so images do not depend on the instruction
+//! set, and `--simd scalar` runs the same code compiled for baseline x86-64.
+
+use super::connect::SHADOW_MARGIN;
+use super::shadow::{Occlusion, ShadowSink};
+use crate::geometry::{offset_ray_origin_scaled, Ray};
+use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
+use crate::sampling::{sample_uniform_triangle, triangle_point, Batch, SampleStream};
+use crate::simd::Isa;
+use glam::{Vec2, Vec3};
+use std::f32::consts::FRAC_1_PI;
+
+/// Samples per chunk: one AVX-512 register of f32, two of AVX2.
+pub const LANES: usize = 16;
+
+/// What became of a lane's sample: [`CARRIES`] or the check that stopped it.
+const CARRIES: u32 = 0;
+const SELF: u32 = 1;
+const EMITTER_FACES_AWAY: u32 = 2;
+const RECEIVER_FACES_AWAY: u32 = 3;
+const ZERO: u32 = 4;
+
+/// The `L` lanes of one chunk (structure of arrays).
+struct Chunk<const L: usize> {
+    /// The point's 2D number (after the light choice).
+    u: [[f32; L]; 2],
+    /// Whether the light is an emitter triangle (else a point light, at `p[0]`).
+    emitter: [bool; L],
+    /// The sample's point is on the receiver's own triangle.
+    on_self: [bool; L],
+    /// Triangle corners (a point light's position in `p[0]`), by corner and axis.
+    p: [[[f32; L]; 3]; 3],
+    /// Emitting side's normal, by axis (unused for a point light).
+    n: [[f32; L]; 3],
+    /// Radiance or intensity.
+    le: [[f32; L]; 3],
+    /// The choice's probability, and the emitter's area (1 for a point light).
+    pmf: [f32; L],
+    area: [f32; L],
+    scale: [f32; L],
+    // Pass 2's results.
+    status: [u32; L],
+    y: [[f32; L]; 3],
+    wi: [[f32; L]; 3],
+    dist2: [f32; L],
+    cos_theta: [f32; L],
+    cos_light: [f32; L],
+    /// f_r, by channel.
+    f: [[f32; L]; 3],
+    // Pass 4's results.
+    value: [[f32; L]; 3],
+    d: [[f32; L]; 3],
+}
+
+impl<const L: usize> Chunk<L> {
+    fn new() -> Self {
+        let (a, a3) = ([0.0; L], [[0.0; L]; 3]);
+        Chunk {
+            u: [a; 2],
+            emitter: [false; L],
+            on_self: [false; L],
+            p: [a3; 3],
+            n: a3,
+            le: a3,
+            pmf: a,
+            area: a,
+            scale: a,
+            status: [CARRIES; L],
+            y: a3,
+            wi: a3,
+            dist2: a,
+            cos_theta: a,
+            cos_light: a,
+            f: a3,
+            value: a3,
+            d: a3,
+        }
+    }
+}
+
+/// Below this N a shading point's samples run one lane per chunk: with one light sample per
+/// shading point, 16-lane chunks took 1.2× the time of one-lane ones (256², 64 spp, one thread).
+const MIN_LANES: u32 = 8;
+
+/// The N light samples of the shading point `s`, queued in `vis` (see [`super::area::estimate`]),
+/// with the lanes compiled for `isa`.
+pub(super) fn estimate<S: ShadowSink>(
+    isa: Isa,
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    stream: &mut SampleStream,
+    stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+) {
+    let batch = stream.batch(vis.n);
+    if ctx.lights.is_empty() {
+        return;
+    }
+    if vis.n >= MIN_LANES {
+        isa.run(AreaLanes::<S, LANES> {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        });
+    } else {
+        isa.run(AreaLanes::<S, 1> {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        });
+    }
+}
+
+/// [`estimate`]'s work, run by [`Isa::run`].
+struct AreaLanes<'a, 'b, S: ShadowSink, const L: usize> {
+    ctx: &'a Context<'a>,
+    s: &'a Surface,
+    bsdf: &'a Bsdf,
+    stream: &'a mut SampleStream,
+    stats: &'a mut Stats,
+    vis: &'a mut Occlusion<'b, S>,
+    batch: Batch,
+}
+
+impl<S: ShadowSink, const L: usize> pulp::WithSimd for AreaLanes<'_, '_, S, L> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<T: pulp::Simd>(self, _simd: T) {
+        let AreaLanes {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        } = self;
+        // On the stack: a chunk behind a reference (a reused one) was not vectorized.
+        let mut chunk = Chunk::<L>::new();
+        run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
+    }
+}
+
+/// The chunks of N light samples of one shading point.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn run<S: ShadowSink, const L: usize>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    stream: &mut SampleStream,
+    stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+    batch: Batch,
+    c: &mut Chunk<L>,
+) {
+    let n = vis.n;
+    let origin = super::connect::spawn_origin(s);
+    let mut k = 0;
+    while k < n {
+        let m = ((n - k) as usize).min(L);
+        for l in 0..m {
+            let u = stream.batch_2d(batch, k + l as u32);
+            load_light(ctx, s, u, l, c);
+        }
+        connect(s, bsdf, m, c);
+        if bsdf.has_glossy() {
+            for l in 0..m {
+                if c.status[l] == CARRIES {
+                    let f = bsdf.f(s.wo, lane3(&c.wi, l));
+                    set3(&mut c.f, l, f);
+                }
+            }
+        }
+        weigh(vis.beta, n, origin, m, c);
+        for l in 0..m {
+            match c.status[l] {
+                CARRIES => {
+                    stats.shadow_rays += 1;
+                    let ray = Ray::segment(origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
+                    vis.sink.push(ray, lane3(&c.value, l));
+                }
+                SELF => stats.skipped_self += 1,
+                EMITTER_FACES_AWAY => stats.skipped_emitter_facing_away += 1,
+                RECEIVER_FACES_AWAY => stats.skipped_receiver_facing_away += 1,
+                _ => stats.skipped_zero_contribution += 1,
+            }
+        }
+        k += m as u32;
+    }
+}
+
+/// Pass 1 for lane `l`: the light `u` chooses (the choice reused as the point's first number) and
+/// its data. A point light leaves the corners after the first and the normal as they were: the
+/// passes compute with them but select the point light's values.
+#[inline(always)]
+fn load_light<const L: usize>(ctx: &Context, s: &Surface, u: Vec2, l: usize, c: &mut Chunk<L>) {
+    let Some((light, pmf, u)) = ctx.lights.sample_2d(u) else {
+        // No light to choose (the caller checks first): the lane carries nothing.
+        c.on_self[l] = true;
+        return;
+    };
+    (c.u[0][l], c.u[1][l], c.pmf[l]) = (u.x, u.y, pmf);
+    match light {
+        LightRef::Emitter(i) => {
+            let e = &ctx.scene.emitters[i as usize];
+            c.emitter[l] = true;
+            c.on_self[l] = (e.instance, e.prim) == (s.inst, s.prim);
+            for (corner, q) in e.p.iter().enumerate() {
+                (c.p[corner][0][l], c.p[corner][1][l], c.p[corner][2][l]) = (q.x, q.y, q.z);
+            }
+            (c.n[0][l], c.n[1][l], c.n[2][l]) = (e.n.x, e.n.y, e.n.z);
+            (c.le[0][l], c.le[1][l], c.le[2][l]) = (e.le.x, e.le.y, e.le.z);
+            (c.area[l], c.scale[l]) = (e.area, e.scale);
+        }
+        LightRef::Point(i) => {
+            let q = &ctx.scene.point_lights[i as usize];
+            c.emitter[l] = false;
+            c.on_self[l] = false;
+            let (y, le) = (q.position, q.intensity);
+            (c.p[0][0][l], c.p[0][1][l], c.p[0][2][l]) = (y.x, y.y, y.z);
+            (c.le[0][l], c.le[1][l], c.le[2][l]) = (le.x, le.y, le.z);
+            (c.area[l], c.scale[l]) = (1.0, 0.0);
+        }
+    }
+}
+
+#[inline(always)]
+fn lane3<const L: usize>(a: &[[f32; L]; 3], l: usize) -> Vec3 {
+    Vec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+#[inline(always)]
+fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: Vec3) {
+    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
+}
+
+/// Pass 2: the light point y and the checks of [`super::connect::prepare`], in its order; f_r is
+/// the Lambert lobe (pass 3 replaces it for a glossy BSDF).
+#[inline(always)]
+fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>) {
+    // The shading point's values, copied: loads through references inside the loops would need
+    // alias checks against the chunk, and LLVM then keeps the loops scalar.
+    let r = Receiver {
+        p: s.p,
+        ns: s.ns,
+        ng: s.ng,
+        bsdf_n: bsdf.n,
+        lambert: bsdf.kd * FRAC_1_PI,
+        wo_below: s.wo.dot(bsdf.n) <= 0.0,
+    };
+    // A full chunk's loop has a constant trip count, which LLVM vectorizes whole.
+    if m == L {
+        for l in 0..L {
+            connect_lane(r, l, c);
+        }
+    } else {
+        for l in 0..m {
+            connect_lane(r, l, c);
+        }
+    }
+}
+
+/// What pass 2 reads of the shading point.
+#[derive(Clone, Copy)]
+struct Receiver {
+    p: Vec3,
+    ns: Vec3,
+    ng: Vec3,
+    bsdf_n: Vec3,
+    /// The Lambert lobe kd/π.
+    lambert: Vec3,
+    /// ω_o is not above the BSDF's hemisphere (f_r is zero for every ω_i).
+    wo_below: bool,
+}
+
+/// Pass 2 for lane `l`.
+#[inline(always)]
+fn connect_lane<const L: usize>(r: Receiver, l: usize, c: &mut Chunk<L>) {
+    let a = lane3(&c.p[0], l);
+    let b = lane3(&c.p[1], l);
+    let q = lane3(&c.p[2], l);
+    let emitter = c.emitter[l];
+    let (beta, gamma) = sample_uniform_triangle(Vec2::new(c.u[0][l], c.u[1][l]));
+    let on_triangle = triangle_point(a, b, q, beta, gamma);
+    let y = if emitter { on_triangle } else { a };
+    let v = y - r.p;
+    let dist2 = v.length_squared();
+    let wi = v / dist2.sqrt();
+    let cos_light = if emitter {
+        -lane3(&c.n, l).dot(wi)
+    } else {
+        1.0
+    };
+    let cos_theta = wi.dot(r.ns);
+    let status = if c.on_self[l] || !(dist2 > 0.0 && dist2.is_finite()) {
+        SELF
+    } else if cos_light <= 0.0 {
+        EMITTER_FACES_AWAY
+    } else if cos_theta <= 0.0 || wi.dot(r.ng) <= 0.0 {
+        RECEIVER_FACES_AWAY
+    } else {
+        CARRIES
+    };
+    let f = if r.wo_below || wi.dot(r.bsdf_n) <= 0.0 {
+        Vec3::ZERO
+    } else {
+        r.lambert
+    };
+    c.status[l] = status;
+    set3(&mut c.y, l, y);
+    set3(&mut c.wi, l, wi);
+    set3(&mut c.f, l, f);
+    (c.dist2[l], c.cos_theta[l], c.cos_light[l]) = (dist2, cos_theta, cos_light);
+}
+
+/// Pass 4: L_e f_r (a zero one stops the sample), the weight in f64
+/// ([`super::geometry_weight`] with pdf P(e)/A_e), the radiance β (1/N) w it adds
+/// ([`super::mean_radiance`]) and the shadow ray's direction from `origin` to y offset off the
+/// light ([`super::connect::shadow_ray`]).
+#[inline(always)]
+fn weigh<const L: usize>(beta: Vec3, n: u32, origin: Vec3, m: usize, c: &mut Chunk<L>) {
+    if m == L {
+        for l in 0..L {
+            weigh_lane(beta, n, origin, l, c);
+        }
+    } else {
+        for l in 0..m {
+            weigh_lane(beta, n, origin, l, c);
+        }
+    }
+}
+
+/// Pass 4 for lane `l`.
+#[inline(always)]
+fn weigh_lane<const L: usize>(beta: Vec3, n: u32, origin: Vec3, l: usize, c: &mut Chunk<L>) {
+    {
+        let le_f = lane3(&c.le, l) * lane3(&c.f, l);
+        if c.status[l] == CARRIES && le_f == Vec3::ZERO {
+            c.status[l] = ZERO;
+        }
+        let pdf = c.pmf[l] / c.area[l];
+        let w = super::geometry_weight(le_f, c.cos_theta[l], c.cos_light[l], c.dist2[l], pdf);
+        let value: Vec3 = beta * super::mean_radiance(w, n);
+        set3(&mut c.value, l, value);
+        let y = lane3(&c.y, l);
+        let target = if c.emitter[l] {
+            offset_ray_origin_scaled(y, lane3(&c.n, l), c.scale[l])
+        } else {
+            y
+        };
+        set3(&mut c.d, l, target - origin);
+    }
+}
