@@ -133,7 +133,20 @@ const fn reversed_directions() -> [[u32; 32]; SOBOL_DIMENSIONS] {
 /// lookup, so that a loop of them over lanes vectorizes. The same values.
 #[inline(always)]
 pub fn sobol_reversed_32(index: u32, dim: usize) -> u32 {
-    let v = &REVERSED_DIRECTIONS[dim];
+    sobol_reversed_32_in(index, directions_reversed(dim))
+}
+
+/// The bit-reversed direction numbers of Sobol dimension `dim`: a lane loop over a dimension
+/// known only at run time looks them up once, outside the loop (a lookup inside keeps its
+/// bounds check there, and the loop scalar).
+#[inline(always)]
+pub fn directions_reversed(dim: usize) -> &'static [u32; 32] {
+    &REVERSED_DIRECTIONS[dim]
+}
+
+/// [`sobol_reversed_32`] with the dimension's [`directions_reversed`].
+#[inline(always)]
+pub fn sobol_reversed_32_in(index: u32, v: &[u32; 32]) -> u32 {
     let mut x = 0;
     for (k, vk) in v.iter().enumerate() {
         x ^= 0u32.wrapping_sub((index >> k) & 1) & vk;

@@ -3,7 +3,7 @@
 //! The samples of a shading point share its surface and BSDF and differ only in their numbers, so
 //! they are a natural batch. Each chunk of [`LANES`] samples (one lane per chunk when N is small,
 //! where a chunk's set-up costs more than its lanes save) runs in four passes:
-//! 1. one at a time: the numbers, the light choice (the alias table's data-dependent branch) and
+//! 1. the numbers (over the lanes for a Sobol stream); then, one at a time, the light choice (the alias table's data-dependent branch) and
 //!    the loads of the chosen light, into arrays of lanes;
 //! 2. over the lanes: the point on the triangle, the connection checks and the geometry, with no
 //!    branch (every lane computes, a status code says which pass);
@@ -40,7 +40,8 @@ const ZERO: u32 = 4;
 
 /// The `L` lanes of one chunk (structure of arrays).
 struct Chunk<const L: usize> {
-    /// The point's 2D number (after the light choice).
+    /// The sample's 2D number as drawn; pass 1 replaces it by the point's number (what the light
+    /// choice left of it).
     u: [[f32; L]; 2],
     /// Whether the light is an emitter triangle (else a point light, at `p[0]`).
     emitter: [bool; L],
@@ -187,8 +188,10 @@ fn run<S: ShadowSink, const L: usize>(
     let mut k = 0;
     while k < n {
         let m = ((n - k) as usize).min(L);
+        let [ux, uy] = &mut c.u;
+        stream.batch_points(batch, k, (&mut ux[..m], &mut uy[..m]));
         for l in 0..m {
-            let u = stream.batch_2d(batch, k + l as u32);
+            let u = Vec2::new(c.u[0][l], c.u[1][l]);
             load_light(ctx, s, u, l, c);
         }
         connect(s, bsdf, m, c);

@@ -391,6 +391,25 @@ impl SampleStream {
         }
     }
 
+    /// Points `first..first + xs.len()` of `batch` into `(xs, ys)`: the values
+    /// [`SampleStream::batch_2d`] gives, in one loop per source. A Sobol stream's points depend
+    /// on k alone (no state), so inside a lane kernel the loop is vectorized.
+    #[inline(always)]
+    pub fn batch_points(&mut self, batch: Batch, first: u32, (xs, ys): (&mut [f32], &mut [f32])) {
+        let m = xs.len().min(ys.len());
+        match (&mut self.source, batch.n > 1) {
+            (Source::Sobol(s), true) => {
+                s.batch_pairs(batch.dim, batch.n, first, (&mut xs[..m], &mut ys[..m]))
+            }
+            _ => {
+                for l in 0..m {
+                    let u = self.batch_2d(batch, first + l as u32);
+                    (xs[l], ys[l]) = (u.x, u.y);
+                }
+            }
+        }
+    }
+
     /// Point `k` (< n) of `batch`. Independent streams return their next numbers, so a batch's
     /// points must be drawn in the order the caller wants them stored.
     #[inline(always)]

@@ -6,7 +6,8 @@
 //! 32-bit arithmetic.
 
 use crate::sampling::sobol::{
-    owen_scramble_reversed, scramble_index, scramble_index_32, sobol_reversed, to_unit_f32,
+    directions_reversed, owen_scramble_reversed, scramble_index, scramble_index_32, sobol_reversed,
+    sobol_reversed_32_in, to_unit_f32,
 };
 use crate::sampling::splitmix64;
 use glam::Vec2;
@@ -45,6 +46,44 @@ impl SobolStream {
         debug_assert!(d.is_multiple_of(2), "pairs start at even dimensions");
         let keys = pair_key(set_key, d);
         Vec2::new(point(shuffled, d, keys), point(shuffled, d + 1, keys >> 32))
+    }
+
+    /// [`SobolStream::get_pair`] of points `first..first + xs.len()` of a batch of `n` (> 1) at
+    /// dimension `dim`, into `(xs, ys)`. When the batch's indices fit in 32 bits the loop has no
+    /// branch and no table lookup ([`sobol_reversed_32`]), so that a lane kernel vectorizes it;
+    /// the values are the same.
+    #[inline(always)]
+    pub fn batch_pairs(&self, dim: u32, n: u32, first: u32, (xs, ys): (&mut [f32], &mut [f32])) {
+        let m = xs.len().min(ys.len());
+        let nb = n.next_power_of_two().trailing_zeros();
+        let bits = (self.bits + nb).min(64);
+        if bits > 32 {
+            for l in 0..m {
+                let u = self.get_pair(dim, Some((first + l as u32, n)));
+                (xs[l], ys[l]) = (u.x, u.y);
+            }
+            return;
+        }
+        let set_key = set_key(self.key, dim / 4);
+        let d = dim % 4;
+        let keys = pair_key(set_key, d);
+        let (kx, ky) = (keys as u32, (keys >> 32) as u32);
+        let (base, mask) = (self.index.wrapping_shl(nb) as u32, low_mask_32(bits));
+        let (vx, vy) = (
+            directions_reversed(d as usize),
+            directions_reversed(d as usize + 1),
+        );
+        for (l, (x, y)) in xs[..m].iter_mut().zip(&mut ys[..m]).enumerate() {
+            let shuffled = scramble_index_32(base | (first + l as u32), set_key) & mask;
+            *x = to_unit_f32(owen_scramble_reversed(
+                sobol_reversed_32_in(shuffled, vx),
+                kx,
+            ));
+            *y = to_unit_f32(owen_scramble_reversed(
+                sobol_reversed_32_in(shuffled, vy),
+                ky,
+            ));
+        }
     }
 
     /// The key of set `set` and this sample's scrambled index in it.

@@ -250,3 +250,36 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
         )
         .is_none());
 }
+
+#[test]
+fn batch_points_are_the_batch_2d_points() {
+    // Small and large sequences: the last needs more than 32 index bits with the batch's, the
+    // path that takes one point at a time.
+    for kind in [SamplerKind::Independent, SamplerKind::Sobol, SamplerKind::ZSobol] {
+        for spp in [4, 64, 1 << 20] {
+            let s = sampler(kind, spp, 1);
+            for n in [2, 5, 16, 64] {
+                for sample in [0, 3, spp - 1] {
+                    let mut one = s.stream(17, 5, sample);
+                    one.get_pixel_2d();
+                    let mut all = one.clone();
+                    let (b1, b2) = (one.batch(n), all.batch(n));
+                    let expected: Vec<Vec2> = (0..n).map(|k| one.batch_2d(b1, k)).collect();
+                    let (mut xs, mut ys) = (vec![0.0; n as usize], vec![0.0; n as usize]);
+                    let half = (n / 2) as usize;
+                    let (x0, x1) = xs.split_at_mut(half);
+                    let (y0, y1) = ys.split_at_mut(half);
+                    all.batch_points(b2, 0, (x0, y0));
+                    all.batch_points(b2, half as u32, (x1, y1));
+                    for k in 0..n as usize {
+                        assert_eq!(
+                            (xs[k], ys[k]),
+                            (expected[k].x, expected[k].y),
+                            "{kind} spp {spp} n {n} sample {sample} point {k}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
