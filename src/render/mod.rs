@@ -393,7 +393,7 @@ fn render_tile(
                     next_live += 1;
                 }
             }
-            shadows.flush(ctx.tracer, &mut radiance);
+            shadows.flush(ctx, stats, &mut radiance);
             // Continuation rays go in every direction: single queries beat packets on them.
             for &i in &live[..next_live] {
                 hits[i as usize] = ctx.tracer.intersect(&rays[i as usize]);

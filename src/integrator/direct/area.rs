@@ -49,7 +49,9 @@ pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightP
 }
 
 /// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray. The samples
-/// run in lanes ([`super::area_lanes`]), with the instruction set the sink names.
+/// run in lanes ([`super::area_lanes`]), with the instruction set the sink names: a shading
+/// point's N together, or, for a small N and a sink that keeps them, with the other paths'
+/// samples when the sink is flushed.
 pub fn estimate<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
@@ -58,6 +60,13 @@ pub fn estimate<S: ShadowSink>(
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
 ) -> Vec3 {
+    if vis.n < area_lanes::MIN_LANES {
+        let (beta, n) = (vis.beta, vis.n);
+        if let Some((deferred, slot)) = vis.sink.deferred() {
+            deferred.push(ctx, s, bsdf, stream, (beta, n, slot));
+            return Vec3::ZERO;
+        }
+    }
     area_lanes::estimate(vis.sink.isa(), ctx, s, bsdf, stream, stats, vis);
     Vec3::ZERO
 }

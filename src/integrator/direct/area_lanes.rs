@@ -99,7 +99,7 @@ impl<const L: usize> Chunk<L> {
 
 /// Below this N a shading point's samples run one lane per chunk: with one light sample per
 /// shading point, 16-lane chunks took 1.2× the time of one-lane ones (256², 64 spp, one thread).
-const MIN_LANES: u32 = 8;
+pub(super) const MIN_LANES: u32 = 8;
 
 /// The N light samples of the shading point `s`, queued in `vis` (see [`super::area::estimate`]),
 /// with the lanes compiled for `isa`.
@@ -192,7 +192,7 @@ fn run<S: ShadowSink, const L: usize>(
         stream.batch_points(batch, k, (&mut ux[..m], &mut uy[..m]));
         for l in 0..m {
             let u = Vec2::new(c.u[0][l], c.u[1][l]);
-            load_light(ctx, s, u, l, c);
+            load_light(ctx, (s.inst, s.prim), u, l, c);
         }
         connect(s, bsdf, m, c);
         if bsdf.has_glossy() {
@@ -205,16 +205,9 @@ fn run<S: ShadowSink, const L: usize>(
         }
         weigh(vis.beta, n, origin, m, c);
         for l in 0..m {
-            match c.status[l] {
-                CARRIES => {
-                    stats.shadow_rays += 1;
-                    let ray = Ray::segment(origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
-                    vis.sink.push(ray, lane3(&c.value, l));
-                }
-                SELF => stats.skipped_self += 1,
-                EMITTER_FACES_AWAY => stats.skipped_emitter_facing_away += 1,
-                RECEIVER_FACES_AWAY => stats.skipped_receiver_facing_away += 1,
-                _ => stats.skipped_zero_contribution += 1,
+            if count(c.status[l], stats) {
+                let ray = Ray::segment(origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
+                vis.sink.push(ray, lane3(&c.value, l));
             }
         }
         k += m as u32;
@@ -225,7 +218,13 @@ fn run<S: ShadowSink, const L: usize>(
 /// its data. A point light leaves the corners after the first and the normal as they were: the
 /// passes compute with them but select the point light's values.
 #[inline(always)]
-fn load_light<const L: usize>(ctx: &Context, s: &Surface, u: Vec2, l: usize, c: &mut Chunk<L>) {
+fn load_light<const L: usize>(
+    ctx: &Context,
+    receiver: (u32, u32),
+    u: Vec2,
+    l: usize,
+    c: &mut Chunk<L>,
+) {
     let Some((light, pmf, u)) = ctx.lights.sample_2d(u) else {
         // No light to choose (the caller checks first): the lane carries nothing.
         c.on_self[l] = true;
@@ -236,7 +235,7 @@ fn load_light<const L: usize>(ctx: &Context, s: &Surface, u: Vec2, l: usize, c: 
         LightRef::Emitter(i) => {
             let e = &ctx.scene.emitters[i as usize];
             c.emitter[l] = true;
-            c.on_self[l] = (e.instance, e.prim) == (s.inst, s.prim);
+            c.on_self[l] = (e.instance, e.prim) == receiver;
             for (corner, q) in e.p.iter().enumerate() {
                 (c.p[corner][0][l], c.p[corner][1][l], c.p[corner][2][l]) = (q.x, q.y, q.z);
             }
@@ -272,14 +271,7 @@ fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: Vec3) {
 fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>) {
     // The shading point's values, copied: loads through references inside the loops would need
     // alias checks against the chunk, and LLVM then keeps the loops scalar.
-    let r = Receiver {
-        p: s.p,
-        ns: s.ns,
-        ng: s.ng,
-        bsdf_n: bsdf.n,
-        lambert: bsdf.kd * FRAC_1_PI,
-        wo_below: s.wo.dot(bsdf.n) <= 0.0,
-    };
+    let r = Receiver::new(s, bsdf);
     // A full chunk's loop has a constant trip count, which LLVM vectorizes whole.
     if m == L {
         for l in 0..L {
@@ -293,7 +285,7 @@ fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>)
 }
 
 /// What pass 2 reads of the shading point.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 struct Receiver {
     p: Vec3,
     ns: Vec3,
@@ -303,6 +295,20 @@ struct Receiver {
     lambert: Vec3,
     /// ω_o is not above the BSDF's hemisphere (f_r is zero for every ω_i).
     wo_below: bool,
+}
+
+impl Receiver {
+    #[inline(always)]
+    fn new(s: &Surface, bsdf: &Bsdf) -> Receiver {
+        Receiver {
+            p: s.p,
+            ns: s.ns,
+            ng: s.ng,
+            bsdf_n: bsdf.n,
+            lambert: bsdf.kd * FRAC_1_PI,
+            wo_below: s.wo.dot(bsdf.n) <= 0.0,
+        }
+    }
 }
 
 /// Pass 2 for lane `l`.
@@ -365,21 +371,252 @@ fn weigh<const L: usize>(beta: Vec3, n: u32, origin: Vec3, m: usize, c: &mut Chu
 /// Pass 4 for lane `l`.
 #[inline(always)]
 fn weigh_lane<const L: usize>(beta: Vec3, n: u32, origin: Vec3, l: usize, c: &mut Chunk<L>) {
-    {
-        let le_f = lane3(&c.le, l) * lane3(&c.f, l);
-        if c.status[l] == CARRIES && le_f == Vec3::ZERO {
-            c.status[l] = ZERO;
-        }
-        let pdf = c.pmf[l] / c.area[l];
-        let w = super::geometry_weight(le_f, c.cos_theta[l], c.cos_light[l], c.dist2[l], pdf);
-        let value: Vec3 = beta * super::mean_radiance(w, n);
-        set3(&mut c.value, l, value);
-        let y = lane3(&c.y, l);
-        let target = if c.emitter[l] {
-            offset_ray_origin_scaled(y, lane3(&c.n, l), c.scale[l])
-        } else {
-            y
-        };
-        set3(&mut c.d, l, target - origin);
+    let le_f = lane3(&c.le, l) * lane3(&c.f, l);
+    if c.status[l] == CARRIES && le_f == Vec3::ZERO {
+        c.status[l] = ZERO;
     }
+    let pdf = c.pmf[l] / c.area[l];
+    let w = super::geometry_weight(le_f, c.cos_theta[l], c.cos_light[l], c.dist2[l], pdf);
+    let value: Vec3 = beta * super::mean_radiance(w, n);
+    set3(&mut c.value, l, value);
+    let y = lane3(&c.y, l);
+    let target = if c.emitter[l] {
+        offset_ray_origin_scaled(y, lane3(&c.n, l), c.scale[l])
+    } else {
+        y
+    };
+    set3(&mut c.d, l, target - origin);
+}
+
+/// A shading point whose light samples wait in [`Deferred`].
+#[derive(Clone, Copy, Debug)]
+struct Waiting {
+    receiver: Receiver,
+    /// The shadow rays' origin (p offset off its surface).
+    origin: Vec3,
+    /// Path throughput β and the estimator's N.
+    beta: Vec3,
+    n: u32,
+    /// The receiver's (instance, triangle), and the path its samples add to.
+    prim: (u32, u32),
+    slot: u32,
+    /// For a glossy BSDF's pass 3.
+    bsdf: Bsdf,
+    wo: Vec3,
+}
+
+/// Light samples of shading points with fewer than [`MIN_LANES`] each, kept until the shadow
+/// queue is flushed and then resolved together, a lane per sample across the tile's paths:
+/// [`estimate`]'s passes with the shading point's values per lane. Their numbers are drawn when
+/// they are queued, in the order [`estimate`] draws them, and their rays queued in the order
+/// it would queue them, so the image is the same.
+#[derive(Debug, Default)]
+pub struct Deferred {
+    points: Vec<Waiting>,
+    /// (index into `points`, the sample's 2D number).
+    samples: Vec<(u32, Vec2)>,
+}
+
+impl Deferred {
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Queues the N = `vis.n` light samples of `s` for the path `slot`, with throughput
+    /// `vis.beta`.
+    pub(super) fn push(
+        &mut self,
+        ctx: &Context,
+        s: &Surface,
+        bsdf: &Bsdf,
+        stream: &mut SampleStream,
+        (beta, n, slot): (Vec3, u32, u32),
+    ) {
+        let batch = stream.batch(n);
+        if ctx.lights.is_empty() {
+            return;
+        }
+        let index = self.points.len() as u32;
+        self.points.push(Waiting {
+            receiver: Receiver::new(s, bsdf),
+            origin: super::connect::spawn_origin(s),
+            beta,
+            n,
+            prim: (s.inst, s.prim),
+            slot,
+            bsdf: *bsdf,
+            wo: s.wo,
+        });
+        for k in 0..n {
+            self.samples.push((index, stream.batch_2d(batch, k)));
+        }
+    }
+}
+
+/// Where [`resolve`] puts the shadow rays that can carry light: the ray, the radiance it adds
+/// and the path it adds to.
+pub(super) struct Queued<'a> {
+    pub rays: &'a mut Vec<Ray>,
+    pub values: &'a mut Vec<Vec3>,
+    pub slots: &'a mut Vec<u32>,
+}
+
+/// Resolves every sample of `deferred` in lanes compiled for `isa`, queues their shadow rays in
+/// `out` and empties `deferred`.
+pub(super) fn resolve(
+    isa: Isa,
+    ctx: &Context,
+    deferred: &mut Deferred,
+    stats: &mut Stats,
+    out: Queued<'_>,
+) {
+    isa.run(Resolve {
+        ctx,
+        deferred: &*deferred,
+        stats,
+        out,
+    });
+    deferred.points.clear();
+    deferred.samples.clear();
+}
+
+/// The shading points' values, a lane per sample (the deferred samples' counterpart of the one
+/// [`Receiver`] of [`estimate`]).
+struct ReceiverLanes {
+    p: [[f32; LANES]; 3],
+    ns: [[f32; LANES]; 3],
+    ng: [[f32; LANES]; 3],
+    bsdf_n: [[f32; LANES]; 3],
+    lambert: [[f32; LANES]; 3],
+    wo_below: [bool; LANES],
+    origin: [[f32; LANES]; 3],
+    beta: [[f32; LANES]; 3],
+    n: [u32; LANES],
+    /// Index into the deferred points.
+    point: [u32; LANES],
+}
+
+impl ReceiverLanes {
+    fn new() -> Self {
+        let a3 = [[0.0; LANES]; 3];
+        ReceiverLanes {
+            p: a3,
+            ns: a3,
+            ng: a3,
+            bsdf_n: a3,
+            lambert: a3,
+            wo_below: [false; LANES],
+            origin: a3,
+            beta: a3,
+            n: [0; LANES],
+            point: [0; LANES],
+        }
+    }
+
+    #[inline(always)]
+    fn set(&mut self, l: usize, index: u32, w: &Waiting) {
+        let r = &w.receiver;
+        set3(&mut self.p, l, r.p);
+        set3(&mut self.ns, l, r.ns);
+        set3(&mut self.ng, l, r.ng);
+        set3(&mut self.bsdf_n, l, r.bsdf_n);
+        set3(&mut self.lambert, l, r.lambert);
+        self.wo_below[l] = r.wo_below;
+        set3(&mut self.origin, l, w.origin);
+        set3(&mut self.beta, l, w.beta);
+        (self.n[l], self.point[l]) = (w.n, index);
+    }
+
+    #[inline(always)]
+    fn receiver(&self, l: usize) -> Receiver {
+        Receiver {
+            p: lane3(&self.p, l),
+            ns: lane3(&self.ns, l),
+            ng: lane3(&self.ng, l),
+            bsdf_n: lane3(&self.bsdf_n, l),
+            lambert: lane3(&self.lambert, l),
+            wo_below: self.wo_below[l],
+        }
+    }
+}
+
+/// [`resolve`]'s work, run by [`Isa::run`].
+struct Resolve<'a> {
+    ctx: &'a Context<'a>,
+    deferred: &'a Deferred,
+    stats: &'a mut Stats,
+    out: Queued<'a>,
+}
+
+impl pulp::WithSimd for Resolve<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<T: pulp::Simd>(self, _simd: T) {
+        let Resolve {
+            ctx,
+            deferred,
+            stats,
+            out,
+        } = self;
+        let mut c = Chunk::<LANES>::new();
+        let mut r = ReceiverLanes::new();
+        for chunk in deferred.samples.chunks(LANES) {
+            let m = chunk.len();
+            for (l, &(index, u)) in chunk.iter().enumerate() {
+                let w = &deferred.points[index as usize];
+                load_light(ctx, w.prim, u, l, &mut c);
+                r.set(l, index, w);
+            }
+            if m == LANES {
+                for l in 0..LANES {
+                    connect_lane(r.receiver(l), l, &mut c);
+                }
+            } else {
+                for l in 0..m {
+                    connect_lane(r.receiver(l), l, &mut c);
+                }
+            }
+            for l in 0..m {
+                let w = &deferred.points[r.point[l] as usize];
+                if c.status[l] == CARRIES && w.bsdf.has_glossy() {
+                    set3(&mut c.f, l, w.bsdf.f(w.wo, lane3(&c.wi, l)));
+                }
+            }
+            if m == LANES {
+                for l in 0..LANES {
+                    weigh_lane(lane3(&r.beta, l), r.n[l], lane3(&r.origin, l), l, &mut c);
+                }
+            } else {
+                for l in 0..m {
+                    weigh_lane(lane3(&r.beta, l), r.n[l], lane3(&r.origin, l), l, &mut c);
+                }
+            }
+            for l in 0..m {
+                let w = &deferred.points[r.point[l] as usize];
+                if count(c.status[l], stats) {
+                    let ray = Ray::segment(w.origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
+                    out.rays.push(ray);
+                    out.values.push(lane3(&c.value, l));
+                    out.slots.push(w.slot);
+                }
+            }
+        }
+    }
+}
+
+/// Counts a lane's outcome in `stats`; whether its sample carries light (needs its shadow ray).
+#[inline(always)]
+fn count(status: u32, stats: &mut Stats) -> bool {
+    match status {
+        CARRIES => {
+            stats.shadow_rays += 1;
+            return true;
+        }
+        SELF => stats.skipped_self += 1,
+        EMITTER_FACES_AWAY => stats.skipped_emitter_facing_away += 1,
+        RECEIVER_FACES_AWAY => stats.skipped_receiver_facing_away += 1,
+        _ => stats.skipped_zero_contribution += 1,
+    }
+    false
 }

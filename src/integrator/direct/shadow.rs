@@ -5,11 +5,12 @@
 //! with the other samples of the same tile ([`ShadowQueue`], Embree packets), as pbrt-v4's
 //! wavefront integrator defers its shadow rays (pbrt-v4 §15.2). Both give the same estimate.
 
+use super::area_lanes::{self, Deferred, Queued};
 use super::connect::{shadow_ray, LightPoint};
 use super::mean_radiance;
 use crate::accel::Tracer;
 use crate::geometry::Ray;
-use crate::integrator::{Stats, Surface};
+use crate::integrator::{Context, Stats, Surface};
 use crate::simd::Isa;
 use glam::{DVec3, Vec3};
 
@@ -21,6 +22,12 @@ pub trait ShadowSink {
     /// unless the sink was told otherwise).
     fn isa(&self) -> Isa {
         Isa::detect()
+    }
+
+    /// Where light samples can wait to be resolved with other paths' samples when the sink is
+    /// flushed, and the path they add to; `None` (the default) where they are resolved at once.
+    fn deferred(&mut self) -> Option<(&mut Deferred, u32)> {
+        None
     }
 }
 
@@ -85,6 +92,8 @@ pub struct ShadowQueue {
     pub slot: u32,
     /// The instruction set of the kernels that queue the tests.
     pub isa: Isa,
+    /// Light samples waiting for the flush.
+    deferred: Deferred,
 }
 
 impl ShadowSink for ShadowQueue {
@@ -98,6 +107,10 @@ impl ShadowSink for ShadowQueue {
     fn isa(&self) -> Isa {
         self.isa
     }
+
+    fn deferred(&mut self) -> Option<(&mut Deferred, u32)> {
+        Some((&mut self.deferred, self.slot))
+    }
 }
 
 impl ShadowQueue {
@@ -109,12 +122,22 @@ impl ShadowQueue {
         self.rays.is_empty()
     }
 
-    /// Traces every queued ray in packets, adds each unoccluded value to `radiance[slot]`, and
-    /// empties the queue (keeping its storage).
-    pub fn flush(&mut self, tracer: &dyn Tracer, radiance: &mut [Vec3]) {
+    /// Resolves the deferred light samples (counting them in `stats`), traces every queued ray
+    /// in packets, adds each unoccluded value to `radiance[slot]`, and empties the queue
+    /// (keeping its storage).
+    pub fn flush(&mut self, ctx: &Context, stats: &mut Stats, radiance: &mut [Vec3]) {
+        if !self.deferred.is_empty() {
+            let out = Queued {
+                rays: &mut self.rays,
+                values: &mut self.values,
+                slots: &mut self.slots,
+            };
+            area_lanes::resolve(self.isa, ctx, &mut self.deferred, stats, out);
+        }
         if self.rays.is_empty() {
             return;
         }
+        let tracer = ctx.tracer;
         self.occluded.clear();
         self.occluded.resize(self.rays.len(), false);
         tracer.occluded_batch(&self.rays, &mut self.occluded, true);

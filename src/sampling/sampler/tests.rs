@@ -255,7 +255,11 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
 fn batch_points_are_the_batch_2d_points() {
     // Small and large sequences: the last needs more than 32 index bits with the batch's, the
     // path that takes one point at a time.
-    for kind in [SamplerKind::Independent, SamplerKind::Sobol, SamplerKind::ZSobol] {
+    for kind in [
+        SamplerKind::Independent,
+        SamplerKind::Sobol,
+        SamplerKind::ZSobol,
+    ] {
         for spp in [4, 64, 1 << 20] {
             let s = sampler(kind, spp, 1);
             for n in [2, 5, 16, 64] {
