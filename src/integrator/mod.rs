@@ -12,7 +12,7 @@ mod light_sampler;
 mod method;
 pub mod path;
 mod stats;
-mod surface;
+pub mod surface;
 
 pub use bsdf::Bsdf;
 pub use context::{Context, Settings};

@@ -38,7 +38,11 @@ pub fn li_from_hit(
     let mut path = Path::default();
     let mut now = TraceNow::new(ctx.tracer);
     let (mut ray, mut hit) = (*ray, hit);
-    while let Some(next) = path.step(ctx, &ray, hit, stream, stats, &mut now) {
+    loop {
+        let surface = hit.map(|h| Surface::new(ctx.scene, &ray, &h));
+        let Some(next) = path.step(ctx, &ray, surface, stream, stats, &mut now) else {
+            break;
+        };
         hit = ctx.tracer.intersect(&next);
         ray = next;
     }
@@ -70,14 +74,15 @@ impl Default for Path {
 
 impl Path {
     /// Shades the vertex where `ray` (the camera ray at depth 0, then the previous continuation)
-    /// ended, `hit`: emission seen by the camera, the direct-light estimate (its occlusion tests,
+    /// ended, `surface` ([`Surface::new`] of its hit; `None` for a miss): emission seen by the
+    /// camera, the direct-light estimate (its occlusion tests,
     /// scaled by β, go to `sink`) and, below the depth limit, a BSDF sample. Returns the
     /// continuation ray, or `None` when the path ends here.
     pub fn step<S: ShadowSink>(
         &mut self,
         ctx: &Context,
         ray: &Ray,
-        hit: Option<Hit>,
+        surface: Option<Surface>,
         stream: &mut SampleStream,
         stats: &mut Stats,
         sink: &mut S,
@@ -86,13 +91,12 @@ impl Path {
         if depth == 0 {
             stats.camera_rays += 1;
         }
-        let Some(hit) = hit else {
+        let Some(s) = surface else {
             if depth == 0 {
                 stats.camera_misses += 1;
             }
             return None;
         };
-        let s = Surface::new(ctx.scene, ray, &hit);
         if depth == 0 {
             self.l += s.le(ctx.scene);
         } else if let Some((p, pdf)) = self.mis_bsdf.take() {

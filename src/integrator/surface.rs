@@ -12,8 +12,9 @@
 //! mesh, as a transform does not change them.
 
 use crate::geometry::{triangle_scale, Hit, Ray};
-use crate::scene::geometric_normal;
 use crate::scene::Scene;
+use crate::scene::{geometric_normal_f32, geometric_normal_f64};
+use crate::simd::Isa;
 use glam::Vec3;
 
 /// A shading point.
@@ -45,12 +46,21 @@ pub struct Surface {
 impl Surface {
     #[inline(always)]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
+        let tri = scene.geometry.world_triangle(hit.inst_id, hit.prim_id);
+        Self::finish(scene, hit, tri, geometry(tri, hit.u, hit.v, ray.d))
+    }
+
+    /// The set-up after [`geometry`]: the normals' orientation, the shading normal and the
+    /// vertex colour, for the hit on the world triangle `tri`.
+    #[inline(always)]
+    pub(crate) fn finish(scene: &Scene, hit: &Hit, tri: [Vec3; 3], g: Geometry) -> Self {
         let (mesh, transform) = scene.geometry.get(hit.inst_id);
-        let tri = transform.triangle(mesh.triangle(hit.prim_id));
-        let [a, b, c] = tri;
-        let p = (1.0 - hit.u - hit.v) * a + hit.u * b + hit.v * c;
-        let wo = -ray.d.normalize();
-        let ng_raw = geometric_normal(tri);
+        let wo = g.wo;
+        let ng_raw = if g.ng_ok {
+            g.ng_raw
+        } else {
+            geometric_normal_f64(tri)
+        };
         let front = (ng_raw.dot(wo) >= 0.0) != transform.is_mirrored();
         // Flips as multiplications by ±1 keep the normals in registers (a branch made the
         // compiler store them piecewise and reload them whole: a store-forwarding stall).
@@ -68,13 +78,13 @@ impl Surface {
             (1.0 - hit.u - hit.v) * c[i0 as usize] + hit.u * c[i1 as usize] + hit.v * c[i2 as usize]
         });
         Self {
-            p,
+            p: g.p,
             ng,
             ns,
             wo,
             prim: hit.prim_id,
             inst: hit.inst_id,
-            scale: triangle_scale(tri),
+            scale: g.scale,
             front,
             albedo,
         }
@@ -88,4 +98,168 @@ impl Surface {
             _ => Vec3::ZERO,
         }
     }
+}
+
+/// The part of a shading point's set-up with no branch and no load beyond the triangle: the
+/// position (1 − u − v) a + u b + v c, ω_o, the unit winding normal in single precision (and
+/// whether that is right, see [`geometric_normal_f32`]) and the offset scale.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Geometry {
+    p: Vec3,
+    wo: Vec3,
+    ng_raw: Vec3,
+    ng_ok: bool,
+    scale: f32,
+}
+
+#[inline(always)]
+pub(crate) fn geometry(tri: [Vec3; 3], u: f32, v: f32, d: Vec3) -> Geometry {
+    let [a, b, c] = tri;
+    let (ng_raw, ng_ok) = geometric_normal_f32(tri);
+    Geometry {
+        p: (1.0 - u - v) * a + u * b + v * c,
+        wo: -d.normalize(),
+        ng_raw,
+        ng_ok,
+        scale: triangle_scale(tri),
+    }
+}
+
+/// Lanes per chunk of [`set_up`].
+const LANES: usize = 16;
+
+/// The shading points of the paths `live` (indices into `rays`, `hits` and `out`):
+/// `out[i]` = [`Surface::new`] of `hits[i]`, `None` for a miss. The triangles are loaded one at
+/// a time, [`geometry`] runs over lanes of 16 in a function compiled for `isa` (vectorized), and
+/// [`Surface::finish`] one at a time again: the same values as [`Surface::new`].
+pub fn set_up(
+    isa: Isa,
+    scene: &Scene,
+    rays: &[Ray],
+    hits: &[Option<Hit>],
+    live: &[u16],
+    out: &mut [Option<Surface>],
+) {
+    isa.run(SetUp {
+        scene,
+        rays,
+        hits,
+        live,
+        out,
+    });
+}
+
+struct SetUp<'a> {
+    scene: &'a Scene,
+    rays: &'a [Ray],
+    hits: &'a [Option<Hit>],
+    live: &'a [u16],
+    out: &'a mut [Option<Surface>],
+}
+
+impl pulp::WithSimd for SetUp<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<T: pulp::Simd>(self, _simd: T) {
+        let SetUp {
+            scene,
+            rays,
+            hits,
+            live,
+            out,
+        } = self;
+        let mut c = Lanes::new();
+        for chunk in live.chunks(LANES) {
+            for (l, &i) in chunk.iter().enumerate() {
+                if let Some(h) = &hits[i as usize] {
+                    let t = scene.geometry.world_triangle(h.inst_id, h.prim_id);
+                    for (corner, q) in t.iter().enumerate() {
+                        set(&mut c.tri[corner], l, *q);
+                    }
+                    set(&mut c.d, l, rays[i as usize].d);
+                    (c.u[l], c.v[l]) = (h.u, h.v);
+                }
+            }
+            // A full chunk's loop has a constant trip count, which LLVM vectorizes whole.
+            if chunk.len() == LANES {
+                for l in 0..LANES {
+                    c.geometry(l);
+                }
+            } else {
+                for l in 0..chunk.len() {
+                    c.geometry(l);
+                }
+            }
+            for (l, &i) in chunk.iter().enumerate() {
+                let i = i as usize;
+                out[i] = hits[i].map(|h| {
+                    let t = [get(&c.tri[0], l), get(&c.tri[1], l), get(&c.tri[2], l)];
+                    let g = Geometry {
+                        p: get(&c.p, l),
+                        wo: get(&c.wo, l),
+                        ng_raw: get(&c.ng, l),
+                        ng_ok: c.ok[l],
+                        scale: c.scale[l],
+                    };
+                    Surface::finish(scene, &h, t, g)
+                });
+            }
+        }
+    }
+}
+
+/// [`set_up`]'s lanes, as structure of arrays (LLVM vectorizes loops over these, not over arrays
+/// of `Vec3`): the inputs of [`geometry`] and its results.
+struct Lanes {
+    tri: [[[f32; LANES]; 3]; 3],
+    d: [[f32; LANES]; 3],
+    u: [f32; LANES],
+    v: [f32; LANES],
+    p: [[f32; LANES]; 3],
+    wo: [[f32; LANES]; 3],
+    ng: [[f32; LANES]; 3],
+    ok: [bool; LANES],
+    scale: [f32; LANES],
+}
+
+impl Lanes {
+    fn new() -> Lanes {
+        let (a, a3) = ([0.0; LANES], [[0.0; LANES]; 3]);
+        Lanes {
+            tri: [a3; 3],
+            d: a3,
+            u: a,
+            v: a,
+            p: a3,
+            wo: a3,
+            ng: a3,
+            ok: [false; LANES],
+            scale: a,
+        }
+    }
+
+    #[inline(always)]
+    fn geometry(&mut self, l: usize) {
+        let t = [
+            get(&self.tri[0], l),
+            get(&self.tri[1], l),
+            get(&self.tri[2], l),
+        ];
+        let g = geometry(t, self.u[l], self.v[l], get(&self.d, l));
+        set(&mut self.p, l, g.p);
+        set(&mut self.wo, l, g.wo);
+        set(&mut self.ng, l, g.ng_raw);
+        (self.ok[l], self.scale[l]) = (g.ng_ok, g.scale);
+    }
+}
+
+#[inline(always)]
+fn get(a: &[[f32; LANES]; 3], l: usize) -> Vec3 {
+    Vec3::new(a[0][l], a[1][l], a[2][l])
+}
+
+#[inline(always)]
+fn set(a: &mut [[f32; LANES]; 3], l: usize, v: Vec3) {
+    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
 }

@@ -10,7 +10,7 @@ use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
 use crate::integrator::path::Path;
-use crate::integrator::{Context, Stats};
+use crate::integrator::{surface, Context, Stats, Surface};
 use crate::sampling::{SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
 use crate::simd::Isa;
@@ -342,6 +342,7 @@ fn render_tile(
         std::array::from_fn(|_| sampler.stream(x0, y0, samples.start));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
     let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
+    let mut surfaces: [Option<Surface>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut paths = [Path::default(); TILE_PIXELS];
     let mut radiance = [Vec3::ZERO; TILE_PIXELS];
     // Indices of the paths still alive, in pixel order.
@@ -381,12 +382,19 @@ fn render_tile(
         }
         let mut n_live = n;
         while n_live > 0 {
+            surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
             let mut next_live = 0;
             for k in 0..n_live {
                 let i = live[k] as usize;
                 shadows.slot = i as u32;
-                let next =
-                    paths[i].step(ctx, &rays[i], hits[i], &mut streams[i], stats, &mut shadows);
+                let next = paths[i].step(
+                    ctx,
+                    &rays[i],
+                    surfaces[i],
+                    &mut streams[i],
+                    stats,
+                    &mut shadows,
+                );
                 if let Some(ray) = next {
                     rays[i] = ray;
                     live[next_live] = i as u16;

@@ -452,19 +452,30 @@ fn check_mesh(k: usize, count: usize, part: &MeshPart, materials: usize) -> Resu
 /// The unit geometric normal of the triangle `[p0, p1, p2]`, `(p1 - p0) × (p2 - p0)` normalized:
 /// in double precision when single precision underflows or overflows, `+z` when degenerate.
 #[inline(always)]
-pub fn geometric_normal([a, b, c]: [Vec3; 3]) -> Vec3 {
+pub fn geometric_normal(tri: [Vec3; 3]) -> Vec3 {
+    match geometric_normal_f32(tri) {
+        (n, true) => n,
+        _ => geometric_normal_f64(tri),
+    }
+}
+
+/// [`geometric_normal`] in single precision, with no branch (for lanes): the normal, and whether
+/// it is right (false where single precision underflows or overflows, and
+/// [`geometric_normal_f64`] must be used).
+#[inline(always)]
+pub fn geometric_normal_f32([a, b, c]: [Vec3; 3]) -> (Vec3, bool) {
     let n = (b - a).cross(c - a);
     let len2 = n.length_squared();
-    if len2 > f32::MIN_POSITIVE && len2.is_finite() {
-        return n * len2.sqrt().recip();
-    }
-    geometric_normal_f64([a, b, c])
+    (
+        n * len2.sqrt().recip(),
+        len2 > f32::MIN_POSITIVE && len2.is_finite(),
+    )
 }
 
 /// [`geometric_normal`] where single precision underflows or overflows.
 #[cold]
 #[inline(never)]
-fn geometric_normal_f64(p: [Vec3; 3]) -> Vec3 {
+pub fn geometric_normal_f64(p: [Vec3; 3]) -> Vec3 {
     let [a, b, c] = p.map(|v| v.as_dvec3());
     (b - a)
         .cross(c - a)

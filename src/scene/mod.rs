@@ -32,7 +32,10 @@ mod test_util;
 
 use std::path::{Path, PathBuf};
 
-pub use assemble::{geometric_normal, InstanceShading, MeshPart, Placement, Scene, NO_OVERRIDE};
+pub use assemble::{
+    geometric_normal, geometric_normal_f32, geometric_normal_f64, InstanceShading, MeshPart,
+    Placement, Scene, NO_OVERRIDE,
+};
 pub use camera::Camera;
 pub use compose::load_scene_file;
 pub use file::{
