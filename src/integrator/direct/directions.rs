@@ -2,7 +2,7 @@
 //! ray reaches the front of an emitter, return L_e f_r |cos θ| / pdf(ω_i).
 
 use super::connect::spawn_origin;
-use crate::geometry::Ray;
+use crate::geometry::{Hit, Ray};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{Frame, OnbKind};
 use glam::Vec3;
@@ -21,25 +21,25 @@ pub fn structured_frame(kind: OnbKind, n: Vec3) -> Frame {
     Frame::new(kind, n + Vec3::ZERO)
 }
 
-/// One sample of the direction estimator: `wi` is a unit world direction drawn with density
-/// `pdf` (solid angle). Directions below the horizon or with zero density cost no ray.
-#[inline]
-pub fn sample_direction(
+/// Whether the direction `wi` (density `pdf`) can carry light to `s`: above both its horizons,
+/// with a positive finite density. Directions that cannot cost no ray.
+#[inline(always)]
+fn can_carry(s: &Surface, wi: Vec3, pdf: f32) -> bool {
+    !(wi.dot(s.ns) <= 0.0 || wi.dot(s.ng) <= 0.0 || !(pdf > 0.0 && pdf.is_finite()))
+}
+
+/// What the ray along `wi` (density `pdf`) that hit `hit` adds: L_e f_r |cos θ| / pdf(ω_i) if it
+/// reached the front of an emitter, else nothing.
+#[inline(always)]
+fn contribution(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
     wi: Vec3,
     pdf: f32,
-    stats: &mut Stats,
+    hit: Option<Hit>,
 ) -> Vec3 {
-    let cos_theta = wi.dot(s.ns);
-    if cos_theta <= 0.0 || wi.dot(s.ng) <= 0.0 || !(pdf > 0.0 && pdf.is_finite()) {
-        stats.skipped_receiver_facing_away += 1;
-        return Vec3::ZERO;
-    }
-    stats.direction_rays += 1;
-    let ray = Ray::new(spawn_origin(s), wi);
-    let Some(hit) = ctx.tracer.intersect(&ray) else {
+    let Some(hit) = hit else {
         return Vec3::ZERO;
     };
     let Some(e) = ctx.scene.emitter_at(hit.inst_id, hit.prim_id) else {
@@ -49,13 +49,17 @@ pub fn sample_direction(
     if e.n.dot(wi) >= 0.0 {
         return Vec3::ZERO;
     }
-    e.le * bsdf.f(s.wo, wi) * (cos_theta / pdf)
+    e.le * bsdf.f(s.wo, wi) * (wi.dot(s.ns) / pdf)
 }
+
+/// Rays of one shading point traced together by [`estimate_points`].
+const CHUNK: usize = 64;
 
 /// The direction estimator over a point set: each point u ∈ [0,1)² is warped to a local
 /// direction with its density, turned into world space by `frame` (around the shading normal)
 /// and traced; the mean over the points is returned. Every direction method is this loop with its
-/// own point set and warp.
+/// own point set and warp. The rays that can carry light are traced in batches of [`CHUNK`]
+/// (Embree packets); contributions are summed in the points' order.
 #[inline]
 pub fn estimate_points(
     ctx: &Context,
@@ -66,13 +70,41 @@ pub fn estimate_points(
     warp: impl Fn(glam::Vec2) -> (Vec3, f32),
     stats: &mut Stats,
 ) -> Vec3 {
+    let origin = spawn_origin(s);
     let mut sum = Vec3::ZERO;
     let mut count = 0u32;
+    let mut rays = [Ray::new(origin, Vec3::Z); CHUNK];
+    let mut pdfs = [0.0f32; CHUNK];
+    let mut hits: [Option<Hit>; CHUNK] = [None; CHUNK];
+    let mut pending = 0;
+    let trace = |rays: &[Ray], pdfs: &[f32], hits: &mut [Option<Hit>], sum: &mut Vec3| {
+        ctx.tracer.intersect_batch(rays, hits, false);
+        for ((ray, &pdf), &hit) in rays.iter().zip(pdfs).zip(hits.iter()) {
+            *sum += contribution(ctx, s, bsdf, ray.d, pdf, hit);
+        }
+    };
     for u in points {
         let (local, pdf) = warp(u);
-        sum += sample_direction(ctx, s, bsdf, frame.to_world(local), pdf, stats);
+        let wi = frame.to_world(local);
         count += 1;
+        if !can_carry(s, wi, pdf) {
+            stats.skipped_receiver_facing_away += 1;
+            continue;
+        }
+        stats.direction_rays += 1;
+        (rays[pending], pdfs[pending]) = (Ray::new(origin, wi), pdf);
+        pending += 1;
+        if pending == CHUNK {
+            trace(&rays, &pdfs, &mut hits, &mut sum);
+            pending = 0;
+        }
     }
+    trace(
+        &rays[..pending],
+        &pdfs[..pending],
+        &mut hits[..pending],
+        &mut sum,
+    );
     if count == 0 {
         Vec3::ZERO
     } else {
