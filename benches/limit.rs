@@ -109,8 +109,9 @@ impl Fixture {
 
 /// The bare loop: every captured query straight to Embree, single-threaded, in issue order and
 /// in the query forms the renderer uses: camera rays as coherent packets of a tile row
-/// (`TILE_SIZE` rays), shadow rays as packets in the order they were queued, bounce and direction
-/// rays one at a time.
+/// (`TILE_SIZE` rays), shadow rays as packets in the order they were queued, direction rays as
+/// packets of one shading point's (at most [`SAMPLES`]; the capture does not keep the batch
+/// boundaries, so the bare loop takes them [`SAMPLES`] at a time in issue order).
 fn bare(tracer: &EmbreeTracer, rays: &CapturedRays) -> usize {
     let mut n = 0;
     let row = TILE_SIZE as usize;
@@ -119,8 +120,10 @@ fn bare(tracer: &EmbreeTracer, rays: &CapturedRays) -> usize {
         tracer.intersect_batch(black_box(r), &mut hits[..r.len()], true);
         n += hits[..r.len()].iter().filter(|h| h.is_some()).count();
     }
-    for r in &rays.bounce {
-        n += usize::from(tracer.intersect(black_box(r)).is_some());
+    let mut hits = vec![None; SAMPLES as usize];
+    for r in rays.bounce.chunks(SAMPLES as usize) {
+        tracer.intersect_batch(black_box(r), &mut hits[..r.len()], false);
+        n += hits[..r.len()].iter().filter(|h| h.is_some()).count();
     }
     let mut occ = vec![false; rays.shadow.len()];
     tracer.occluded_batch(black_box(&rays.shadow), &mut occ, true);

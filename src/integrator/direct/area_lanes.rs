@@ -1,8 +1,10 @@
 //! Lecture method 5 ([`super::area`]) over the N light samples of one shading point, in lanes.
 //!
 //! The samples of a shading point share its surface and BSDF and differ only in their numbers, so
-//! they are a natural batch. Each chunk of [`LANES`] samples (one lane per chunk when N is small,
-//! where a chunk's set-up costs more than its lanes save) runs in four passes:
+//! they are a natural batch. With N below [`MIN_LANES`] they are too few for lanes: they wait in
+//! the shadow queue ([`Deferred`]) and run a lane per sample across the tile's paths when it is
+//! flushed (or, for a sink that resolves at once, one lane per chunk). Each chunk of [`LANES`]
+//! samples runs in four passes:
 //! 1. the numbers (over the lanes for a Sobol stream); then, one at a time, the light choice (the alias table's data-dependent branch) and
 //!    the loads of the chosen light, into arrays of lanes;
 //! 2. over the lanes: the point on the triangle, the connection checks and the geometry, with no
