@@ -14,7 +14,7 @@
 use crate::geometry::{triangle_scale, Hit, Ray};
 use crate::scene::Scene;
 use crate::scene::{geometric_normal_f32, geometric_normal_f64};
-use crate::simd::Isa;
+use crate::simd::{for_lanes, Isa};
 use glam::Vec3;
 
 /// A shading point.
@@ -181,16 +181,7 @@ impl pulp::WithSimd for SetUp<'_> {
                     (c.u[l], c.v[l]) = (h.u, h.v);
                 }
             }
-            // A full chunk's loop has a constant trip count, which LLVM vectorizes whole.
-            if chunk.len() == LANES {
-                for l in 0..LANES {
-                    c.geometry(l);
-                }
-            } else {
-                for l in 0..chunk.len() {
-                    c.geometry(l);
-                }
-            }
+            for_lanes!(chunk.len(), LANES, |l| c.geometry(l));
             for (l, &i) in chunk.iter().enumerate() {
                 let i = i as usize;
                 out[i] = hits[i].map(|h| {

@@ -26,7 +26,7 @@ use super::shadow::{Occlusion, ShadowSink};
 use crate::geometry::{offset_ray_origin_scaled, Ray};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, Batch, SampleStream};
-use crate::simd::Isa;
+use crate::simd::{for_lanes, Isa};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
@@ -274,16 +274,7 @@ fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>)
     // The shading point's values, copied: loads through references inside the loops would need
     // alias checks against the chunk, and LLVM then keeps the loops scalar.
     let r = Receiver::new(s, bsdf);
-    // A full chunk's loop has a constant trip count, which LLVM vectorizes whole.
-    if m == L {
-        for l in 0..L {
-            connect_lane(r, l, c);
-        }
-    } else {
-        for l in 0..m {
-            connect_lane(r, l, c);
-        }
-    }
+    for_lanes!(m, L, |l| connect_lane(r, l, c));
 }
 
 /// What pass 2 reads of the shading point.
@@ -359,15 +350,7 @@ fn connect_lane<const L: usize>(r: Receiver, l: usize, c: &mut Chunk<L>) {
 /// light ([`super::connect::shadow_ray`]).
 #[inline(always)]
 fn weigh<const L: usize>(beta: Vec3, n: u32, origin: Vec3, m: usize, c: &mut Chunk<L>) {
-    if m == L {
-        for l in 0..L {
-            weigh_lane(beta, n, origin, l, c);
-        }
-    } else {
-        for l in 0..m {
-            weigh_lane(beta, n, origin, l, c);
-        }
-    }
+    for_lanes!(m, L, |l| weigh_lane(beta, n, origin, l, c));
 }
 
 /// Pass 4 for lane `l`.
@@ -570,30 +553,16 @@ impl pulp::WithSimd for Resolve<'_> {
                 load_light(ctx, w.prim, u, l, &mut c);
                 r.set(l, index, w);
             }
-            if m == LANES {
-                for l in 0..LANES {
-                    connect_lane(r.receiver(l), l, &mut c);
-                }
-            } else {
-                for l in 0..m {
-                    connect_lane(r.receiver(l), l, &mut c);
-                }
-            }
+            for_lanes!(m, LANES, |l| connect_lane(r.receiver(l), l, &mut c));
             for l in 0..m {
                 let w = &deferred.points[r.point[l] as usize];
                 if c.status[l] == CARRIES && w.bsdf.has_glossy() {
                     set3(&mut c.f, l, w.bsdf.f(w.wo, lane3(&c.wi, l)));
                 }
             }
-            if m == LANES {
-                for l in 0..LANES {
-                    weigh_lane(lane3(&r.beta, l), r.n[l], lane3(&r.origin, l), l, &mut c);
-                }
-            } else {
-                for l in 0..m {
-                    weigh_lane(lane3(&r.beta, l), r.n[l], lane3(&r.origin, l), l, &mut c);
-                }
-            }
+            for_lanes!(m, LANES, |l| {
+                weigh_lane(lane3(&r.beta, l), r.n[l], lane3(&r.origin, l), l, &mut c)
+            });
             for l in 0..m {
                 let w = &deferred.points[r.point[l] as usize];
                 if count(c.status[l], stats) {
