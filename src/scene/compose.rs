@@ -126,6 +126,16 @@ pub fn load_scene_file(file: &SceneFile, opts: &LoadOptions) -> Result<Scene, Sc
     )
 }
 
+impl SceneFile {
+    /// Loads the scene: the mesh file, or every `[[mesh]]` placed as instances (see
+    /// [`load_scene_file`]); `opts` as [`SceneFile::load_options`] gives them, with any
+    /// command-line additions. (Here rather than in the file module, which then needs nothing of
+    /// this one.)
+    pub fn load_scene(&self, opts: &LoadOptions) -> Result<Scene, SceneError> {
+        load_scene_file(self, opts)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

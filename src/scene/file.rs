@@ -353,13 +353,6 @@ impl SceneFile {
         out
     }
 
-    /// Loads the scene: the mesh file, or every `[[mesh]]` placed as instances (see
-    /// [`load_scene_file`](super::load_scene_file)); `opts` as [`SceneFile::load_options`] gives
-    /// them, with any command-line additions.
-    pub fn load_scene(&self, opts: &LoadOptions) -> Result<super::Scene, SceneError> {
-        super::compose::load_scene_file(self, opts)
-    }
-
     /// Whether this is the many-mesh form.
     pub fn is_instanced(&self) -> bool {
         self.obj.is_none()

@@ -4,11 +4,14 @@
 //! L ≈ (1/N) Σ L_e f_r V |cos θ| |cos θ_y| / d² / p_A(y).
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
-use super::area_lanes;
+use super::area_lanes::{self, connect, count, lane3, load_light, set3, weigh, Chunk, CARRIES};
 use super::connect::LightPoint;
+use super::connect::SHADOW_MARGIN;
 use super::shadow::{Occlusion, ShadowSink};
+use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
-use crate::sampling::{sample_uniform_triangle, triangle_point, SampleStream};
+use crate::sampling::{sample_uniform_triangle, triangle_point, Batch, SampleStream};
+use crate::simd::Isa;
 use glam::{Vec2, Vec3};
 
 /// One light sample from `u` (the light choice reused as the point's first coordinate): the
@@ -67,6 +70,119 @@ pub fn estimate<S: ShadowSink>(
             return Vec3::ZERO;
         }
     }
-    area_lanes::estimate(vis.sink.isa(), ctx, s, bsdf, stream, stats, vis);
+    estimate_lanes(vis.sink.isa(), ctx, s, bsdf, stream, stats, vis);
     Vec3::ZERO
+}
+
+/// The N light samples of the shading point `s`, queued in `vis` ([`estimate`]), with the lanes
+/// ([`area_lanes`]) compiled for `isa`.
+fn estimate_lanes<S: ShadowSink>(
+    isa: Isa,
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    stream: &mut SampleStream,
+    stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+) {
+    let batch = stream.batch(vis.n);
+    if ctx.lights.is_empty() {
+        return;
+    }
+    if vis.n >= area_lanes::MIN_LANES {
+        isa.run(AreaLanes::<S, { area_lanes::LANES }> {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        });
+    } else {
+        isa.run(AreaLanes::<S, 1> {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        });
+    }
+}
+
+/// [`estimate_lanes`]' work, run by [`Isa::run`].
+struct AreaLanes<'a, 'b, S: ShadowSink, const L: usize> {
+    ctx: &'a Context<'a>,
+    s: &'a Surface,
+    bsdf: &'a Bsdf,
+    stream: &'a mut SampleStream,
+    stats: &'a mut Stats,
+    vis: &'a mut Occlusion<'b, S>,
+    batch: Batch,
+}
+
+impl<S: ShadowSink, const L: usize> pulp::WithSimd for AreaLanes<'_, '_, S, L> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<T: pulp::Simd>(self, _simd: T) {
+        let AreaLanes {
+            ctx,
+            s,
+            bsdf,
+            stream,
+            stats,
+            vis,
+            batch,
+        } = self;
+        // On the stack: a chunk behind a reference (a reused one) was not vectorized.
+        let mut chunk = Chunk::<L>::new();
+        run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
+    }
+}
+
+/// The chunks of N light samples of one shading point.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn run<S: ShadowSink, const L: usize>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    stream: &mut SampleStream,
+    stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+    batch: Batch,
+    c: &mut Chunk<L>,
+) {
+    let n = vis.n;
+    let origin = super::connect::spawn_origin(s);
+    let mut k = 0;
+    while k < n {
+        let m = ((n - k) as usize).min(L);
+        let [ux, uy] = &mut c.u;
+        stream.batch_points(batch, k, (&mut ux[..m], &mut uy[..m]));
+        for l in 0..m {
+            let u = Vec2::new(c.u[0][l], c.u[1][l]);
+            load_light(ctx, (s.inst, s.prim), u, l, c);
+        }
+        connect(s, bsdf, m, c);
+        if bsdf.has_glossy() {
+            for l in 0..m {
+                if c.status[l] == CARRIES {
+                    let f = bsdf.f(s.wo, lane3(&c.wi, l));
+                    set3(&mut c.f, l, f);
+                }
+            }
+        }
+        weigh(vis.beta, n, origin, m, c);
+        for l in 0..m {
+            if count(c.status[l], stats) {
+                let ray = Ray::segment(origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
+                vis.sink.push(ray, lane3(&c.value, l));
+            }
+        }
+        k += m as u32;
+    }
 }

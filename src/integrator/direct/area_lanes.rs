@@ -22,10 +22,9 @@
 //! set, and `--simd scalar` runs the same code compiled for baseline x86-64.
 
 use super::connect::SHADOW_MARGIN;
-use super::shadow::{Occlusion, ShadowSink};
 use crate::geometry::{offset_ray_origin_scaled, Ray};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
-use crate::sampling::{sample_uniform_triangle, triangle_point, Batch, SampleStream};
+use crate::sampling::{sample_uniform_triangle, triangle_point, SampleStream};
 use crate::simd::{for_lanes, Isa};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
@@ -34,47 +33,47 @@ use std::f32::consts::FRAC_1_PI;
 pub const LANES: usize = 16;
 
 /// What became of a lane's sample: [`CARRIES`] or the check that stopped it.
-const CARRIES: u32 = 0;
+pub(super) const CARRIES: u32 = 0;
 const SELF: u32 = 1;
 const EMITTER_FACES_AWAY: u32 = 2;
 const RECEIVER_FACES_AWAY: u32 = 3;
 const ZERO: u32 = 4;
 
 /// The `L` lanes of one chunk (structure of arrays).
-struct Chunk<const L: usize> {
+pub(super) struct Chunk<const L: usize> {
     /// The sample's 2D number as drawn; pass 1 replaces it by the point's number (what the light
     /// choice left of it).
-    u: [[f32; L]; 2],
+    pub(super) u: [[f32; L]; 2],
     /// Whether the light is an emitter triangle (else a point light, at `p[0]`).
-    emitter: [bool; L],
+    pub(super) emitter: [bool; L],
     /// The sample's point is on the receiver's own triangle.
-    on_self: [bool; L],
+    pub(super) on_self: [bool; L],
     /// Triangle corners (a point light's position in `p[0]`), by corner and axis.
-    p: [[[f32; L]; 3]; 3],
+    pub(super) p: [[[f32; L]; 3]; 3],
     /// Emitting side's normal, by axis (unused for a point light).
-    n: [[f32; L]; 3],
+    pub(super) n: [[f32; L]; 3],
     /// Radiance or intensity.
-    le: [[f32; L]; 3],
+    pub(super) le: [[f32; L]; 3],
     /// The choice's probability, and the emitter's area (1 for a point light).
-    pmf: [f32; L],
-    area: [f32; L],
-    scale: [f32; L],
+    pub(super) pmf: [f32; L],
+    pub(super) area: [f32; L],
+    pub(super) scale: [f32; L],
     // Pass 2's results.
-    status: [u32; L],
-    y: [[f32; L]; 3],
-    wi: [[f32; L]; 3],
-    dist2: [f32; L],
-    cos_theta: [f32; L],
-    cos_light: [f32; L],
+    pub(super) status: [u32; L],
+    pub(super) y: [[f32; L]; 3],
+    pub(super) wi: [[f32; L]; 3],
+    pub(super) dist2: [f32; L],
+    pub(super) cos_theta: [f32; L],
+    pub(super) cos_light: [f32; L],
     /// f_r, by channel.
-    f: [[f32; L]; 3],
+    pub(super) f: [[f32; L]; 3],
     // Pass 4's results.
-    value: [[f32; L]; 3],
-    d: [[f32; L]; 3],
+    pub(super) value: [[f32; L]; 3],
+    pub(super) d: [[f32; L]; 3],
 }
 
 impl<const L: usize> Chunk<L> {
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         let (a, a3) = ([0.0; L], [[0.0; L]; 3]);
         Chunk {
             u: [a; 2],
@@ -103,124 +102,11 @@ impl<const L: usize> Chunk<L> {
 /// shading point, 16-lane chunks took 1.2× the time of one-lane ones (256², 64 spp, one thread).
 pub(super) const MIN_LANES: u32 = 8;
 
-/// The N light samples of the shading point `s`, queued in `vis` (see [`super::area::estimate`]),
-/// with the lanes compiled for `isa`.
-pub(super) fn estimate<S: ShadowSink>(
-    isa: Isa,
-    ctx: &Context,
-    s: &Surface,
-    bsdf: &Bsdf,
-    stream: &mut SampleStream,
-    stats: &mut Stats,
-    vis: &mut Occlusion<'_, S>,
-) {
-    let batch = stream.batch(vis.n);
-    if ctx.lights.is_empty() {
-        return;
-    }
-    if vis.n >= MIN_LANES {
-        isa.run(AreaLanes::<S, LANES> {
-            ctx,
-            s,
-            bsdf,
-            stream,
-            stats,
-            vis,
-            batch,
-        });
-    } else {
-        isa.run(AreaLanes::<S, 1> {
-            ctx,
-            s,
-            bsdf,
-            stream,
-            stats,
-            vis,
-            batch,
-        });
-    }
-}
-
-/// [`estimate`]'s work, run by [`Isa::run`].
-struct AreaLanes<'a, 'b, S: ShadowSink, const L: usize> {
-    ctx: &'a Context<'a>,
-    s: &'a Surface,
-    bsdf: &'a Bsdf,
-    stream: &'a mut SampleStream,
-    stats: &'a mut Stats,
-    vis: &'a mut Occlusion<'b, S>,
-    batch: Batch,
-}
-
-impl<S: ShadowSink, const L: usize> pulp::WithSimd for AreaLanes<'_, '_, S, L> {
-    type Output = ();
-
-    #[inline(always)]
-    fn with_simd<T: pulp::Simd>(self, _simd: T) {
-        let AreaLanes {
-            ctx,
-            s,
-            bsdf,
-            stream,
-            stats,
-            vis,
-            batch,
-        } = self;
-        // On the stack: a chunk behind a reference (a reused one) was not vectorized.
-        let mut chunk = Chunk::<L>::new();
-        run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
-    }
-}
-
-/// The chunks of N light samples of one shading point.
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-fn run<S: ShadowSink, const L: usize>(
-    ctx: &Context,
-    s: &Surface,
-    bsdf: &Bsdf,
-    stream: &mut SampleStream,
-    stats: &mut Stats,
-    vis: &mut Occlusion<'_, S>,
-    batch: Batch,
-    c: &mut Chunk<L>,
-) {
-    let n = vis.n;
-    let origin = super::connect::spawn_origin(s);
-    let mut k = 0;
-    while k < n {
-        let m = ((n - k) as usize).min(L);
-        let [ux, uy] = &mut c.u;
-        stream.batch_points(batch, k, (&mut ux[..m], &mut uy[..m]));
-        for l in 0..m {
-            let u = Vec2::new(c.u[0][l], c.u[1][l]);
-            load_light(ctx, (s.inst, s.prim), u, l, c);
-        }
-        connect(s, bsdf, m, c);
-        if bsdf.has_glossy() {
-            for l in 0..m {
-                if c.status[l] == CARRIES {
-                    let f = bsdf.f(s.wo, lane3(&c.wi, l));
-                    set3(&mut c.f, l, f);
-                }
-            }
-        }
-        weigh(vis.beta, n, origin, m, c);
-        for l in 0..m {
-            if count(c.status[l], stats) {
-                let ray = Ray::segment(origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
-                vis.sink.push(ray, lane3(&c.value, l));
-            }
-        }
-        k += m as u32;
-    }
-}
-
 /// Pass 1 for lane `l`: the light `u` chooses (the choice reused as the point's first number) and
 /// its data. A point light leaves the corners after the first and the normal as they were: the
 /// passes compute with them but select the point light's values.
 #[inline(always)]
-fn load_light<const L: usize>(
+pub(super) fn load_light<const L: usize>(
     ctx: &Context,
     receiver: (u32, u32),
     u: Vec2,
@@ -258,19 +144,19 @@ fn load_light<const L: usize>(
 }
 
 #[inline(always)]
-fn lane3<const L: usize>(a: &[[f32; L]; 3], l: usize) -> Vec3 {
+pub(super) fn lane3<const L: usize>(a: &[[f32; L]; 3], l: usize) -> Vec3 {
     Vec3::new(a[0][l], a[1][l], a[2][l])
 }
 
 #[inline(always)]
-fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: Vec3) {
+pub(super) fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: Vec3) {
     (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
 }
 
 /// Pass 2: the light point y and the checks of [`super::connect::prepare`], in its order; f_r is
 /// the Lambert lobe (pass 3 replaces it for a glossy BSDF).
 #[inline(always)]
-fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>) {
+pub(super) fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mut Chunk<L>) {
     // The shading point's values, copied: loads through references inside the loops would need
     // alias checks against the chunk, and LLVM then keeps the loops scalar.
     let r = Receiver::new(s, bsdf);
@@ -349,7 +235,7 @@ fn connect_lane<const L: usize>(r: Receiver, l: usize, c: &mut Chunk<L>) {
 /// ([`super::mean_radiance`]) and the shadow ray's direction from `origin` to y offset off the
 /// light ([`super::connect::shadow_ray`]).
 #[inline(always)]
-fn weigh<const L: usize>(beta: Vec3, n: u32, origin: Vec3, m: usize, c: &mut Chunk<L>) {
+pub(super) fn weigh<const L: usize>(beta: Vec3, n: u32, origin: Vec3, m: usize, c: &mut Chunk<L>) {
     for_lanes!(m, L, |l| weigh_lane(beta, n, origin, l, c));
 }
 
@@ -392,8 +278,8 @@ struct Waiting {
 
 /// Light samples of shading points with fewer than [`MIN_LANES`] each, kept until the shadow
 /// queue is flushed and then resolved together, a lane per sample across the tile's paths:
-/// [`estimate`]'s passes with the shading point's values per lane. Their numbers are drawn when
-/// they are queued, in the order [`estimate`] draws them, and their rays queued in the order
+/// [`super::area::estimate`]'s passes with the shading point's values per lane. Their numbers are drawn when
+/// they are queued, in the order that estimator draws them, and their rays queued in the order
 /// it would queue them, so the image is the same.
 #[derive(Debug, Default)]
 pub struct Deferred {
@@ -466,7 +352,7 @@ pub(super) fn resolve(
 }
 
 /// The shading points' values, a lane per sample (the deferred samples' counterpart of the one
-/// [`Receiver`] of [`estimate`]).
+/// [`Receiver`] of [`super::area::estimate`]).
 struct ReceiverLanes {
     p: [[f32; LANES]; 3],
     ns: [[f32; LANES]; 3],
@@ -578,7 +464,7 @@ impl pulp::WithSimd for Resolve<'_> {
 
 /// Counts a lane's outcome in `stats`; whether its sample carries light (needs its shadow ray).
 #[inline(always)]
-fn count(status: u32, stats: &mut Stats) -> bool {
+pub(super) fn count(status: u32, stats: &mut Stats) -> bool {
     match status {
         CARRIES => {
             stats.shadow_rays += 1;
