@@ -89,31 +89,19 @@ fn estimate_lanes<S: ShadowSink>(
     if ctx.lights.is_empty() {
         return;
     }
-    if vis.n >= area_lanes::MIN_LANES {
-        isa.run(AreaLanes::<S, { area_lanes::LANES }> {
-            ctx,
-            s,
-            bsdf,
-            stream,
-            stats,
-            vis,
-            batch,
-        });
-    } else {
-        isa.run(AreaLanes::<S, 1> {
-            ctx,
-            s,
-            bsdf,
-            stream,
-            stats,
-            vis,
-            batch,
-        });
-    }
+    isa.run(AreaLanes {
+        ctx,
+        s,
+        bsdf,
+        stream,
+        stats,
+        vis,
+        batch,
+    });
 }
 
 /// [`estimate_lanes`]' work, run by [`Isa::run`].
-struct AreaLanes<'a, 'b, S: ShadowSink, const L: usize> {
+struct AreaLanes<'a, 'b, S: ShadowSink> {
     ctx: &'a Context<'a>,
     s: &'a Surface,
     bsdf: &'a Bsdf,
@@ -123,7 +111,7 @@ struct AreaLanes<'a, 'b, S: ShadowSink, const L: usize> {
     batch: Batch,
 }
 
-impl<S: ShadowSink, const L: usize> pulp::WithSimd for AreaLanes<'_, '_, S, L> {
+impl<S: ShadowSink> pulp::WithSimd for AreaLanes<'_, '_, S> {
     type Output = ();
 
     #[inline(always)]
@@ -137,9 +125,15 @@ impl<S: ShadowSink, const L: usize> pulp::WithSimd for AreaLanes<'_, '_, S, L> {
             vis,
             batch,
         } = self;
-        // On the stack: a chunk behind a reference (a reused one) was not vectorized.
-        let mut chunk = Chunk::<L>::new();
-        run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
+        // Chunks on the stack (one behind a reference, a reused one, was not vectorized); of one
+        // lane for small N (see `MIN_LANES`).
+        if vis.n >= area_lanes::MIN_LANES {
+            let mut chunk = Chunk::<{ area_lanes::LANES }>::new();
+            run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
+        } else {
+            let mut chunk = Chunk::<1>::new();
+            run(ctx, s, bsdf, stream, stats, vis, batch, &mut chunk);
+        }
     }
 }
 

@@ -21,22 +21,24 @@ pub fn structured_frame(kind: OnbKind, n: Vec3) -> Frame {
     Frame::new(kind, n + Vec3::ZERO)
 }
 
-/// Whether the direction `wi` (density `pdf`) can carry light to `s`: above both its horizons,
-/// with a positive finite density. Directions that cannot cost no ray.
+/// cos θ of the direction `wi` (density `pdf`) if it can carry light to `s`: above both its
+/// horizons, with a positive finite density. Directions that cannot cost no ray.
 #[inline(always)]
-fn can_carry(s: &Surface, wi: Vec3, pdf: f32) -> bool {
-    !(wi.dot(s.ns) <= 0.0 || wi.dot(s.ng) <= 0.0 || !(pdf > 0.0 && pdf.is_finite()))
+fn can_carry(s: &Surface, wi: Vec3, pdf: f32) -> Option<f32> {
+    let cos_theta = wi.dot(s.ns);
+    let below = cos_theta <= 0.0 || wi.dot(s.ng) <= 0.0;
+    (!below && pdf > 0.0 && pdf.is_finite()).then_some(cos_theta)
 }
 
-/// What the ray along `wi` (density `pdf`) that hit `hit` adds: L_e f_r |cos θ| / pdf(ω_i) if it
-/// reached the front of an emitter, else nothing.
+/// What the ray along `wi` (density `pdf`, cos θ = `cos_theta`) that hit `hit` adds:
+/// L_e f_r |cos θ| / pdf(ω_i) if it reached the front of an emitter, else nothing.
 #[inline(always)]
 fn contribution(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
     wi: Vec3,
-    pdf: f32,
+    (pdf, cos_theta): (f32, f32),
     hit: Option<Hit>,
 ) -> Vec3 {
     let Some(hit) = hit else {
@@ -49,7 +51,7 @@ fn contribution(
     if e.n.dot(wi) >= 0.0 {
         return Vec3::ZERO;
     }
-    e.le * bsdf.f(s.wo, wi) * (wi.dot(s.ns) / pdf)
+    e.le * bsdf.f(s.wo, wi) * (cos_theta / pdf)
 }
 
 /// Rays of one shading point traced together by [`estimate_points`].
@@ -74,34 +76,35 @@ pub fn estimate_points(
     let mut sum = Vec3::ZERO;
     let mut count = 0u32;
     let mut rays = [Ray::new(origin, Vec3::Z); CHUNK];
-    let mut pdfs = [0.0f32; CHUNK];
+    // (pdf, cos θ) of each queued ray.
+    let mut terms = [(0.0f32, 0.0f32); CHUNK];
     let mut hits: [Option<Hit>; CHUNK] = [None; CHUNK];
     let mut pending = 0;
-    let trace = |rays: &[Ray], pdfs: &[f32], hits: &mut [Option<Hit>], sum: &mut Vec3| {
+    let trace = |rays: &[Ray], terms: &[(f32, f32)], hits: &mut [Option<Hit>], sum: &mut Vec3| {
         ctx.tracer.intersect_batch(rays, hits, false);
-        for ((ray, &pdf), &hit) in rays.iter().zip(pdfs).zip(hits.iter()) {
-            *sum += contribution(ctx, s, bsdf, ray.d, pdf, hit);
+        for ((ray, &term), &hit) in rays.iter().zip(terms).zip(hits.iter()) {
+            *sum += contribution(ctx, s, bsdf, ray.d, term, hit);
         }
     };
     for u in points {
         let (local, pdf) = warp(u);
         let wi = frame.to_world(local);
         count += 1;
-        if !can_carry(s, wi, pdf) {
+        let Some(cos_theta) = can_carry(s, wi, pdf) else {
             stats.skipped_receiver_facing_away += 1;
             continue;
-        }
+        };
         stats.direction_rays += 1;
-        (rays[pending], pdfs[pending]) = (Ray::new(origin, wi), pdf);
+        (rays[pending], terms[pending]) = (Ray::new(origin, wi), (pdf, cos_theta));
         pending += 1;
         if pending == CHUNK {
-            trace(&rays, &pdfs, &mut hits, &mut sum);
+            trace(&rays, &terms, &mut hits, &mut sum);
             pending = 0;
         }
     }
     trace(
         &rays[..pending],
-        &pdfs[..pending],
+        &terms[..pending],
         &mut hits[..pending],
         &mut sum,
     );
