@@ -277,10 +277,10 @@ struct Waiting {
 }
 
 /// Light samples of shading points with fewer than [`MIN_LANES`] each, kept until the shadow
-/// queue is flushed and then resolved together, a lane per sample across the tile's paths:
-/// [`super::area::estimate`]'s passes with the shading point's values per lane. Their numbers are drawn when
-/// they are queued, in the order that estimator draws them, and their rays queued in the order
-/// it would queue them, so the image is the same.
+/// queue is flushed and then resolved together, a lane per sample across the tile's paths: the
+/// passes of [`super::area::estimate`] with the shading point's values per lane. Their numbers
+/// are drawn when they are queued, in the order that estimator draws them, and their rays
+/// queued in the order it would queue them, so the image is the same.
 #[derive(Debug, Default)]
 pub struct Deferred {
     points: Vec<Waiting>,
@@ -293,8 +293,7 @@ impl Deferred {
         self.samples.is_empty()
     }
 
-    /// Queues the N = `vis.n` light samples of `s` for the path `slot`, with throughput
-    /// `vis.beta`.
+    /// Queues the `n` light samples of `s` for the path `slot`, whose throughput is `beta`.
     pub(super) fn push(
         &mut self,
         ctx: &Context,
