@@ -5,8 +5,9 @@
 //! the shadow queue ([`Deferred`]) and run a lane per sample across the tile's paths when it is
 //! flushed (or, for a sink that resolves at once, one lane per chunk). Each chunk of [`LANES`]
 //! samples runs in four passes:
-//! 1. the numbers (over the lanes for a Sobol stream); then, one at a time, the light choice (the alias table's data-dependent branch) and
-//!    the loads of the chosen light, into arrays of lanes;
+//! 1. the numbers (over the lanes for a Sobol stream); then, one at a time, the light choice
+//!    (the alias table's data-dependent branch) and the loads of the chosen light, into arrays
+//!    of lanes;
 //! 2. over the lanes: the point on the triangle, the connection checks and the geometry, with no
 //!    branch (every lane computes, a status code says which pass);
 //! 3. one at a time, and only for a glossy BSDF: the Phong lobe's power;
