@@ -22,6 +22,7 @@ mod sampler;
 mod sobol;
 mod spherical_triangle;
 mod triangle;
+pub mod trig;
 mod uniform_hemisphere;
 
 #[cfg(test)]

@@ -21,7 +21,10 @@
 //! 1 − cos c = |a − b|²/2, and 1 − q = (v (1 − cos Â) + u′ sin Â) / ((v s + u′ t) sin α) (the
 //! numerator is denominator − numerator of q, simplified with angle-sum identities). Products
 //! with small results (the determinant, sin α, cos α) are formed from the edge vectors b − a, c − a.
+//! The one atan2 and the one sin_cos are [`super::trig`]'s polynomials, and sampling has no
+//! branch ([`SphericalTriangle::direction`]), so the light-sample lanes run this code per lane.
 
+use super::trig;
 use glam::{DVec3, Vec2, Vec3};
 
 /// Triangles subtending less than this (sr) are degenerate for sampling: their sides are below
@@ -36,13 +39,15 @@ pub fn spherical_triangle_solid_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 }
 
 /// a · (b × c), computed as a · ((b − a) × (c − a)) so small triangles keep their digits.
+#[inline(always)]
 fn triple(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     a.dot((b - a).cross(c - a))
 }
 
 /// Van Oosterom–Strackee, given |det|.
+#[inline(always)]
 fn solid_angle(a: DVec3, b: DVec3, c: DVec3, abs_det: f64) -> f64 {
-    2.0 * abs_det.atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+    2.0 * trig::atan2(abs_det, 1.0 + a.dot(b) + b.dot(c) + c.dot(a))
 }
 
 /// A direction uniformly distributed (in solid angle) inside the spherical triangle with unit
@@ -66,7 +71,7 @@ pub struct SphericalTriangle {
 
 impl SphericalTriangle {
     /// The triangle of the directions `a`, `b`, `c` (any length; normalized here in f64).
-    #[inline]
+    #[inline(always)]
     pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
         let (a, b, c) = (
             a.as_dvec3().normalize(),
@@ -85,13 +90,33 @@ impl SphericalTriangle {
     }
 
     /// Ω in steradians (NaN for non-finite input).
-    #[inline]
+    #[inline(always)]
     pub fn solid_angle(&self) -> f64 {
         self.omega
     }
 
     /// [`sample_spherical_triangle`] for this triangle.
+    #[inline(always)]
     pub fn sample(&self, u: Vec2) -> Option<(Vec3, f32)> {
+        let w = self.direction(u);
+        let pdf = (1.0 / self.omega) as f32;
+        self.valid(w, pdf).then_some((w, pdf))
+    }
+
+    /// Whether [`Self::direction`]'s `w` and the density `pdf` = 1/Ω form a sample: Ω between
+    /// [`MIN_SOLID_ANGLE`] and 2π less that (which also rejects NaN) and both finite.
+    #[inline(always)]
+    pub fn valid(&self, w: Vec3, pdf: f32) -> bool {
+        (MIN_SOLID_ANGLE..=2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE).contains(&self.omega)
+            && w.is_finite()
+            && pdf.is_finite()
+    }
+
+    /// The unit direction `u` picks in the triangle, without the checks of [`Self::sample`] and
+    /// without a branch, so that a loop over lanes vectorizes (meaningless where
+    /// [`Self::valid`] fails).
+    #[inline(always)]
+    pub fn direction(&self, u: Vec2) -> Vec3 {
         let Self {
             a,
             b,
@@ -99,10 +124,6 @@ impl SphericalTriangle {
             abs_det,
             omega,
         } = *self;
-        // Also rejects NaN (non-finite input).
-        if !(MIN_SOLID_ANGLE..=2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE).contains(&omega) {
-            return None;
-        }
         let (ab, ac) = (b - a, c - a);
         // α, the angle at a: sin α and cos α from the tangent directions of the arcs a b and a c
         // (|a × (b − a)| |a × (c − a)| sin α = |det|, and the same product times cos α).
@@ -114,7 +135,7 @@ impl SphericalTriangle {
         // Step 1: the sub-triangle area Â = u.x Ω. Every angle below is Â/2, Â or α combined by
         // the angle-sum identities, so a single sin_cos serves (no atan2 for α).
         let area = f64::from(u.x) * omega;
-        let (sin_half, cos_half) = (0.5 * area).sin_cos();
+        let (sin_half, cos_half) = trig::sin_cos(0.5 * area);
         let sin_area = 2.0 * sin_half * cos_half;
         let one_minus_cos_area = 2.0 * sin_half * sin_half;
         let cos_area = 1.0 - one_minus_cos_area;
@@ -126,11 +147,9 @@ impl SphericalTriangle {
         let uu = 2.0 * sin_half * sin_d;
         let v = 2.0 * sin_half * cos_d - sin_alpha * one_minus_cos_c;
         let den = (v * s + uu * t) * sin_alpha;
-        let one_minus_q = if den != 0.0 {
-            ((v * one_minus_cos_area + uu * sin_area) / den).clamp(0.0, 2.0)
-        } else {
-            0.0 // Â = 0: c′ = a
-        };
+        let ratio = ((v * one_minus_cos_area + uu * sin_area) / den).clamp(0.0, 2.0);
+        // Â = 0: c′ = a.
+        let one_minus_q = if den != 0.0 { ratio } else { 0.0 };
         let q = 1.0 - one_minus_q;
         let sin_b = (one_minus_q * (2.0 - one_minus_q)).max(0.0).sqrt();
         // Unit vector ⊥ a in the plane of a and c, towards c.
@@ -146,14 +165,9 @@ impl SphericalTriangle {
         // c′ − (c′·b) b = (c′ − b) + (1 − c′·b) b, without cancellation.
         let towards = d + one_minus_cb * b;
         let len = towards.length();
-        let w = if len > 0.0 {
-            z * b + sin_z * (towards / len)
-        } else {
-            b
-        };
-        let w = w.normalize().as_vec3();
-        let pdf = (1.0 / omega) as f32;
-        (w.is_finite() && pdf.is_finite()).then_some((w, pdf))
+        let along = z * b + sin_z * (towards / len);
+        let w = if len > 0.0 { along } else { b };
+        w.normalize().as_vec3()
     }
 }
 

@@ -38,7 +38,12 @@ pub(super) const CARRIES: u32 = 0;
 const SELF: u32 = 1;
 const EMITTER_FACES_AWAY: u32 = 2;
 const RECEIVER_FACES_AWAY: u32 = 3;
-const ZERO: u32 = 4;
+pub(super) const ZERO: u32 = 4;
+/// No sample, and nothing to count (the MIS lanes: no direction, or a zero MIS weight).
+pub(super) const NONE: u32 = 5;
+/// The MIS lanes: the sample is left to the one-sample code (a point light, or a solid angle
+/// outside the range of spherical sampling).
+pub(super) const FALLBACK: u32 = 6;
 
 /// The `L` lanes of one chunk (structure of arrays).
 pub(super) struct Chunk<const L: usize> {
@@ -116,7 +121,7 @@ pub(super) fn load_light<const L: usize>(
 ) {
     let Some((light, pmf, u)) = ctx.lights.sample_2d(u) else {
         // No light to choose (the caller checks first): the lane carries nothing.
-        c.on_self[l] = true;
+        (c.on_self[l], c.emitter[l]) = (true, false);
         return;
     };
     (c.u[0][l], c.u[1][l], c.pmf[l]) = (u.x, u.y, pmf);
@@ -166,20 +171,20 @@ pub(super) fn connect<const L: usize>(s: &Surface, bsdf: &Bsdf, m: usize, c: &mu
 
 /// What pass 2 reads of the shading point.
 #[derive(Clone, Copy, Debug)]
-struct Receiver {
-    p: Vec3,
-    ns: Vec3,
-    ng: Vec3,
-    bsdf_n: Vec3,
+pub(super) struct Receiver {
+    pub p: Vec3,
+    pub ns: Vec3,
+    pub ng: Vec3,
+    pub bsdf_n: Vec3,
     /// The Lambert lobe kd/π.
-    lambert: Vec3,
+    pub lambert: Vec3,
     /// ω_o is not above the BSDF's hemisphere (f_r is zero for every ω_i).
-    wo_below: bool,
+    pub wo_below: bool,
 }
 
 impl Receiver {
     #[inline(always)]
-    fn new(s: &Surface, bsdf: &Bsdf) -> Receiver {
+    pub(super) fn new(s: &Surface, bsdf: &Bsdf) -> Receiver {
         Receiver {
             p: s.p,
             ns: s.ns,
@@ -201,16 +206,36 @@ fn connect_lane<const L: usize>(r: Receiver, l: usize, c: &mut Chunk<L>) {
     let (beta, gamma) = sample_uniform_triangle(Vec2::new(c.u[0][l], c.u[1][l]));
     let on_triangle = triangle_point(a, b, q, beta, gamma);
     let y = if emitter { on_triangle } else { a };
+    let k = check(r, y, emitter, lane3(&c.n, l), c.on_self[l]);
+    c.status[l] = k.status;
+    set3(&mut c.y, l, y);
+    set3(&mut c.wi, l, k.wi);
+    set3(&mut c.f, l, k.f);
+    (c.dist2[l], c.cos_theta[l], c.cos_light[l]) = (k.dist2, k.cos_theta, k.cos_light);
+}
+
+/// What [`check`] finds of a connection.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Checked {
+    pub status: u32,
+    pub wi: Vec3,
+    pub dist2: f32,
+    pub cos_theta: f32,
+    pub cos_light: f32,
+    /// The Lambert lobe's f_r.
+    pub f: Vec3,
+}
+
+/// The checks of [`super::connect::prepare`] without a branch, in its order, for the light
+/// point `y` (normal `n` if an `emitter`) seen from `r`; f_r is the Lambert lobe.
+#[inline(always)]
+pub(super) fn check(r: Receiver, y: Vec3, emitter: bool, n: Vec3, on_self: bool) -> Checked {
     let v = y - r.p;
     let dist2 = v.length_squared();
     let wi = v / dist2.sqrt();
-    let cos_light = if emitter {
-        -lane3(&c.n, l).dot(wi)
-    } else {
-        1.0
-    };
+    let cos_light = if emitter { -n.dot(wi) } else { 1.0 };
     let cos_theta = wi.dot(r.ns);
-    let status = if c.on_self[l] || !(dist2 > 0.0 && dist2.is_finite()) {
+    let status = if on_self || !(dist2 > 0.0 && dist2.is_finite()) {
         SELF
     } else if cos_light <= 0.0 {
         EMITTER_FACES_AWAY
@@ -224,11 +249,14 @@ fn connect_lane<const L: usize>(r: Receiver, l: usize, c: &mut Chunk<L>) {
     } else {
         r.lambert
     };
-    c.status[l] = status;
-    set3(&mut c.y, l, y);
-    set3(&mut c.wi, l, wi);
-    set3(&mut c.f, l, f);
-    (c.dist2[l], c.cos_theta[l], c.cos_light[l]) = (dist2, cos_theta, cos_light);
+    Checked {
+        status,
+        wi,
+        dist2,
+        cos_theta,
+        cos_light,
+        f,
+    }
 }
 
 /// Pass 4: L_e f_r (a zero one stops the sample), the weight in f64
@@ -353,22 +381,22 @@ pub(super) fn resolve(
 
 /// The shading points' values, a lane per sample (the deferred samples' counterpart of the one
 /// [`Receiver`] of [`super::area::estimate`]).
-struct ReceiverLanes {
+pub(super) struct ReceiverLanes {
     p: [[f32; LANES]; 3],
     ns: [[f32; LANES]; 3],
     ng: [[f32; LANES]; 3],
     bsdf_n: [[f32; LANES]; 3],
     lambert: [[f32; LANES]; 3],
     wo_below: [bool; LANES],
-    origin: [[f32; LANES]; 3],
-    beta: [[f32; LANES]; 3],
-    n: [u32; LANES],
+    pub(super) origin: [[f32; LANES]; 3],
+    pub(super) beta: [[f32; LANES]; 3],
+    pub(super) n: [u32; LANES],
     /// Index into the deferred points.
-    point: [u32; LANES],
+    pub(super) point: [u32; LANES],
 }
 
 impl ReceiverLanes {
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         let a3 = [[0.0; LANES]; 3];
         ReceiverLanes {
             p: a3,
@@ -386,20 +414,32 @@ impl ReceiverLanes {
 
     #[inline(always)]
     fn set(&mut self, l: usize, index: u32, w: &Waiting) {
-        let r = &w.receiver;
+        self.set_parts(l, index, &w.receiver, (w.origin, w.beta, w.n));
+    }
+
+    /// Lane `l` for the shading point `r` (the `index`th waiting one), with its shadow rays'
+    /// origin, its path's throughput β and its estimator's N.
+    #[inline(always)]
+    pub(super) fn set_parts(
+        &mut self,
+        l: usize,
+        index: u32,
+        r: &Receiver,
+        (origin, beta, n): (Vec3, Vec3, u32),
+    ) {
         set3(&mut self.p, l, r.p);
         set3(&mut self.ns, l, r.ns);
         set3(&mut self.ng, l, r.ng);
         set3(&mut self.bsdf_n, l, r.bsdf_n);
         set3(&mut self.lambert, l, r.lambert);
         self.wo_below[l] = r.wo_below;
-        set3(&mut self.origin, l, w.origin);
-        set3(&mut self.beta, l, w.beta);
-        (self.n[l], self.point[l]) = (w.n, index);
+        set3(&mut self.origin, l, origin);
+        set3(&mut self.beta, l, beta);
+        (self.n[l], self.point[l]) = (n, index);
     }
 
     #[inline(always)]
-    fn receiver(&self, l: usize) -> Receiver {
+    pub(super) fn receiver(&self, l: usize) -> Receiver {
         Receiver {
             p: lane3(&self.p, l),
             ns: lane3(&self.ns, l),
@@ -473,7 +513,8 @@ pub(super) fn count(status: u32, stats: &mut Stats) -> bool {
         SELF => stats.skipped_self += 1,
         EMITTER_FACES_AWAY => stats.skipped_emitter_facing_away += 1,
         RECEIVER_FACES_AWAY => stats.skipped_receiver_facing_away += 1,
-        _ => stats.skipped_zero_contribution += 1,
+        ZERO => stats.skipped_zero_contribution += 1,
+        _ => {}
     }
     false
 }

@@ -42,22 +42,54 @@ fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
         .then_some(st)
 }
 
+/// The spherical-triangle step of [`sample`] for an emitter triangle (`corners`, emitting-side
+/// normal `n`) seen from `p`, without a branch so that the light-sample lanes run it per lane.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct SphericalPoint {
+    /// The solid angle is in the range where spherical sampling applies (else: area sampling).
+    pub applies: bool,
+    /// The sample exists: a valid direction that meets the emitter's plane ahead of `p`.
+    pub valid: bool,
+    /// Where the direction meets the emitter's plane.
+    pub y: Vec3,
+    /// The direction's density 1/Ω (solid angle, selection probability not included).
+    pub pdf: f32,
+}
+
+#[inline(always)]
+pub(super) fn spherical_point(
+    corners: &[Vec3; 3],
+    n: Vec3,
+    p: Vec3,
+    u: glam::Vec2,
+) -> SphericalPoint {
+    let st = SphericalTriangle::new(corners[0] - p, corners[1] - p, corners[2] - p);
+    let omega = st.solid_angle();
+    let applies = (f64::from(MIN_SPHERICAL_SOLID_ANGLE)..=f64::from(MAX_SPHERICAL_SOLID_ANGLE))
+        .contains(&omega);
+    let wi = st.direction(u);
+    let pdf = (1.0 / omega) as f32;
+    // The point where the sampled direction meets the emitter's plane.
+    let t = (corners[0] - p).dot(n) / wi.dot(n);
+    SphericalPoint {
+        applies,
+        valid: st.valid(wi, pdf) && t > 0.0 && t.is_finite(),
+        y: p + t * wi,
+        pdf,
+    }
+}
+
 /// Draws a light sample for the shading point `s` from `u` (solid-angle strategy, area
 /// fallback); `u.x` chooses the light and is reused for the point.
 pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> {
     let (light, pmf, u) = ctx.lights.sample_2d(u)?;
     if let LightRef::Emitter(i) = light {
         let e = &ctx.scene.emitters[i as usize];
-        if let Some(st) = spherical_triangle(e, s.p) {
-            let (wi, pdf_dir) = st.sample(u)?;
-            // The point where the sampled direction meets the emitter's plane.
-            let t = (e.p[0] - s.p).dot(e.n) / wi.dot(e.n);
-            if !(t > 0.0 && t.is_finite()) {
-                return None;
-            }
-            return Some(LightSample {
-                light: LightPoint::on_emitter(e, s.p + t * wi),
-                pdf: pmf * pdf_dir,
+        let sp = spherical_point(&e.p, e.n, s.p, u);
+        if sp.applies {
+            return sp.valid.then(|| LightSample {
+                light: LightPoint::on_emitter(e, sp.y),
+                pdf: pmf * sp.pdf,
                 delta: false,
             });
         }
@@ -82,15 +114,16 @@ pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> 
 
 /// An area density at `y` (unit normal `n`) seen from `p`, in solid angle: p_A d² / |cos θ_y|
 /// (0 when the light is seen edge-on).
-#[inline]
-fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
+#[inline(always)]
+pub(super) fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
     let v = y - p;
     let d2 = v.length_squared();
     let cos_y = (-n.dot(v / d2.sqrt())).abs();
     if cos_y <= 0.0 {
-        return 0.0;
+        0.0
+    } else {
+        pdf_area * d2 / cos_y
     }
-    pdf_area * d2 / cos_y
 }
 
 /// The density with which [`sample`] would produce the point `y` on emitter `index` from `p`

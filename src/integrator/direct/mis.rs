@@ -6,12 +6,13 @@
 
 use super::connect::{prepare, spawn_origin};
 use super::light_sample;
+use super::mis_lanes;
 use super::shadow::{Occlusion, ShadowSink};
 use super::{geometry_weight, mean_radiance};
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{power_heuristic, SampleStream};
-use glam::{DVec3, Vec3};
+use glam::{DVec3, Vec2, Vec3};
 
 /// The light strategy's occlusion tests go to `vis`; the BSDF strategy's rays are traced here
 /// and their mean is returned. With `shared`, a path tracer continues the path with a BSDF
@@ -28,32 +29,14 @@ pub fn estimate<S: ShadowSink>(
     shared: bool,
 ) -> Vec3 {
     let n = vis.n;
-    let nf = n as f32;
     let mut sum = DVec3::ZERO;
     // The BSDF strategy's first sample is the path's continuation when shared: the batch then
     // holds its other n − 1 points (none for n = 1, so it reserves no dimensions).
     let light_batch = stream.batch(n);
     let bsdf_batch = (!shared || n > 1).then(|| stream.batch(n));
+    // Light strategy, in lanes (see `mis_lanes`).
+    mis_lanes::estimate(ctx, s, bsdf, stream, light_batch, stats, vis);
     for k in 0..n {
-        // Light strategy.
-        if let Some(ls) = light_sample::sample(ctx, s, stream.batch_2d(light_batch, k)) {
-            if let Some(c) = prepare(s, bsdf, &ls.light, stats) {
-                // In f64: d² p of a touching point light can be below f32's range.
-                let (w, contribution) = if ls.delta {
-                    let g = geometry_weight(c.le_f, c.cos_theta, 1.0, c.dist2, ls.pdf);
-                    (1.0, g)
-                } else {
-                    let w = power_heuristic(nf, ls.pdf, nf, bsdf.pdf(s.wo, c.wi));
-                    (
-                        w,
-                        geometry_weight(c.le_f, w * c.cos_theta, 1.0, 1.0, ls.pdf),
-                    )
-                };
-                if w > 0.0 {
-                    vis.test(s, &ls.light, contribution, stats);
-                }
-            }
-        }
         // BSDF strategy.
         let Some(bsdf_batch) = bsdf_batch.filter(|_| !(shared && k == 0)) else {
             continue;
@@ -84,6 +67,40 @@ pub fn estimate<S: ShadowSink>(
         sum += e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf);
     }
     mean_radiance(sum, n)
+}
+
+/// One sample of the light strategy from `u`: its occlusion test, weighed by the power heuristic
+/// against the BSDF strategy, goes to `vis`. The lanes ([`super::mis_lanes`]) compute the same
+/// for emitter triangles that spherical sampling covers, and call this for the other samples.
+pub(super) fn light_strategy<S: ShadowSink>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    u: Vec2,
+    stats: &mut Stats,
+    vis: &mut Occlusion<'_, S>,
+) {
+    let Some(ls) = light_sample::sample(ctx, s, u) else {
+        return;
+    };
+    let Some(c) = prepare(s, bsdf, &ls.light, stats) else {
+        return;
+    };
+    // In f64: d² p of a touching point light can be below f32's range.
+    let (w, contribution) = if ls.delta {
+        let g = geometry_weight(c.le_f, c.cos_theta, 1.0, c.dist2, ls.pdf);
+        (1.0, g)
+    } else {
+        let nf = vis.n as f32;
+        let w = power_heuristic(nf, ls.pdf, nf, bsdf.pdf(s.wo, c.wi));
+        (
+            w,
+            geometry_weight(c.le_f, w * c.cos_theta, 1.0, 1.0, ls.pdf),
+        )
+    };
+    if w > 0.0 {
+        vis.test(s, &ls.light, contribution, stats);
+    }
 }
 
 /// The power-heuristic weight of a BSDF sample (density `pdf_bsdf`) from `p` that reached the

@@ -13,6 +13,7 @@ pub mod fibonacci;
 pub mod grid;
 pub mod light_sample;
 pub mod mis;
+mod mis_lanes;
 pub mod shadow;
 pub mod solid_angle;
 pub mod uniform;

@@ -8,6 +8,7 @@
 use super::area_lanes::{self, Deferred, Queued};
 use super::connect::{shadow_ray, LightPoint};
 use super::mean_radiance;
+use super::mis_lanes::{self, MisDeferred};
 use crate::accel::Tracer;
 use crate::geometry::Ray;
 use crate::integrator::{Context, Stats, Surface};
@@ -27,6 +28,11 @@ pub trait ShadowSink {
     /// Where light samples can wait to be resolved with other paths' samples when the sink is
     /// flushed, and the path they add to; `None` (the default) where they are resolved at once.
     fn deferred(&mut self) -> Option<(&mut Deferred, u32)> {
+        None
+    }
+
+    /// The same for the light samples of MIS.
+    fn deferred_mis(&mut self) -> Option<(&mut MisDeferred, u32)> {
         None
     }
 }
@@ -94,6 +100,7 @@ pub struct ShadowQueue {
     pub isa: Isa,
     /// Light samples waiting for the flush.
     deferred: Deferred,
+    deferred_mis: MisDeferred,
 }
 
 impl ShadowSink for ShadowQueue {
@@ -110,6 +117,10 @@ impl ShadowSink for ShadowQueue {
 
     fn deferred(&mut self) -> Option<(&mut Deferred, u32)> {
         Some((&mut self.deferred, self.slot))
+    }
+
+    fn deferred_mis(&mut self) -> Option<(&mut MisDeferred, u32)> {
+        Some((&mut self.deferred_mis, self.slot))
     }
 }
 
@@ -133,6 +144,14 @@ impl ShadowQueue {
                 slots: &mut self.slots,
             };
             area_lanes::resolve(self.isa, ctx, &mut self.deferred, stats, out);
+        }
+        if !self.deferred_mis.is_empty() {
+            let out = Queued {
+                rays: &mut self.rays,
+                values: &mut self.values,
+                slots: &mut self.slots,
+            };
+            mis_lanes::resolve(self.isa, ctx, &mut self.deferred_mis, stats, out);
         }
         if self.rays.is_empty() {
             return;
