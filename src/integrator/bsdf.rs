@@ -82,7 +82,7 @@ impl Bsdf {
 impl Bsdf {
     /// Probability of sampling the diffuse lobe (the rest goes to the glossy one): proportional
     /// to each lobe's mean albedo, so the lobe that reflects more gets more samples.
-    #[inline]
+    #[inline(always)]
     fn diffuse_probability(&self) -> f32 {
         let d = self.kd.element_sum();
         let g = self.ks.element_sum();
@@ -115,6 +115,10 @@ impl Bsdf {
     /// below the surface or has zero density.
     #[inline]
     pub fn sample(&self, wo: Vec3, u: Vec2, onb: OnbKind) -> Option<BsdfSample> {
+        if !self.has_glossy() {
+            let (bs, valid) = self.sample_diffuse(wo, u, onb);
+            return valid.then_some(bs);
+        }
         if wo.dot(self.n) <= 0.0 {
             return None;
         }
@@ -135,6 +139,31 @@ impl Bsdf {
             f: self.f(wo, wi),
             pdf,
         })
+    }
+
+    /// [`Bsdf::sample`] for a BSDF without a glossy lobe, without a branch so that a loop over
+    /// lanes vectorizes: the sample, and whether it exists (the same operations, so the same
+    /// bits).
+    #[inline(always)]
+    pub fn sample_diffuse(&self, wo: Vec3, u: Vec2, onb: OnbKind) -> (BsdfSample, bool) {
+        let pd = self.diffuse_probability();
+        let u = Vec2::new((u.x / pd).min(ONE_MINUS_EPSILON), u.y);
+        let wi = Frame::new(onb, self.n).to_world(sample_cosine_hemisphere(u));
+        let (cos, cos_o) = (wi.dot(self.n), wo.dot(self.n));
+        let below = cos <= 0.0 || cos_o <= 0.0;
+        let pdf = if below {
+            0.0
+        } else {
+            pd * cosine_hemisphere_pdf(cos)
+        };
+        let f = if below {
+            Vec3::ZERO
+        } else {
+            self.kd * FRAC_1_PI
+        };
+        let wo_below = cos_o <= 0.0;
+        let valid = !wo_below && pdf > 0.0 && pdf.is_finite();
+        (BsdfSample { wi, f, pdf }, valid)
     }
 }
 

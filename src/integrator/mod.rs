@@ -6,6 +6,7 @@
 #![forbid(unsafe_code)]
 
 mod bsdf;
+pub mod bsdf_lanes;
 mod context;
 pub mod direct;
 mod light_sampler;
@@ -14,7 +15,7 @@ pub mod path;
 mod stats;
 pub mod surface;
 
-pub use bsdf::Bsdf;
+pub use bsdf::{Bsdf, BsdfSample};
 pub use context::{Context, Settings};
 pub use light_sampler::{LightRef, LightSampler};
 pub use method::{DirectMethod, ParseMethodError, ALL_METHODS};

@@ -10,10 +10,10 @@
 use super::direct::connect::spawn_origin;
 use super::direct::mis;
 use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
-use super::{direct, Bsdf, Context, Stats, Surface};
+use super::{direct, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::geometry::{Hit, Ray};
 use crate::sampling::SampleStream;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// Bounces before Russian roulette may end a path: early vertices carry most of the light.
 pub const RR_START_DEPTH: u32 = 3;
@@ -72,12 +72,50 @@ impl Default for Path {
     }
 }
 
+/// What a path needs to bounce off the vertex [`Path::shade`] shaded: the surface, its BSDF, the
+/// BSDF sample's numbers and whether MIS counts that sample as its own.
+#[derive(Clone, Copy, Debug)]
+pub struct Bounce {
+    pub s: Surface,
+    pub bsdf: Bsdf,
+    pub u: Vec2,
+    share: bool,
+}
+
+impl Default for Bounce {
+    /// A placeholder for arrays of bounces (a black BSDF at the origin).
+    fn default() -> Self {
+        let s = Surface {
+            p: Vec3::ZERO,
+            ng: Vec3::Z,
+            ns: Vec3::Z,
+            wo: Vec3::Z,
+            prim: 0,
+            inst: 0,
+            scale: 0.0,
+            front: true,
+            albedo: None,
+        };
+        Bounce {
+            s,
+            bsdf: Bsdf {
+                kd: Vec3::ZERO,
+                ks: Vec3::ZERO,
+                ns: 0.0,
+                n: Vec3::Z,
+            },
+            u: Vec2::ZERO,
+            share: false,
+        }
+    }
+}
+
 impl Path {
     /// Shades the vertex where `ray` (the camera ray at depth 0, then the previous continuation)
-    /// ended, `surface` ([`Surface::new`] of its hit; `None` for a miss): emission seen by the
-    /// camera, the direct-light estimate (its occlusion tests,
-    /// scaled by β, go to `sink`) and, below the depth limit, a BSDF sample. Returns the
-    /// continuation ray, or `None` when the path ends here.
+    /// ended, `surface` ([`Surface::new`] of its hit; `None` for a miss), and continues the path:
+    /// [`Path::shade`], the BSDF sample, [`Path::bounce`]. Returns the continuation ray, or
+    /// `None` when the path ends here.
+    #[inline]
     pub fn step<S: ShadowSink>(
         &mut self,
         ctx: &Context,
@@ -87,6 +125,23 @@ impl Path {
         stats: &mut Stats,
         sink: &mut S,
     ) -> Option<Ray> {
+        let b = self.shade(ctx, ray, surface, stream, stats, sink)?;
+        let bs = b.bsdf.sample(b.s.wo, b.u, ctx.settings.onb);
+        self.bounce(ctx, &b, bs, stream, stats)
+    }
+
+    /// The vertex's part of [`Path::step`]: emission seen by the camera, the direct-light
+    /// estimate (its occlusion tests, scaled by β, go to `sink`) and, below the depth limit, the
+    /// numbers of the BSDF sample to continue with. `None` when the path ends here.
+    pub fn shade<S: ShadowSink>(
+        &mut self,
+        ctx: &Context,
+        ray: &Ray,
+        surface: Option<Surface>,
+        stream: &mut SampleStream,
+        stats: &mut Stats,
+        sink: &mut S,
+    ) -> Option<Bounce> {
         let depth = self.depth;
         if depth == 0 {
             stats.camera_rays += 1;
@@ -137,7 +192,22 @@ impl Path {
             return None;
         }
         let u = stream.get_2d();
-        let Some(bs) = bsdf.sample(s.wo, u, ctx.settings.onb) else {
+        Some(Bounce { s, bsdf, u, share })
+    }
+
+    /// The rest of [`Path::step`] with `bs`, the BSDF sample drawn from `b.u` (`None` if there is
+    /// none): the throughput, Russian roulette and the continuation ray.
+    #[inline]
+    pub fn bounce(
+        &mut self,
+        ctx: &Context,
+        b: &Bounce,
+        bs: Option<BsdfSample>,
+        stream: &mut SampleStream,
+        stats: &mut Stats,
+    ) -> Option<Ray> {
+        let s = &b.s;
+        let Some(bs) = bs else {
             stats.paths_ended_zero_throughput += 1;
             return None;
         };
@@ -147,7 +217,7 @@ impl Path {
             return None;
         }
         self.beta *= bs.f * (cos / bs.pdf);
-        if depth + 1 >= RR_START_DEPTH && ctx.settings.russian_roulette {
+        if self.depth + 1 >= RR_START_DEPTH && ctx.settings.russian_roulette {
             let q = self.beta.max_element().min(1.0);
             if stream.get_1d() >= q {
                 stats.paths_ended_roulette += 1;
@@ -157,9 +227,9 @@ impl Path {
         }
         stats.bounce_rays += 1;
         self.depth += 1;
-        if share {
+        if b.share {
             self.mis_bsdf = Some((s.p, bs.pdf));
         }
-        Some(Ray::new(spawn_origin(&s), bs.wi))
+        Some(Ray::new(spawn_origin(s), bs.wi))
     }
 }

@@ -9,8 +9,8 @@ use crate::embree::enable_flush_to_zero;
 use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
-use crate::integrator::path::Path;
-use crate::integrator::{surface, Context, Stats, Surface};
+use crate::integrator::path::{Bounce, Path};
+use crate::integrator::{bsdf_lanes, surface, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
 use crate::simd::Isa;
@@ -349,6 +349,10 @@ fn render_tile(
     let mut radiance = [Vec3::ZERO; TILE_PIXELS];
     // Indices of the paths still alive, in pixel order.
     let mut live = [0u16; TILE_PIXELS];
+    // The vertices that bounce (and their paths), and their BSDF samples.
+    let mut bounces = [Bounce::default(); TILE_PIXELS];
+    let mut bouncing = [0u16; TILE_PIXELS];
+    let mut bsdf_samples: [Option<BsdfSample>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut shadows = ShadowQueue::default();
     shadows.isa = isa;
     for s in samples.clone() {
@@ -385,11 +389,12 @@ fn render_tile(
         let mut n_live = n;
         while n_live > 0 {
             surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
-            let mut next_live = 0;
-            for k in 0..n_live {
-                let i = live[k] as usize;
+            // Each live path's vertex, then the BSDF samples of those that go on, in lanes.
+            let mut n_bounce = 0;
+            for &i in &live[..n_live] {
+                let i = i as usize;
                 shadows.slot = i as u32;
-                let next = paths[i].step(
+                let b = paths[i].shade(
                     ctx,
                     &rays[i],
                     surfaces[i],
@@ -397,6 +402,19 @@ fn render_tile(
                     stats,
                     &mut shadows,
                 );
+                if let Some(b) = b {
+                    (bounces[n_bounce], bouncing[n_bounce]) = (b, i as u16);
+                    n_bounce += 1;
+                }
+            }
+            let onb = ctx.settings.onb;
+            let drawn = &mut bsdf_samples[..n_bounce];
+            bsdf_lanes::sample(isa, onb, &bounces[..n_bounce], drawn);
+            let mut next_live = 0;
+            for k in 0..n_bounce {
+                let i = bouncing[k] as usize;
+                let bs = bsdf_samples[k];
+                let next = paths[i].bounce(ctx, &bounces[k], bs, &mut streams[i], stats);
                 if let Some(ray) = next {
                     rays[i] = ray;
                     live[next_live] = i as u16;

@@ -17,20 +17,25 @@ use super::ONE_MINUS_EPSILON;
 /// 4/π: wedge angle back to the square's coordinate ratio.
 const FOUR_OVER_PI: f32 = 4.0 / std::f32::consts::PI;
 
-/// The concentric map of u ∈ [0, 1)² onto the unit disk.
+/// The concentric map of u ∈ [0, 1)² onto the unit disk. No branch (the sine and cosine are
+/// [`super::trig::sin_cos_f32`]'s polynomial), so that BSDF-sampling lanes vectorize it.
+#[inline(always)]
 pub fn sample_concentric_disk(u: Vec2) -> Vec2 {
     let a = 2.0 * u.x - 1.0;
     let b = 2.0 * u.y - 1.0;
-    if a == 0.0 && b == 0.0 {
-        return Vec2::ZERO;
-    }
     let (r, phi) = if a.abs() > b.abs() {
         (a, FRAC_PI_4 * (b / a))
     } else {
         (b, FRAC_PI_2 - FRAC_PI_4 * (a / b))
     };
-    let (s, c) = phi.sin_cos();
-    Vec2::new(r * c, r * s)
+    let (s, c) = super::trig::sin_cos_f32(phi);
+    // The centre: a / b above is 0/0.
+    let centre = a == 0.0 && b == 0.0;
+    if centre {
+        Vec2::ZERO
+    } else {
+        Vec2::new(r * c, r * s)
+    }
 }
 
 /// The area density of [`sample_concentric_disk`]: 1/π.

@@ -15,6 +15,7 @@ use glam::{Vec2, Vec3};
 use super::{invert_concentric_disk, sample_concentric_disk};
 
 /// A cosine-distributed direction about +z.
+#[inline(always)]
 pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
     let d = sample_concentric_disk(u);
     let z = (1.0 - d.length_squared()).max(0.0).sqrt();
@@ -22,6 +23,7 @@ pub fn sample_cosine_hemisphere(u: Vec2) -> Vec3 {
 }
 
 /// The solid-angle density cos θ / π (0 for cos θ ≤ 0).
+#[inline(always)]
 pub fn cosine_hemisphere_pdf(cos_theta: f32) -> f32 {
     if cos_theta > 0.0 {
         cos_theta * FRAC_1_PI

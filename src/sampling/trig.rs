@@ -56,6 +56,36 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (s, c)
 }
 
+/// π/2 in three parts (Cephes): k times the first two is exact for |k| < 2¹⁵.
+const PIO2_F1: f32 = 1.570_312_5;
+const PIO2_F2: f32 = 4.837_512_969_970_703_125e-4;
+const PIO2_F3: f32 = 7.549_789_954_891_882_16e-8;
+// Cephes sinf/cosf on [−π/4, π/4]: sin r ≈ r + r³ (s1 + r² s2 + r⁴ s3),
+// cos r ≈ 1 − r²/2 + r⁴ (c1 + r² c2 + r⁴ c3).
+const SF1: f32 = -1.666_665_461_1e-1;
+const SF2: f32 = 8.332_160_873_6e-3;
+const SF3: f32 = -1.951_529_589_1e-4;
+const CF1: f32 = 4.166_664_568_298_827e-2;
+const CF2: f32 = -1.388_731_625_493_765e-3;
+const CF3: f32 = 2.443_315_711_809_948e-5;
+
+/// (sin x, cos x) in f32 for |x| ≤ 2¹⁵, without branches: the reduction and quadrant choice of
+/// [`sin_cos`] with Cephes's single-precision polynomials.
+#[inline(always)]
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let k = (x * std::f32::consts::FRAC_2_PI).round();
+    let r = ((x - k * PIO2_F1) - k * PIO2_F2) - k * PIO2_F3;
+    let z = r * r;
+    let sin_r = r + r * z * (SF1 + z * (SF2 + z * SF3));
+    let cos_r = 1.0 - 0.5 * z + z * z * (CF1 + z * (CF2 + z * CF3));
+    let q = k - 4.0 * (0.25 * k).floor();
+    let odd = q == 1.0 || q == 3.0;
+    let (s, c) = if odd { (cos_r, sin_r) } else { (sin_r, cos_r) };
+    let s = if q >= 2.0 { -s } else { s };
+    let c = if q == 1.0 || q == 2.0 { -c } else { c };
+    (s, c)
+}
+
 // Cephes atan: atan x ≈ x + x z P(z)/Q(z), z = x², for |x| ≤ 0.66.
 const P0: f64 = -8.750_608_600_031_904_122_785e-1;
 const P1: f64 = -1.615_753_718_733_365_076_637e1;
@@ -132,6 +162,31 @@ mod tests {
             worst = worst.max(ws).max(wc);
         }
         assert!(worst <= 2.0, "worst error {worst} ulps");
+    }
+
+    #[test]
+    fn sin_cos_f32_is_within_two_ulps_of_the_f64_values() {
+        let mut rng = Rng::new(5, 0, 0);
+        let mut worst = 0.0f64;
+        for i in 0..200_000 {
+            // The concentric map's angles [−π/4, 3π/4] and wider ones of either sign.
+            let x = if i % 2 == 0 {
+                (rng.next_f64() * PI - 0.25 * PI) as f32
+            } else {
+                ((rng.next_f64() - 0.5) * 200.0) as f32
+            };
+            let (s, c) = sin_cos_f32(x);
+            let (ws, wc) = (f64::from(x).sin(), f64::from(x).cos());
+            // Error in f32 ulps of the true value, or of 1 near a zero (as for f64 above).
+            let e = |got: f32, want: f64| {
+                let d = (f64::from(got) - want).abs();
+                let spacing =
+                    f64::from(f32::EPSILON) * want.abs().max(f64::from(f32::MIN_POSITIVE));
+                (d / spacing).min(d / f64::from(f32::EPSILON))
+            };
+            worst = worst.max(e(s, ws)).max(e(c, wc));
+        }
+        assert!(worst <= 2.0, "worst error {worst} f32 ulps");
     }
 
     #[test]

@@ -14,6 +14,7 @@ use super::Frame;
 
 impl Frame {
     /// Duff et al.'s frame around the unit normal `n` (see the module doc).
+    #[inline(always)]
     pub fn duff(n: Vec3) -> Frame {
         let s = 1.0f32.copysign(n.z);
         let a = -1.0 / (s + n.z);

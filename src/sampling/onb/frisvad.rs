@@ -18,6 +18,7 @@ const FRISVAD_MINUS_Z_THRESHOLD: f32 = -0.999_999_9;
 
 impl Frame {
     /// Frisvad's frame around the unit normal `n` (see the module doc).
+    #[inline(always)]
     pub fn frisvad(n: Vec3) -> Frame {
         if n.z < FRISVAD_MINUS_Z_THRESHOLD {
             return Frame {

@@ -77,6 +77,7 @@ pub struct Frame {
 
 impl Frame {
     /// The frame around the unit normal `n` built by `kind`.
+    #[inline(always)]
     pub fn new(kind: OnbKind, n: Vec3) -> Frame {
         match kind {
             OnbKind::Naive => Frame::naive(n),
@@ -86,6 +87,7 @@ impl Frame {
     }
 
     /// Local (t, b, n) coordinates to world: `v.x t + v.y b + v.z n`.
+    #[inline(always)]
     pub fn to_world(&self, v: Vec3) -> Vec3 {
         v.x * self.t + v.y * self.b + v.z * self.n
     }

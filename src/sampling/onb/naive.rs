@@ -11,6 +11,7 @@ use super::Frame;
 
 impl Frame {
     /// The naive frame around the unit normal `n` (see the module doc).
+    #[inline(always)]
     pub fn naive(n: Vec3) -> Frame {
         let a = n.abs();
         let mut h = n;
