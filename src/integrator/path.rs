@@ -82,6 +82,18 @@ pub struct Bounce {
     share: bool,
 }
 
+impl Bounce {
+    /// The BSDF sample from `u` at `s` alone, for an estimator's own BSDF samples.
+    pub fn sample_only(s: Surface, bsdf: Bsdf, u: Vec2) -> Bounce {
+        Bounce {
+            s,
+            bsdf,
+            u,
+            share: false,
+        }
+    }
+}
+
 impl Default for Bounce {
     /// A placeholder for arrays of bounces (a black BSDF at the origin).
     fn default() -> Self {

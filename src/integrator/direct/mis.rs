@@ -9,13 +9,15 @@ use super::light_sample;
 use super::mis_lanes;
 use super::shadow::{Occlusion, ShadowSink};
 use super::{geometry_weight, mean_radiance};
-use crate::geometry::Ray;
-use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::geometry::{Hit, Ray};
+use crate::integrator::path::Bounce;
+use crate::integrator::{Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{power_heuristic, SampleStream};
 use glam::{DVec3, Vec2, Vec3};
 
-/// The light strategy's occlusion tests go to `vis`; the BSDF strategy's rays are traced here
-/// and their mean is returned. With `shared`, a path tracer continues the path with a BSDF
+/// The light strategy's occlusion tests go to `vis`. The BSDF strategy's samples wait in the
+/// sink where it keeps them (their radiance is added at its flush), else their rays are traced
+/// here and their mean is returned. With `shared`, a path tracer continues the path with a BSDF
 /// sample of its own and weighs the emitter that sample hits by [`bsdf_weight`] (pbrt-v4's
 /// path integrator does the same): the first BSDF sample is then left to it, which saves a
 /// closest-hit ray per path vertex.
@@ -36,37 +38,65 @@ pub fn estimate<S: ShadowSink>(
     let bsdf_batch = (!shared || n > 1).then(|| stream.batch(n));
     // Light strategy, in lanes (see `mis_lanes`).
     mis_lanes::estimate(ctx, s, bsdf, stream, light_batch, stats, vis);
-    for k in 0..n {
-        // BSDF strategy.
-        let Some(bsdf_batch) = bsdf_batch.filter(|_| !(shared && k == 0)) else {
-            continue;
-        };
+    // BSDF strategy: its samples wait for the sink's flush where it keeps them.
+    let Some(bsdf_batch) = bsdf_batch else {
+        return Vec3::ZERO;
+    };
+    let first = u32::from(shared);
+    if let Some((deferred, slot)) = vis.sink.deferred_bsdf() {
+        for k in first..n {
+            let u = stream.batch_2d(bsdf_batch, k);
+            deferred.push(Bounce::sample_only(*s, *bsdf, u), (vis.beta, n, slot));
+        }
+        return Vec3::ZERO;
+    }
+    for k in first..n {
         let u = stream.batch_2d(bsdf_batch, k);
-        let Some(bs) = bsdf.sample(s.wo, u, ctx.settings.onb) else {
+        let bs = bsdf.sample(s.wo, u, ctx.settings.onb);
+        let Some(ray) = bsdf_ray(s, bs, stats) else {
             continue;
         };
-        if bs.wi.dot(s.ng) <= 0.0 || bs.f == Vec3::ZERO {
-            stats.skipped_zero_contribution += 1;
-            continue;
+        let hit = ctx.tracer.intersect(&ray);
+        if let Some(v) = bsdf_value(ctx, s, bs, n, &ray, hit) {
+            sum += v;
         }
-        stats.direction_rays += 1;
-        let ray = Ray::new(spawn_origin(s), bs.wi);
-        let Some(hit) = ctx.tracer.intersect(&ray) else {
-            continue;
-        };
-        let Some(index) = ctx.scene.emitter_index_at(hit.inst_id, hit.prim_id) else {
-            continue;
-        };
-        let e = &ctx.scene.emitters[index];
-        if e.n.dot(bs.wi) >= 0.0 {
-            continue;
-        }
-        let y = ray.at(hit.t);
-        let w = bsdf_weight(ctx, s.p, bs.pdf, n, index, y);
-        let cos = bs.wi.dot(s.ns).max(0.0);
-        sum += e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf);
     }
     mean_radiance(sum, n)
+}
+
+/// The ray of a BSDF-strategy sample `bs` from `s`, if the sample can carry light (else counted).
+#[inline(always)]
+pub(super) fn bsdf_ray(s: &Surface, bs: Option<BsdfSample>, stats: &mut Stats) -> Option<Ray> {
+    let bs = bs?;
+    if bs.wi.dot(s.ng) <= 0.0 || bs.f == Vec3::ZERO {
+        stats.skipped_zero_contribution += 1;
+        return None;
+    }
+    stats.direction_rays += 1;
+    Some(Ray::new(spawn_origin(s), bs.wi))
+}
+
+/// A BSDF-strategy sample's term L_e f_r w |cos θ| / p (before the mean over N), where its ray
+/// `ray` has the closest hit `hit` on the front of an emitter; `None` where it has no light.
+#[inline(always)]
+pub(super) fn bsdf_value(
+    ctx: &Context,
+    s: &Surface,
+    bs: Option<BsdfSample>,
+    n: u32,
+    ray: &Ray,
+    hit: Option<Hit>,
+) -> Option<DVec3> {
+    let (bs, hit) = (bs?, hit?);
+    let index = ctx.scene.emitter_index_at(hit.inst_id, hit.prim_id)?;
+    let e = &ctx.scene.emitters[index];
+    if e.n.dot(bs.wi) >= 0.0 {
+        return None;
+    }
+    let y = ray.at(hit.t);
+    let w = bsdf_weight(ctx, s.p, bs.pdf, n, index, y);
+    let cos = bs.wi.dot(s.ns).max(0.0);
+    Some(e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf))
 }
 
 /// One sample of the light strategy from `u`: its occlusion test, weighed by the power heuristic

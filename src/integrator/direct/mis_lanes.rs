@@ -29,8 +29,9 @@ use super::area_lanes::{
 use super::connect::{spawn_origin, SHADOW_MARGIN};
 use super::light_sample::{area_to_solid_angle, spherical_point};
 use super::shadow::{Occlusion, ShadowSink};
-use crate::geometry::{offset_ray_origin_scaled, Ray};
-use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::geometry::{offset_ray_origin_scaled, Hit, Ray};
+use crate::integrator::path::Bounce;
+use crate::integrator::{bsdf_lanes, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{
     power_heuristic, sample_uniform_triangle, triangle_point, Batch, SampleStream,
 };
@@ -302,4 +303,67 @@ impl pulp::WithSimd for Resolve<'_> {
             }
         }
     }
+}
+
+/// The BSDF strategy's samples of many shading points, resolved together by
+/// [`resolve_bsdf`]: their directions drawn in lanes ([`crate::integrator::bsdf_lanes`]), their
+/// rays traced as packets, and the emitters they reach weighed against the light strategy.
+#[derive(Debug, Default)]
+pub struct BsdfDeferred {
+    samples: Vec<Bounce>,
+    /// Path throughput β, the estimator's N and the path each sample adds to.
+    paths: Vec<(Vec3, u32, u32)>,
+    // Storage reused between flushes.
+    drawn: Vec<Option<BsdfSample>>,
+    rays: Vec<Ray>,
+    traced: Vec<u32>,
+    hits: Vec<Option<Hit>>,
+}
+
+impl BsdfDeferred {
+    pub fn is_empty(&self) -> bool {
+        self.samples.is_empty()
+    }
+
+    /// Queues the BSDF sample `b` for the path `slot`, whose throughput is `beta`, of an
+    /// estimator of `n` samples.
+    pub(super) fn push(&mut self, b: Bounce, (beta, n, slot): (Vec3, u32, u32)) {
+        self.samples.push(b);
+        self.paths.push((beta, n, slot));
+    }
+}
+
+/// Resolves every sample of `deferred`: adds β (1/N) of each one's term to `radiance[slot]` and
+/// empties `deferred` (keeping its storage).
+pub(super) fn resolve_bsdf(
+    isa: Isa,
+    ctx: &Context,
+    deferred: &mut BsdfDeferred,
+    stats: &mut Stats,
+    radiance: &mut [Vec3],
+) {
+    let d = deferred;
+    d.drawn.clear();
+    d.drawn.resize(d.samples.len(), None);
+    bsdf_lanes::sample(isa, ctx.settings.onb, &d.samples, &mut d.drawn);
+    d.rays.clear();
+    d.traced.clear();
+    for (k, (b, &bs)) in d.samples.iter().zip(&d.drawn).enumerate() {
+        if let Some(ray) = super::mis::bsdf_ray(&b.s, bs, stats) {
+            d.rays.push(ray);
+            d.traced.push(k as u32);
+        }
+    }
+    d.hits.clear();
+    d.hits.resize(d.rays.len(), None);
+    ctx.tracer.intersect_batch(&d.rays, &mut d.hits, false);
+    for ((ray, &hit), &k) in d.rays.iter().zip(&d.hits).zip(&d.traced) {
+        let (b, bs) = (&d.samples[k as usize], d.drawn[k as usize]);
+        let (beta, n, slot) = d.paths[k as usize];
+        if let Some(v) = super::mis::bsdf_value(ctx, &b.s, bs, n, ray, hit) {
+            radiance[slot as usize] += beta * super::mean_radiance(v, n);
+        }
+    }
+    d.samples.clear();
+    d.paths.clear();
 }

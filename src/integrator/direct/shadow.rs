@@ -4,11 +4,16 @@
 //! ([`TraceNow`], one query per sample) or queued with the radiance it would add and traced later
 //! with the other samples of the same tile ([`ShadowQueue`], Embree packets), as pbrt-v4's
 //! wavefront integrator defers its shadow rays (pbrt-v4 §15.2). Both give the same estimate.
+//!
+//! The queue also holds work that is cheaper across paths than one path at a time: light samples
+//! of the area and MIS estimators, resolved in lanes at the flush (`area_lanes`, `mis_lanes`),
+//! and MIS's own BSDF samples, whose rays are traced in packets there too and whose emitter hits
+//! add to the path's radiance like an unoccluded shadow ray's value.
 
 use super::area_lanes::{self, Deferred, Queued};
 use super::connect::{shadow_ray, LightPoint};
 use super::mean_radiance;
-use super::mis_lanes::{self, MisDeferred};
+use super::mis_lanes::{self, BsdfDeferred, MisDeferred};
 use crate::accel::Tracer;
 use crate::geometry::Ray;
 use crate::integrator::{Context, Stats, Surface};
@@ -33,6 +38,11 @@ pub trait ShadowSink {
 
     /// The same for the light samples of MIS.
     fn deferred_mis(&mut self) -> Option<(&mut MisDeferred, u32)> {
+        None
+    }
+
+    /// The same for the BSDF samples of MIS (whose rays need the closest hit, not occlusion).
+    fn deferred_bsdf(&mut self) -> Option<(&mut BsdfDeferred, u32)> {
         None
     }
 }
@@ -101,6 +111,7 @@ pub struct ShadowQueue {
     /// Light samples waiting for the flush.
     deferred: Deferred,
     deferred_mis: MisDeferred,
+    deferred_bsdf: BsdfDeferred,
 }
 
 impl ShadowSink for ShadowQueue {
@@ -122,6 +133,10 @@ impl ShadowSink for ShadowQueue {
     fn deferred_mis(&mut self) -> Option<(&mut MisDeferred, u32)> {
         Some((&mut self.deferred_mis, self.slot))
     }
+
+    fn deferred_bsdf(&mut self) -> Option<(&mut BsdfDeferred, u32)> {
+        Some((&mut self.deferred_bsdf, self.slot))
+    }
 }
 
 impl ShadowQueue {
@@ -133,9 +148,10 @@ impl ShadowQueue {
         self.rays.is_empty()
     }
 
-    /// Resolves the deferred light samples (counting them in `stats`), traces every queued ray
-    /// in packets, adds each unoccluded value to `radiance[slot]`, and empties the queue
-    /// (keeping its storage).
+    /// Resolves the deferred light samples (counting them in `stats`) and the deferred BSDF
+    /// samples (adding what they reach to `radiance[slot]`), traces every queued occlusion ray in
+    /// packets, adds each unoccluded value to `radiance[slot]`, and empties the queue (keeping
+    /// its storage).
     pub fn flush(&mut self, ctx: &Context, stats: &mut Stats, radiance: &mut [Vec3]) {
         if !self.deferred.is_empty() {
             let out = Queued {
@@ -152,6 +168,9 @@ impl ShadowQueue {
                 slots: &mut self.slots,
             };
             mis_lanes::resolve(self.isa, ctx, &mut self.deferred_mis, stats, out);
+        }
+        if !self.deferred_bsdf.is_empty() {
+            mis_lanes::resolve_bsdf(self.isa, ctx, &mut self.deferred_bsdf, stats, radiance);
         }
         if self.rays.is_empty() {
             return;
