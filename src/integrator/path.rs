@@ -12,7 +12,7 @@ use super::direct::mis;
 use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
 use super::{direct, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::geometry::{Hit, Ray};
-use crate::sampling::SampleStream;
+use crate::sampling::{Pending2d, SampleStream};
 use glam::{Vec2, Vec3};
 
 /// Bounces before Russian roulette may end a path: early vertices carry most of the light.
@@ -73,7 +73,7 @@ impl Default for Path {
 }
 
 /// What a path needs to bounce off the vertex [`Path::shade`] shaded: the surface, its BSDF, the
-/// BSDF sample's numbers and whether MIS counts that sample as its own.
+/// BSDF sample's numbers (once resolved) and whether MIS counts that sample as its own.
 #[derive(Clone, Copy, Debug)]
 pub struct Bounce {
     pub s: Surface,
@@ -137,14 +137,16 @@ impl Path {
         stats: &mut Stats,
         sink: &mut S,
     ) -> Option<Ray> {
-        let b = self.shade(ctx, ray, surface, stream, stats, sink)?;
+        let (mut b, u) = self.shade(ctx, ray, surface, stream, stats, sink)?;
+        b.u = u.resolve();
         let bs = b.bsdf.sample(b.s.wo, b.u, ctx.settings.onb);
         self.bounce(ctx, &b, bs, stream, stats)
     }
 
     /// The vertex's part of [`Path::step`]: emission seen by the camera, the direct-light
     /// estimate (its occlusion tests, scaled by β, go to `sink`) and, below the depth limit, the
-    /// numbers of the BSDF sample to continue with. `None` when the path ends here.
+    /// bounce and the request for its BSDF sample's numbers, which the caller resolves into the
+    /// bounce's `u` (alone, or with other paths' in lanes). `None` when the path ends here.
     pub fn shade<S: ShadowSink>(
         &mut self,
         ctx: &Context,
@@ -153,7 +155,7 @@ impl Path {
         stream: &mut SampleStream,
         stats: &mut Stats,
         sink: &mut S,
-    ) -> Option<Bounce> {
+    ) -> Option<(Bounce, Pending2d)> {
         let depth = self.depth;
         if depth == 0 {
             stats.camera_rays += 1;
@@ -203,8 +205,14 @@ impl Path {
         if depth + 1 == max_depth {
             return None;
         }
-        let u = stream.get_2d();
-        Some(Bounce { s, bsdf, u, share })
+        let u = stream.get_2d_later();
+        let b = Bounce {
+            s,
+            bsdf,
+            u: Vec2::ZERO,
+            share,
+        };
+        Some((b, u))
     }
 
     /// The rest of [`Path::step`] with `bs`, the BSDF sample drawn from `b.u` (`None` if there is

@@ -11,7 +11,7 @@ use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
 use crate::integrator::path::{Bounce, Path};
 use crate::integrator::{bsdf_lanes, surface, BsdfSample, Context, Stats, Surface};
-use crate::sampling::{SampleStream, Sampler, SamplerError};
+use crate::sampling::{resolve_2d, Pending2d, SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
 use crate::simd::Isa;
 use glam::Vec3;
@@ -352,6 +352,8 @@ fn render_tile(
     // The vertices that bounce (and their paths), and their BSDF samples.
     let mut bounces = [Bounce::default(); TILE_PIXELS];
     let mut bouncing = [0u16; TILE_PIXELS];
+    let mut pending = [Pending2d::Ready(glam::Vec2::ZERO); TILE_PIXELS];
+    let mut numbers = [glam::Vec2::ZERO; TILE_PIXELS];
     let mut bsdf_samples: [Option<BsdfSample>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut shadows = ShadowQueue::default();
     shadows.isa = isa;
@@ -389,7 +391,8 @@ fn render_tile(
         let mut n_live = n;
         while n_live > 0 {
             surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
-            // Each live path's vertex, then the BSDF samples of those that go on, in lanes.
+            // Each live path's vertex, then the numbers and BSDF samples of those that go on, in
+            // lanes.
             let mut n_bounce = 0;
             for &i in &live[..n_live] {
                 let i = i as usize;
@@ -402,10 +405,15 @@ fn render_tile(
                     stats,
                     &mut shadows,
                 );
-                if let Some(b) = b {
+                if let Some((b, u)) = b {
                     (bounces[n_bounce], bouncing[n_bounce]) = (b, i as u16);
+                    pending[n_bounce] = u;
                     n_bounce += 1;
                 }
+            }
+            resolve_2d(isa, &pending[..n_bounce], &mut numbers[..n_bounce]);
+            for (b, &u) in bounces[..n_bounce].iter_mut().zip(&numbers[..n_bounce]) {
+                b.u = u;
             }
             let onb = ctx.settings.onb;
             let drawn = &mut bsdf_samples[..n_bounce];

@@ -51,10 +51,12 @@
 mod kind;
 mod lanes;
 mod morton;
+mod pending;
 mod sobol_stream;
 
 pub use kind::{ParseSamplerError, SamplerKind, ALL_SAMPLERS, DEFAULT_SAMPLER};
 pub use morton::morton_2d;
+pub use pending::{resolve_2d, Pending2d};
 
 use super::Rng;
 use glam::Vec2;
@@ -347,6 +349,20 @@ impl SampleStream {
     pub fn get_2d(&mut self) -> Vec2 {
         let dim = self.take_pair();
         self.pair(dim, None)
+    }
+
+    /// [`SampleStream::get_2d`] with a Sobol stream's values left to be computed later, with
+    /// other streams' ([`resolve_2d`]): the same dimensions taken, the same values.
+    #[inline]
+    pub fn get_2d_later(&mut self) -> Pending2d {
+        let dim = self.take_pair();
+        if let (0, Some(u)) = (dim, self.first_pair) {
+            return Pending2d::Ready(u);
+        }
+        match &mut self.source {
+            Source::Independent(rng) => Pending2d::Ready(rng.next_2d()),
+            Source::Sobol(s) => Pending2d::Sobol(*s, dim / 4),
+        }
     }
 
     /// Dimensions 0–1 of the current set, or of a new one when taken.

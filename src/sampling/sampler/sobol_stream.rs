@@ -13,14 +13,14 @@ use crate::sampling::splitmix64;
 use glam::Vec2;
 
 /// One camera sample's position in a scrambled Sobol sequence.
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 pub struct SobolStream {
     /// The scramble key (per pixel and batch for `sobol`, per batch for `zsobol`).
-    key: u64,
+    pub(super) key: u64,
     /// The sample's sequence index: the sample index, after the pixel's Morton code for zsobol.
-    index: u64,
+    pub(super) index: u64,
     /// Bits of `index` that vary across the sequence; scrambled indices are masked to them.
-    bits: u32,
+    pub(super) bits: u32,
 }
 
 impl SobolStream {

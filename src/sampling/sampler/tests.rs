@@ -287,3 +287,43 @@ fn batch_points_are_the_batch_2d_points() {
         }
     }
 }
+
+#[test]
+fn pairs_resolved_later_are_the_pairs_drawn_now() {
+    // Many streams' third, fourth and fifth 2D requests (after the jitter and other requests),
+    // resolved together in lanes for every instruction set this CPU has and one at a time, against
+    // get_2d. Small and large sequences: the last needs more than 32 index bits, the path that
+    // resolves one request at a time.
+    let isas = [crate::simd::Isa::detect(), crate::simd::Isa::Scalar];
+    for kind in ALL_SAMPLERS {
+        for spp in [4, 64, 1 << 22] {
+            let s = sampler(kind, spp, 1);
+            let mut expected = vec![];
+            let mut pending = vec![];
+            for (x, y) in [(0, 0), (17, 5), (63, 47), (30, 2)] {
+                for sample in [0, 3, spp - 1] {
+                    let mut now = s.stream(x, y, sample);
+                    now.get_pixel_2d();
+                    now.get_2d();
+                    now.get_1d();
+                    let mut later = now.clone();
+                    for _ in 0..3 {
+                        expected.push(now.get_2d());
+                        pending.push(later.get_2d_later());
+                        now.get_1d();
+                        later.get_1d();
+                    }
+                    // Both streams are left at the same place.
+                    assert_eq!(now.get_2d(), later.get_2d(), "{kind}");
+                }
+            }
+            for isa in isas {
+                let mut got = vec![Vec2::ZERO; pending.len()];
+                resolve_2d(isa, &pending, &mut got);
+                assert_eq!(got, expected, "{kind} spp {spp} {isa}");
+            }
+            let alone: Vec<Vec2> = pending.iter().map(|p| p.resolve()).collect();
+            assert_eq!(alone, expected, "{kind} spp {spp}");
+        }
+    }
+}
