@@ -3,7 +3,7 @@
 //! glossy ones one at a time. The same operations per lane as the one-sample call, so the same
 //! bits.
 
-use super::path::Bounce;
+use super::bounce::Bounce;
 use super::{Bsdf, BsdfSample};
 use crate::sampling::OnbKind;
 use crate::simd::{for_lanes, Isa};

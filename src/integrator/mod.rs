@@ -5,6 +5,7 @@
 
 #![forbid(unsafe_code)]
 
+mod bounce;
 mod bsdf;
 pub mod bsdf_lanes;
 mod context;
@@ -15,6 +16,7 @@ pub mod path;
 mod stats;
 pub mod surface;
 
+pub use bounce::Bounce;
 pub use bsdf::{Bsdf, BsdfSample};
 pub use context::{Context, Settings};
 pub use light_sampler::{LightRef, LightSampler};

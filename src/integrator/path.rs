@@ -7,8 +7,9 @@
 //! Russian roulette after [`RR_START_DEPTH`] bounces keeps the estimator unbiased: a path
 //! survives with probability q = min(1, max channel of the throughput) and is reweighted by 1/q.
 
+use super::bounce::Bounce;
 use super::direct::connect::spawn_origin;
-use super::direct::mis;
+use super::direct::mis_terms;
 use super::direct::shadow::{Occlusion, ShadowSink, TraceNow};
 use super::{direct, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::geometry::{Hit, Ray};
@@ -72,56 +73,6 @@ impl Default for Path {
     }
 }
 
-/// What a path needs to bounce off the vertex [`Path::shade`] shaded: the surface, its BSDF, the
-/// BSDF sample's numbers (once resolved) and whether MIS counts that sample as its own.
-#[derive(Clone, Copy, Debug)]
-pub struct Bounce {
-    pub s: Surface,
-    pub bsdf: Bsdf,
-    pub u: Vec2,
-    share: bool,
-}
-
-impl Bounce {
-    /// The BSDF sample from `u` at `s` alone, for an estimator's own BSDF samples.
-    pub fn sample_only(s: Surface, bsdf: Bsdf, u: Vec2) -> Bounce {
-        Bounce {
-            s,
-            bsdf,
-            u,
-            share: false,
-        }
-    }
-}
-
-impl Default for Bounce {
-    /// A placeholder for arrays of bounces (a black BSDF at the origin).
-    fn default() -> Self {
-        let s = Surface {
-            p: Vec3::ZERO,
-            ng: Vec3::Z,
-            ns: Vec3::Z,
-            wo: Vec3::Z,
-            prim: 0,
-            inst: 0,
-            scale: 0.0,
-            front: true,
-            albedo: None,
-        };
-        Bounce {
-            s,
-            bsdf: Bsdf {
-                kd: Vec3::ZERO,
-                ks: Vec3::ZERO,
-                ns: 0.0,
-                n: Vec3::Z,
-            },
-            u: Vec2::ZERO,
-            share: false,
-        }
-    }
-}
-
 impl Path {
     /// Shades the vertex where `ray` (the camera ray at depth 0, then the previous continuation)
     /// ended, `surface` ([`Surface::new`] of its hit; `None` for a miss), and continues the path:
@@ -174,7 +125,7 @@ impl Path {
                 let e = &ctx.scene.emitters[index];
                 if e.n.dot(ray.d) < 0.0 {
                     let n = ctx.settings.samples;
-                    let w = mis::bsdf_weight(ctx, p, pdf, n, index, s.p);
+                    let w = mis_terms::bsdf_weight(ctx, p, pdf, n, index, s.p);
                     self.l += self.beta * e.le * (w / n as f32);
                 }
             }

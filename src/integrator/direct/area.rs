@@ -5,12 +5,12 @@
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
 use super::area_lanes::{self, connect, count, lane3, load_light, set3, weigh, Chunk, CARRIES};
-use super::connect::LightPoint;
 use super::connect::SHADOW_MARGIN;
+use super::connect::{light_point, LightPoint};
 use super::shadow::{Occlusion, ShadowSink};
 use crate::geometry::Ray;
-use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
-use crate::sampling::{sample_uniform_triangle, triangle_point, Batch, SampleStream};
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{Batch, SampleStream};
 use crate::simd::Isa;
 use glam::{Vec2, Vec3};
 
@@ -21,34 +21,6 @@ use glam::{Vec2, Vec3};
 pub fn sample_light_point(ctx: &Context, u: Vec2) -> Option<(LightPoint, f32)> {
     let (light, pmf, u) = ctx.lights.sample_2d(u)?;
     Some(light_point(ctx, light, pmf, u))
-}
-
-/// The point `u` picks on the chosen `light` (selected with probability `pmf`), and its density:
-/// uniform in the emitter's area, p_A = P(e)/A_e; a point light is its own position (density
-/// `pmf`, a delta in position).
-#[inline(always)]
-pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightPoint, f32) {
-    match light {
-        LightRef::Emitter(i) => {
-            let e = &ctx.scene.emitters[i as usize];
-            let (b, g) = sample_uniform_triangle(u);
-            let y = triangle_point(e.p[0], e.p[1], e.p[2], b, g);
-            (LightPoint::on_emitter(e, y), pmf / e.area)
-        }
-        LightRef::Point(i) => {
-            let l = &ctx.scene.point_lights[i as usize];
-            (
-                LightPoint {
-                    y: l.position,
-                    n: None,
-                    emission: l.intensity,
-                    prim: None,
-                    scale: 0.0,
-                },
-                pmf,
-            )
-        }
-    }
 }
 
 /// Queues the N light samples' occlusion tests in `vis`; adds nothing without a ray. The samples

@@ -2,12 +2,15 @@
 //! L_e f_r G with G(p, y) = V(p, y) |cos θ| |cos θ_y| / d²(p, y) (for a point light of intensity
 //! I: I f_r |cos θ| / d²). Every case in which the sample cannot carry light is decided before
 //! the occlusion ray, and counted: the light faces away, the receiver faces away, the point is
-//! on the receiver's own triangle, or L_e f_r is zero.
+//! on the receiver's own triangle, or L_e f_r is zero. Here too: the point a light sample picks on
+//! its light ([`light_point`], uniform in an emitter triangle's area, GI Compendium eq 18), which
+//! the area estimator and the solid-angle strategy's area fallback share.
 
 use crate::geometry::{offset_ray_origin_scaled, Ray};
-use crate::integrator::{Bsdf, Stats, Surface};
+use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
+use crate::sampling::{sample_uniform_triangle, triangle_point};
 use crate::scene::Emitter;
-use glam::Vec3;
+use glam::{Vec2, Vec3};
 
 /// Shadow rays stop this fraction of the distance short of the light point, so that the light's
 /// own triangle (or one touching it) never occludes the sample. Relative, hence scale-free.
@@ -38,6 +41,34 @@ impl LightPoint {
             emission: e.le,
             prim: Some((e.instance, e.prim)),
             scale: e.scale,
+        }
+    }
+}
+
+/// The point `u` picks on the chosen `light` (selected with probability `pmf`), and its density:
+/// uniform in the emitter's area, p_A = P(e)/A_e; a point light is its own position (density
+/// `pmf`, a delta in position).
+#[inline(always)]
+pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightPoint, f32) {
+    match light {
+        LightRef::Emitter(i) => {
+            let e = &ctx.scene.emitters[i as usize];
+            let (b, g) = sample_uniform_triangle(u);
+            let y = triangle_point(e.p[0], e.p[1], e.p[2], b, g);
+            (LightPoint::on_emitter(e, y), pmf / e.area)
+        }
+        LightRef::Point(i) => {
+            let l = &ctx.scene.point_lights[i as usize];
+            (
+                LightPoint {
+                    y: l.position,
+                    n: None,
+                    emission: l.intensity,
+                    prim: None,
+                    scale: 0.0,
+                },
+                pmf,
+            )
         }
     }
 }

@@ -9,8 +9,7 @@
 //! spherical triangle is within 1% of a hemisphere, its edges approach a great circle and the
 //! inversion in Arvo's method loses precision, so area sampling is the safer choice.
 
-use super::area;
-use super::connect::LightPoint;
+use super::connect::{light_point, LightPoint};
 use crate::integrator::{Context, LightRef, Surface};
 use crate::sampling::SphericalTriangle;
 use crate::scene::Emitter;
@@ -94,7 +93,7 @@ pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> 
             });
         }
     }
-    let (light_point, pdf) = area::light_point(ctx, light, pmf, u);
+    let (light_point, pdf) = light_point(ctx, light, pmf, u);
     match light_point.n {
         None => Some(LightSample {
             light: light_point,

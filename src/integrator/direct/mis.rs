@@ -4,21 +4,21 @@
 //! bright lights for the light samples, glossy lobes for the BSDF samples) without double
 //! counting. Point lights can only be reached by light samples: their weight is 1.
 
-use super::connect::{prepare, spawn_origin};
-use super::light_sample;
-use super::mis_lanes;
+use super::area_lanes::Queued;
+use super::mean_radiance;
+use super::mis_lanes::{self, MisDeferred};
+use super::mis_terms::{bsdf_ray, bsdf_value};
 use super::shadow::{Occlusion, ShadowSink};
-use super::{geometry_weight, mean_radiance};
-use crate::geometry::{Hit, Ray};
-use crate::integrator::path::Bounce;
-use crate::integrator::{Bsdf, BsdfSample, Context, Stats, Surface};
-use crate::sampling::{power_heuristic, SampleStream};
-use glam::{DVec3, Vec2, Vec3};
+use crate::integrator::bounce::Bounce;
+use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::sampling::{Batch, SampleStream};
+use glam::{DVec3, Vec3};
 
 /// The light strategy's occlusion tests go to `vis`. The BSDF strategy's samples wait in the
 /// sink where it keeps them (their radiance is added at its flush), else their rays are traced
 /// here and their mean is returned. With `shared`, a path tracer continues the path with a BSDF
-/// sample of its own and weighs the emitter that sample hits by [`bsdf_weight`] (pbrt-v4's
+/// sample of its own and weighs the emitter that sample hits by
+/// [`super::mis_terms::bsdf_weight`] (pbrt-v4's
 /// path integrator does the same): the first BSDF sample is then left to it, which saves a
 /// closest-hit ray per path vertex.
 pub fn estimate<S: ShadowSink>(
@@ -37,7 +37,7 @@ pub fn estimate<S: ShadowSink>(
     let light_batch = stream.batch(n);
     let bsdf_batch = (!shared || n > 1).then(|| stream.batch(n));
     // Light strategy, in lanes (see `mis_lanes`).
-    mis_lanes::estimate(ctx, s, bsdf, stream, light_batch, stats, vis);
+    light_strategy(ctx, s, bsdf, stream, light_batch, stats, vis);
     // BSDF strategy: its samples wait for the sink's flush where it keeps them.
     let Some(bsdf_batch) = bsdf_batch else {
         return Vec3::ZERO;
@@ -64,79 +64,33 @@ pub fn estimate<S: ShadowSink>(
     mean_radiance(sum, n)
 }
 
-/// The ray of a BSDF-strategy sample `bs` from `s`, if the sample can carry light (else counted).
-#[inline(always)]
-pub(super) fn bsdf_ray(s: &Surface, bs: Option<BsdfSample>, stats: &mut Stats) -> Option<Ray> {
-    let bs = bs?;
-    if bs.wi.dot(s.ng) <= 0.0 || bs.f == Vec3::ZERO {
-        stats.skipped_zero_contribution += 1;
-        return None;
-    }
-    stats.direction_rays += 1;
-    Some(Ray::new(spawn_origin(s), bs.wi))
-}
-
-/// A BSDF-strategy sample's term L_e f_r w |cos θ| / p (before the mean over N), where its ray
-/// `ray` has the closest hit `hit` on the front of an emitter; `None` where it has no light.
-#[inline(always)]
-pub(super) fn bsdf_value(
-    ctx: &Context,
-    s: &Surface,
-    bs: Option<BsdfSample>,
-    n: u32,
-    ray: &Ray,
-    hit: Option<Hit>,
-) -> Option<DVec3> {
-    let (bs, hit) = (bs?, hit?);
-    let index = ctx.scene.emitter_index_at(hit.inst_id, hit.prim_id)?;
-    let e = &ctx.scene.emitters[index];
-    if e.n.dot(bs.wi) >= 0.0 {
-        return None;
-    }
-    let y = ray.at(hit.t);
-    let w = bsdf_weight(ctx, s.p, bs.pdf, n, index, y);
-    let cos = bs.wi.dot(s.ns).max(0.0);
-    Some(e.le.as_dvec3() * geometry_weight(bs.f, w, cos, 1.0, bs.pdf))
-}
-
-/// One sample of the light strategy from `u`: its occlusion test, weighed by the power heuristic
-/// against the BSDF strategy, goes to `vis`. The lanes ([`super::mis_lanes`]) compute the same
-/// for emitter triangles that spherical sampling covers, and call this for the other samples.
-pub(super) fn light_strategy<S: ShadowSink>(
+/// The light strategy's `n` samples of the shading point `s` (numbers from `batch`), in lanes
+/// ([`mis_lanes`]), with the occlusion tests sent to `vis`: queued in the sink where it keeps
+/// them, else resolved now.
+fn light_strategy<S: ShadowSink>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
-    u: Vec2,
+    stream: &mut SampleStream,
+    batch: Batch,
     stats: &mut Stats,
     vis: &mut Occlusion<'_, S>,
 ) {
-    let Some(ls) = light_sample::sample(ctx, s, u) else {
+    let (beta, n) = (vis.beta, vis.n);
+    if let Some((deferred, slot)) = vis.sink.deferred_mis() {
+        deferred.push(s, bsdf, stream, batch, (beta, n, slot));
         return;
-    };
-    let Some(c) = prepare(s, bsdf, &ls.light, stats) else {
-        return;
-    };
-    // In f64: d² p of a touching point light can be below f32's range.
-    let (w, contribution) = if ls.delta {
-        let g = geometry_weight(c.le_f, c.cos_theta, 1.0, c.dist2, ls.pdf);
-        (1.0, g)
-    } else {
-        let nf = vis.n as f32;
-        let w = power_heuristic(nf, ls.pdf, nf, bsdf.pdf(s.wo, c.wi));
-        (
-            w,
-            geometry_weight(c.le_f, w * c.cos_theta, 1.0, 1.0, ls.pdf),
-        )
-    };
-    if w > 0.0 {
-        vis.test(s, &ls.light, contribution, stats);
     }
-}
-
-/// The power-heuristic weight of a BSDF sample (density `pdf_bsdf`) from `p` that reached the
-/// point `y` of emitter `index`, against the N light samples that could have drawn it.
-#[inline]
-pub fn bsdf_weight(ctx: &Context, p: Vec3, pdf_bsdf: f32, n: u32, index: usize, y: Vec3) -> f32 {
-    let nf = n as f32;
-    power_heuristic(nf, pdf_bsdf, nf, light_sample::pdf(ctx, p, index, y))
+    let mut deferred = MisDeferred::default();
+    deferred.push(s, bsdf, stream, batch, (beta, n, 0));
+    let (mut rays, mut values, mut slots) = (Vec::new(), Vec::new(), Vec::new());
+    let out = Queued {
+        rays: &mut rays,
+        values: &mut values,
+        slots: &mut slots,
+    };
+    mis_lanes::resolve(vis.sink.isa(), ctx, &mut deferred, stats, out);
+    for (ray, value) in rays.into_iter().zip(values) {
+        vis.sink.push(ray, value);
+    }
 }

@@ -2,8 +2,8 @@
 //! triangle, [`super::light_sample`]) weighed by the power heuristic against the BSDF's density.
 //!
 //! A shading point's light samples wait in the shadow queue ([`MisDeferred`]) and run a lane per
-//! sample across the tile's paths when it is flushed; a sink that resolves at once runs them
-//! through the same kernel straight away. Each chunk of [`LANES`] samples runs in five passes:
+//! sample across the tile's paths when it is flushed; for a sink that resolves at once the
+//! estimator runs them through the same kernel straight away. Each chunk of [`LANES`] samples runs in five passes:
 //! 1. one at a time: the light choice (the alias table's data-dependent branch) and the loads of
 //!    the chosen emitter triangle;
 //! 2. over the lanes, in f64 where Arvo's method needs it: the spherical triangle, its solid
@@ -16,21 +16,21 @@
 //! 4. over the lanes: the power-heuristic weight, the sample's f64 weight, the radiance it adds
 //!    and the shadow ray;
 //! 5. one at a time: the counts and the shadow rays handed on. A point light's sample runs here
-//!    through [`super::mis::light_strategy`], the one-sample code.
+//!    through [`super::mis_terms::light_term`], the one-sample code.
 //!
 //! Every lane computes the one-sample functions' operations in their order, so a lane gives the
-//! same bits as [`super::mis::light_strategy`] would, and the rays are handed on in the order
+//! same bits as [`super::mis_terms::light_term`] would, and the rays are handed on in the order
 //! the samples were queued.
 
 use super::area_lanes::{
     check, count, lane3, load_light, set3, Chunk, Queued, Receiver, ReceiverLanes, CARRIES,
     FALLBACK, LANES, NONE, ZERO,
 };
-use super::connect::{spawn_origin, SHADOW_MARGIN};
+use super::connect::{shadow_ray, spawn_origin, SHADOW_MARGIN};
 use super::light_sample::{area_to_solid_angle, spherical_point};
-use super::shadow::{Occlusion, ShadowSink};
+use super::mis_terms::{bsdf_ray, bsdf_value, light_term};
 use crate::geometry::{offset_ray_origin_scaled, Hit, Ray};
-use crate::integrator::path::Bounce;
+use crate::integrator::bounce::Bounce;
 use crate::integrator::{bsdf_lanes, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{
     power_heuristic, sample_uniform_triangle, triangle_point, Batch, SampleStream,
@@ -93,36 +93,6 @@ impl MisDeferred {
         for k in 0..n {
             self.samples.push((index, stream.batch_2d(batch, k)));
         }
-    }
-}
-
-/// The light strategy's `n` samples of the shading point `s` (numbers from `batch`), with the
-/// occlusion tests sent to `vis`: queued in the sink where it keeps them, else resolved now.
-pub(super) fn estimate<S: ShadowSink>(
-    ctx: &Context,
-    s: &Surface,
-    bsdf: &Bsdf,
-    stream: &mut SampleStream,
-    batch: Batch,
-    stats: &mut Stats,
-    vis: &mut Occlusion<'_, S>,
-) {
-    let (beta, n) = (vis.beta, vis.n);
-    if let Some((deferred, slot)) = vis.sink.deferred_mis() {
-        deferred.push(s, bsdf, stream, batch, (beta, n, slot));
-        return;
-    }
-    let mut deferred = MisDeferred::default();
-    deferred.push(s, bsdf, stream, batch, (beta, n, 0));
-    let (mut rays, mut values, mut slots) = (Vec::new(), Vec::new(), Vec::new());
-    let out = Queued {
-        rays: &mut rays,
-        values: &mut values,
-        slots: &mut slots,
-    };
-    resolve(vis.sink.isa(), ctx, &mut deferred, stats, out);
-    for (ray, value) in rays.into_iter().zip(values) {
-        vis.sink.push(ray, value);
     }
 }
 
@@ -223,20 +193,6 @@ fn weigh_lane(beta: Vec3, n: u32, origin: Vec3, l: usize, c: &mut Chunk<LANES>, 
     set3(&mut c.d, l, target - origin);
 }
 
-/// Where pass 5's one-sample code sends its occlusion tests: the queue, for one path.
-struct Slot<'q, 'a> {
-    out: &'q mut Queued<'a>,
-    slot: u32,
-}
-
-impl ShadowSink for Slot<'_, '_> {
-    fn push(&mut self, ray: Ray, value: Vec3) {
-        self.out.rays.push(ray);
-        self.out.values.push(value);
-        self.out.slots.push(self.slot);
-    }
-}
-
 impl pulp::WithSimd for Resolve<'_> {
     type Output = ();
 
@@ -246,7 +202,7 @@ impl pulp::WithSimd for Resolve<'_> {
             ctx,
             deferred,
             stats,
-            mut out,
+            out,
         } = self;
         let mut c = Chunk::<LANES>::new();
         let mut r = ReceiverLanes::new();
@@ -288,12 +244,14 @@ impl pulp::WithSimd for Resolve<'_> {
             for (l, &(_, u)) in chunk.iter().enumerate() {
                 let w = &deferred.points[r.point[l] as usize];
                 if c.status[l] == FALLBACK {
-                    let mut sink = Slot {
-                        out: &mut out,
-                        slot: w.slot,
-                    };
-                    let mut vis = Occlusion::new(&mut sink, w.beta, w.n);
-                    super::mis::light_strategy(ctx, &w.s, &w.bsdf, u, stats, &mut vis);
+                    // Occlusion::test's queueing, for the one-sample term.
+                    let term = light_term(ctx, &w.s, &w.bsdf, u, w.n, stats);
+                    if let Some((light, weight)) = term {
+                        stats.shadow_rays += 1;
+                        out.rays.push(shadow_ray(&w.s, &light));
+                        out.values.push(w.beta * super::mean_radiance(weight, w.n));
+                        out.slots.push(w.slot);
+                    }
                 } else if count(c.status[l], stats) {
                     let ray = Ray::segment(w.origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
                     out.rays.push(ray);
@@ -349,7 +307,7 @@ pub(super) fn resolve_bsdf(
     d.rays.clear();
     d.traced.clear();
     for (k, (b, &bs)) in d.samples.iter().zip(&d.drawn).enumerate() {
-        if let Some(ray) = super::mis::bsdf_ray(&b.s, bs, stats) {
+        if let Some(ray) = bsdf_ray(&b.s, bs, stats) {
             d.rays.push(ray);
             d.traced.push(k as u32);
         }
@@ -360,7 +318,7 @@ pub(super) fn resolve_bsdf(
     for ((ray, &hit), &k) in d.rays.iter().zip(&d.hits).zip(&d.traced) {
         let (b, bs) = (&d.samples[k as usize], d.drawn[k as usize]);
         let (beta, n, slot) = d.paths[k as usize];
-        if let Some(v) = super::mis::bsdf_value(ctx, &b.s, bs, n, ray, hit) {
+        if let Some(v) = bsdf_value(ctx, &b.s, bs, n, ray, hit) {
             radiance[slot as usize] += beta * super::mean_radiance(v, n);
         }
     }

@@ -14,6 +14,7 @@ pub mod grid;
 pub mod light_sample;
 pub mod mis;
 mod mis_lanes;
+pub mod mis_terms;
 pub mod shadow;
 pub mod solid_angle;
 pub mod uniform;
