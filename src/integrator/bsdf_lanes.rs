@@ -6,7 +6,7 @@
 use super::bounce::Bounce;
 use super::{Bsdf, BsdfSample};
 use crate::sampling::OnbKind;
-use crate::simd::{for_lanes, Isa};
+use crate::simd::{for_lanes, lane3, set3, Isa};
 use glam::{Vec2, Vec3};
 
 /// Vertices per chunk.
@@ -35,16 +35,6 @@ struct Chunk {
     f: [[f32; LANES]; 3],
     pdf: [f32; LANES],
     valid: [bool; LANES],
-}
-
-#[inline(always)]
-fn lane3(a: &[[f32; LANES]; 3], l: usize) -> Vec3 {
-    Vec3::new(a[0][l], a[1][l], a[2][l])
-}
-
-#[inline(always)]
-fn set3(a: &mut [[f32; LANES]; 3], l: usize, v: Vec3) {
-    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
 }
 
 impl pulp::WithSimd for SampleLanes<'_> {

@@ -14,7 +14,7 @@
 use crate::geometry::{triangle_scale, Hit, Ray};
 use crate::scene::Scene;
 use crate::scene::{geometric_normal_f32, geometric_normal_f64};
-use crate::simd::{for_lanes, Isa};
+use crate::simd::{for_lanes, lane3, set3, Isa};
 use glam::Vec3;
 
 /// A shading point.
@@ -175,9 +175,9 @@ impl pulp::WithSimd for SetUp<'_> {
                 if let Some(h) = &hits[i as usize] {
                     let t = scene.geometry.world_triangle(h.inst_id, h.prim_id);
                     for (corner, q) in t.iter().enumerate() {
-                        set(&mut c.tri[corner], l, *q);
+                        set3(&mut c.tri[corner], l, *q);
                     }
-                    set(&mut c.d, l, rays[i as usize].d);
+                    set3(&mut c.d, l, rays[i as usize].d);
                     (c.u[l], c.v[l]) = (h.u, h.v);
                 }
             }
@@ -185,11 +185,15 @@ impl pulp::WithSimd for SetUp<'_> {
             for (l, &i) in chunk.iter().enumerate() {
                 let i = i as usize;
                 out[i] = hits[i].map(|h| {
-                    let t = [get(&c.tri[0], l), get(&c.tri[1], l), get(&c.tri[2], l)];
+                    let t = [
+                        lane3(&c.tri[0], l),
+                        lane3(&c.tri[1], l),
+                        lane3(&c.tri[2], l),
+                    ];
                     let g = Geometry {
-                        p: get(&c.p, l),
-                        wo: get(&c.wo, l),
-                        ng_raw: get(&c.ng, l),
+                        p: lane3(&c.p, l),
+                        wo: lane3(&c.wo, l),
+                        ng_raw: lane3(&c.ng, l),
                         ng_ok: c.ok[l],
                         scale: c.scale[l],
                     };
@@ -233,24 +237,14 @@ impl Lanes {
     #[inline(always)]
     fn geometry(&mut self, l: usize) {
         let t = [
-            get(&self.tri[0], l),
-            get(&self.tri[1], l),
-            get(&self.tri[2], l),
+            lane3(&self.tri[0], l),
+            lane3(&self.tri[1], l),
+            lane3(&self.tri[2], l),
         ];
-        let g = geometry(t, self.u[l], self.v[l], get(&self.d, l));
-        set(&mut self.p, l, g.p);
-        set(&mut self.wo, l, g.wo);
-        set(&mut self.ng, l, g.ng_raw);
+        let g = geometry(t, self.u[l], self.v[l], lane3(&self.d, l));
+        set3(&mut self.p, l, g.p);
+        set3(&mut self.wo, l, g.wo);
+        set3(&mut self.ng, l, g.ng_raw);
         (self.ok[l], self.scale[l]) = (g.ng_ok, g.scale);
     }
-}
-
-#[inline(always)]
-fn get(a: &[[f32; LANES]; 3], l: usize) -> Vec3 {
-    Vec3::new(a[0][l], a[1][l], a[2][l])
-}
-
-#[inline(always)]
-fn set(a: &mut [[f32; LANES]; 3], l: usize, v: Vec3) {
-    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
 }

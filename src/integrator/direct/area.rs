@@ -4,14 +4,14 @@
 //! L ≈ (1/N) Σ L_e f_r V |cos θ| |cos θ_y| / d² / p_A(y).
 //! Point lights (a delta in position) contribute I f_r V |cos θ| / d² / P(light).
 
-use super::area_lanes::{self, connect, count, lane3, load_light, set3, weigh, Chunk, CARRIES};
+use super::area_lanes::{self, connect, count, load_light, weigh, Chunk, CARRIES};
 use super::connect::SHADOW_MARGIN;
 use super::connect::{light_point, LightPoint};
 use super::shadow::{Occlusion, ShadowSink};
 use crate::geometry::Ray;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{Batch, SampleStream};
-use crate::simd::Isa;
+use crate::simd::{lane3, set3, Isa};
 use glam::{Vec2, Vec3};
 
 /// One light sample from `u` (the light choice reused as the point's first coordinate): the

@@ -26,7 +26,7 @@ use super::connect::SHADOW_MARGIN;
 use crate::geometry::{offset_ray_origin_scaled, Ray};
 use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_uniform_triangle, triangle_point, SampleStream};
-use crate::simd::{for_lanes, Isa};
+use crate::simd::{for_lanes, lane3, set3, Isa};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
@@ -147,16 +147,6 @@ pub(super) fn load_light<const L: usize>(
             (c.area[l], c.scale[l]) = (1.0, 0.0);
         }
     }
-}
-
-#[inline(always)]
-pub(super) fn lane3<const L: usize>(a: &[[f32; L]; 3], l: usize) -> Vec3 {
-    Vec3::new(a[0][l], a[1][l], a[2][l])
-}
-
-#[inline(always)]
-pub(super) fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: Vec3) {
-    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
 }
 
 /// Pass 2: the light point y and the checks of [`super::connect::prepare`], in its order; f_r is

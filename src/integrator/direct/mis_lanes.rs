@@ -23,8 +23,8 @@
 //! the samples were queued.
 
 use super::area_lanes::{
-    check, count, lane3, load_light, set3, Chunk, Queued, Receiver, ReceiverLanes, CARRIES,
-    FALLBACK, LANES, NONE, ZERO,
+    check, count, load_light, Chunk, Queued, Receiver, ReceiverLanes, CARRIES, FALLBACK, LANES,
+    NONE, ZERO,
 };
 use super::connect::{shadow_ray, spawn_origin, SHADOW_MARGIN};
 use super::light_sample::{area_to_solid_angle, spherical_point};
@@ -35,7 +35,7 @@ use crate::integrator::{bsdf_lanes, Bsdf, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{
     power_heuristic, sample_uniform_triangle, triangle_point, Batch, SampleStream,
 };
-use crate::simd::{for_lanes, Isa};
+use crate::simd::{for_lanes, lane3, set3, Isa};
 use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
