@@ -342,12 +342,29 @@ impl Deferred {
     }
 }
 
-/// Where [`resolve`] puts the shadow rays that can carry light: the ray, the radiance it adds
-/// and the path it adds to.
-pub(super) struct Queued<'a> {
-    pub rays: &'a mut Vec<Ray>,
-    pub values: &'a mut Vec<Vec3>,
-    pub slots: &'a mut Vec<u32>,
+/// Shadow rays that can carry light, queued for tracing: each ray, the radiance it adds when
+/// unoccluded and the path it adds to.
+#[derive(Debug, Default)]
+pub struct Queued {
+    pub(super) rays: Vec<Ray>,
+    pub(super) values: Vec<Vec3>,
+    pub(super) slots: Vec<u32>,
+}
+
+impl Queued {
+    #[inline]
+    pub(super) fn push(&mut self, ray: Ray, value: Vec3, slot: u32) {
+        self.rays.push(ray);
+        self.values.push(value);
+        self.slots.push(slot);
+    }
+
+    /// Empties the queue, keeping its storage.
+    pub(super) fn clear(&mut self) {
+        self.rays.clear();
+        self.values.clear();
+        self.slots.clear();
+    }
 }
 
 /// Resolves every sample of `deferred` in lanes compiled for `isa`, queues their shadow rays in
@@ -357,7 +374,7 @@ pub(super) fn resolve(
     ctx: &Context,
     deferred: &mut Deferred,
     stats: &mut Stats,
-    out: Queued<'_>,
+    out: &mut Queued,
 ) {
     isa.run(Resolve {
         ctx,
@@ -446,7 +463,7 @@ struct Resolve<'a> {
     ctx: &'a Context<'a>,
     deferred: &'a Deferred,
     stats: &'a mut Stats,
-    out: Queued<'a>,
+    out: &'a mut Queued,
 }
 
 impl pulp::WithSimd for Resolve<'_> {
@@ -483,9 +500,7 @@ impl pulp::WithSimd for Resolve<'_> {
                 let w = &deferred.points[r.point[l] as usize];
                 if count(c.status[l], stats) {
                     let ray = Ray::segment(w.origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
-                    out.rays.push(ray);
-                    out.values.push(lane3(&c.value, l));
-                    out.slots.push(w.slot);
+                    out.push(ray, lane3(&c.value, l), w.slot);
                 }
             }
         }

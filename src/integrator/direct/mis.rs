@@ -83,14 +83,9 @@ fn light_strategy<S: ShadowSink>(
     }
     let mut deferred = MisDeferred::default();
     deferred.push(s, bsdf, stream, batch, (beta, n, 0));
-    let (mut rays, mut values, mut slots) = (Vec::new(), Vec::new(), Vec::new());
-    let out = Queued {
-        rays: &mut rays,
-        values: &mut values,
-        slots: &mut slots,
-    };
-    mis_lanes::resolve(vis.sink.isa(), ctx, &mut deferred, stats, out);
-    for (ray, value) in rays.into_iter().zip(values) {
+    let mut out = Queued::default();
+    mis_lanes::resolve(vis.sink.isa(), ctx, &mut deferred, stats, &mut out);
+    for (ray, value) in out.rays.into_iter().zip(out.values) {
         vis.sink.push(ray, value);
     }
 }

@@ -103,7 +103,7 @@ pub(super) fn resolve(
     ctx: &Context,
     deferred: &mut MisDeferred,
     stats: &mut Stats,
-    out: Queued<'_>,
+    out: &mut Queued,
 ) {
     isa.run(Resolve {
         ctx,
@@ -120,7 +120,7 @@ struct Resolve<'a> {
     ctx: &'a Context<'a>,
     deferred: &'a MisDeferred,
     stats: &'a mut Stats,
-    out: Queued<'a>,
+    out: &'a mut Queued,
 }
 
 /// The densities of a chunk's lanes: the light sample's (selection included) and the BSDF's.
@@ -248,15 +248,12 @@ impl pulp::WithSimd for Resolve<'_> {
                     let term = light_term(ctx, &w.s, &w.bsdf, u, w.n, stats);
                     if let Some((light, weight)) = term {
                         stats.shadow_rays += 1;
-                        out.rays.push(shadow_ray(&w.s, &light));
-                        out.values.push(w.beta * super::mean_radiance(weight, w.n));
-                        out.slots.push(w.slot);
+                        let value = w.beta * super::mean_radiance(weight, w.n);
+                        out.push(shadow_ray(&w.s, &light), value, w.slot);
                     }
                 } else if count(c.status[l], stats) {
                     let ray = Ray::segment(w.origin, lane3(&c.d, l), 0.0, 1.0 - SHADOW_MARGIN);
-                    out.rays.push(ray);
-                    out.values.push(lane3(&c.value, l));
-                    out.slots.push(w.slot);
+                    out.push(ray, lane3(&c.value, l), w.slot);
                 }
             }
         }

@@ -100,9 +100,7 @@ impl ShadowSink for TraceNow<'_> {
 /// value to the radiance of the path (`slot`) that queued it when its ray is unoccluded.
 #[derive(Default)]
 pub struct ShadowQueue {
-    rays: Vec<Ray>,
-    values: Vec<Vec3>,
-    slots: Vec<u32>,
+    queued: Queued,
     occluded: Vec<bool>,
     /// The path whose tests are being pushed.
     pub slot: u32,
@@ -117,9 +115,7 @@ pub struct ShadowQueue {
 impl ShadowSink for ShadowQueue {
     #[inline]
     fn push(&mut self, ray: Ray, value: Vec3) {
-        self.rays.push(ray);
-        self.values.push(value);
-        self.slots.push(self.slot);
+        self.queued.push(ray, value, self.slot);
     }
 
     fn isa(&self) -> Isa {
@@ -141,11 +137,11 @@ impl ShadowSink for ShadowQueue {
 
 impl ShadowQueue {
     pub fn len(&self) -> usize {
-        self.rays.len()
+        self.queued.rays.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.rays.is_empty()
+        self.queued.rays.is_empty()
     }
 
     /// Resolves the deferred light samples (counting them in `stats`) and the deferred BSDF
@@ -153,39 +149,29 @@ impl ShadowQueue {
     /// packets, adds each unoccluded value to `radiance[slot]`, and empties the queue (keeping
     /// its storage).
     pub fn flush(&mut self, ctx: &Context, stats: &mut Stats, radiance: &mut [Vec3]) {
+        let out = &mut self.queued;
         if !self.deferred.is_empty() {
-            let out = Queued {
-                rays: &mut self.rays,
-                values: &mut self.values,
-                slots: &mut self.slots,
-            };
             area_lanes::resolve(self.isa, ctx, &mut self.deferred, stats, out);
         }
         if !self.deferred_mis.is_empty() {
-            let out = Queued {
-                rays: &mut self.rays,
-                values: &mut self.values,
-                slots: &mut self.slots,
-            };
             mis_lanes::resolve(self.isa, ctx, &mut self.deferred_mis, stats, out);
         }
         if !self.deferred_bsdf.is_empty() {
             mis_lanes::resolve_bsdf(self.isa, ctx, &mut self.deferred_bsdf, stats, radiance);
         }
-        if self.rays.is_empty() {
+        if self.queued.rays.is_empty() {
             return;
         }
         let tracer = ctx.tracer;
         self.occluded.clear();
-        self.occluded.resize(self.rays.len(), false);
-        tracer.occluded_batch(&self.rays, &mut self.occluded, true);
-        for ((&blocked, &value), &slot) in self.occluded.iter().zip(&self.values).zip(&self.slots) {
+        let q = &self.queued;
+        self.occluded.resize(q.rays.len(), false);
+        tracer.occluded_batch(&q.rays, &mut self.occluded, true);
+        for ((&blocked, &value), &slot) in self.occluded.iter().zip(&q.values).zip(&q.slots) {
             if !blocked {
                 radiance[slot as usize] += value;
             }
         }
-        self.rays.clear();
-        self.values.clear();
-        self.slots.clear();
+        self.queued.clear();
     }
 }
