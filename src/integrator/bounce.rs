@@ -2,11 +2,12 @@
 //! so that a bounce's samples can be drawn together ([`super::bsdf_lanes`]).
 
 use super::{Bsdf, Surface};
-use glam::{Vec2, Vec3};
+use glam::Vec2;
 
-/// What a path needs to bounce off the vertex [`Path::shade`] shaded: the surface, its BSDF, the
-/// BSDF sample's numbers (once resolved) and whether MIS counts that sample as its own.
-#[derive(Clone, Copy, Debug)]
+/// What a path needs to bounce off the vertex [`super::path::Path::shade`] shaded: the surface,
+/// its BSDF, the BSDF sample's numbers (once resolved) and whether MIS counts that sample as its
+/// own. The default, for arrays of bounces, is a placeholder (a black BSDF at the origin).
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Bounce {
     pub s: Surface,
     pub bsdf: Bsdf,
@@ -21,34 +22,6 @@ impl Bounce {
             s,
             bsdf,
             u,
-            share: false,
-        }
-    }
-}
-
-impl Default for Bounce {
-    /// A placeholder for arrays of bounces (a black BSDF at the origin).
-    fn default() -> Self {
-        let s = Surface {
-            p: Vec3::ZERO,
-            ng: Vec3::Z,
-            ns: Vec3::Z,
-            wo: Vec3::Z,
-            prim: 0,
-            inst: 0,
-            scale: 0.0,
-            front: true,
-            albedo: None,
-        };
-        Bounce {
-            s,
-            bsdf: Bsdf {
-                kd: Vec3::ZERO,
-                ks: Vec3::ZERO,
-                ns: 0.0,
-                n: Vec3::Z,
-            },
-            u: Vec2::ZERO,
             share: false,
         }
     }

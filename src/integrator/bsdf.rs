@@ -20,7 +20,7 @@ pub struct BsdfSample {
 }
 
 /// The reflectance of one shading point, in world space.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Bsdf {
     pub kd: Vec3,
     pub ks: Vec3,

@@ -18,7 +18,7 @@ use crate::simd::{for_lanes, lane3, set3, Isa};
 use glam::Vec3;
 
 /// A shading point.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub struct Surface {
     /// Hit position, recomputed from the triangle's barycentrics (more accurate than o + t d).
     pub p: Vec3,

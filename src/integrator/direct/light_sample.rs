@@ -31,14 +31,17 @@ pub struct LightSample {
     pub delta: bool,
 }
 
+/// Whether spherical sampling applies to a triangle of solid angle `omega` (false for NaN).
+#[inline(always)]
+fn spherical_applies(omega: f64) -> bool {
+    (f64::from(MIN_SPHERICAL_SOLID_ANGLE)..=f64::from(MAX_SPHERICAL_SOLID_ANGLE)).contains(&omega)
+}
+
 /// Emitter `e`'s spherical triangle seen from `p`, if spherical sampling applies at its size.
 #[inline]
 fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
     let st = SphericalTriangle::new(e.p[0] - p, e.p[1] - p, e.p[2] - p);
-    let omega = st.solid_angle();
-    (f64::from(MIN_SPHERICAL_SOLID_ANGLE)..=f64::from(MAX_SPHERICAL_SOLID_ANGLE))
-        .contains(&omega)
-        .then_some(st)
+    spherical_applies(st.solid_angle()).then_some(st)
 }
 
 /// The spherical-triangle step of [`sample`] for an emitter triangle (`corners`, emitting-side
@@ -64,8 +67,7 @@ pub(super) fn spherical_point(
 ) -> SphericalPoint {
     let st = SphericalTriangle::new(corners[0] - p, corners[1] - p, corners[2] - p);
     let omega = st.solid_angle();
-    let applies = (f64::from(MIN_SPHERICAL_SOLID_ANGLE)..=f64::from(MAX_SPHERICAL_SOLID_ANGLE))
-        .contains(&omega);
+    let applies = spherical_applies(omega);
     let wi = st.direction(u);
     let pdf = (1.0 / omega) as f32;
     // The point where the sampled direction meets the emitter's plane.

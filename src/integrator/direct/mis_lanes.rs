@@ -3,7 +3,8 @@
 //!
 //! A shading point's light samples wait in the shadow queue ([`MisDeferred`]) and run a lane per
 //! sample across the tile's paths when it is flushed; for a sink that resolves at once the
-//! estimator runs them through the same kernel straight away. Each chunk of [`LANES`] samples runs in five passes:
+//! estimator runs them through the same kernel straight away. Each chunk of [`LANES`] samples
+//! runs in five passes:
 //! 1. one at a time: the light choice (the alias table's data-dependent branch) and the loads of
 //!    the chosen emitter triangle;
 //! 2. over the lanes, in f64 where Arvo's method needs it: the spherical triangle, its solid
