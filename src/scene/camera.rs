@@ -111,8 +111,8 @@ impl Camera {
         v.map(|c| c * inv)
     }
 
-    /// [`Camera::generate_ray`]'s directions for the pixel coordinates (xs[i] + jx[i],
-    /// ys[i] + jy[i]), computed in lanes with `isa` into (dx[i], dy[i], dz[i]): the same
+    /// [`Camera::generate_ray`]'s directions for the pixel coordinates `(xs[i] + jx[i],
+    /// ys[i] + jy[i])`, computed in lanes with `isa` into `(dx[i], dy[i], dz[i])`: the same
     /// [`Camera::direction`], so the same values bit for bit (a test compares them).
     pub fn ray_directions(
         &self,

@@ -177,11 +177,11 @@ impl Sampler {
         SampleStream::new(source)
     }
 
-    /// The pixel jitter of camera sample `sample` of the pixels (xs[i], ys[i]), computed in lanes
-    /// with `isa`: (jx[i], jy[i]) is what [`SampleStream::get_pixel_2d`] of that pixel's stream
-    /// returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i], uy[i]))` is that
-    /// stream, (ux[i], uy[i]) its dimensions 0–1 of set 0, which the jitter's scrambled index
-    /// also gives. `None`, leaving the outputs alone, where there are no lanes: `isa` has none,
+    /// The pixel jitter of camera sample `sample` of the pixels `(xs[i], ys[i])`, computed in
+    /// lanes with `isa`: `(jx[i], jy[i])` is what [`SampleStream::get_pixel_2d`] of that pixel's
+    /// stream returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i], uy[i]))` is
+    /// that stream, `(ux[i], uy[i])` its dimensions 0–1 of set 0, which the jitter's scrambled
+    /// index also gives. `None`, leaving the outputs alone, where there are no lanes: `isa` has none,
     /// the sampler is not zsobol (independent and sobol streams have a key per pixel), the index
     /// has more than 32 bits, or the sample lies beyond the samples per pixel the sampler was
     /// made for. The jitter needs no stream state, so callers that take these values do not
