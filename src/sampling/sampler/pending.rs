@@ -9,11 +9,8 @@
 //! [`SampleStream::get_2d_later`]: super::SampleStream::get_2d_later
 //! [`SampleStream::get_2d`]: super::SampleStream::get_2d
 
-use super::sobol_stream::{low_mask_32, pair_key, set_key, SobolStream};
-use crate::sampling::sobol::{
-    directions_reversed, owen_scramble_reversed, scramble_index_32, sobol_reversed_32_in,
-    to_unit_f32,
-};
+use super::sobol_stream::{low_mask_32, pair_key, point_32, set_key, SobolStream};
+use crate::sampling::sobol::{directions_reversed, scramble_index_32};
 use crate::simd::{for_lanes, Isa};
 use glam::Vec2;
 
@@ -74,14 +71,8 @@ impl pulp::WithSimd for Resolve<'_> {
                 let set_key = set_key(key[l], set[l]);
                 let shuffled = scramble_index_32(index[l], set_key) & low_mask_32(bits[l]);
                 let keys = pair_key(set_key, 0);
-                x[l] = to_unit_f32(owen_scramble_reversed(
-                    sobol_reversed_32_in(shuffled, &v0),
-                    keys as u32,
-                ));
-                y[l] = to_unit_f32(owen_scramble_reversed(
-                    sobol_reversed_32_in(shuffled, &v1),
-                    (keys >> 32) as u32,
-                ));
+                x[l] = point_32(shuffled, &v0, keys as u32);
+                y[l] = point_32(shuffled, &v1, (keys >> 32) as u32);
             });
             for (l, (p, out)) in chunk[..m].iter().zip(out.iter_mut()).enumerate() {
                 *out = match *p {
