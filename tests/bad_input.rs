@@ -618,3 +618,27 @@ fn big_endian_and_ascii_ply_files_of_another_writer_render() {
         assert!(o.status.success(), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn ply_header_free_text_is_skipped_with_one_warning() {
+    for name in ["free_text_ascii.ply", "free_text_binary.ply"] {
+        let dir = TempDir::new("bad-input", name);
+        let p = ply_fixture(&dir, name);
+        let o = render(&dir, &p, &["--point-light", "0.2,0.2,3,5,5,5"]);
+        assert_warns(
+            &dir,
+            &o,
+            &[&format!(
+                "{name}: header line 3 has no PLY keyword (free text without \"comment\"), \
+                 skipped: \"Created by Blender3D 247 - www.blender.org, source file: 'tetra.blend'\""
+            )],
+        );
+        let e = stderr(&o);
+        assert_eq!(e.matches("has no PLY keyword").count(), 1, "{e}");
+        let more = e.contains("(and 1 more such line)");
+        assert_eq!(more, name == "free_text_binary.ply", "{e}");
+        let info = lumiere(&["info".as_ref(), p.as_os_str()]);
+        let out = String::from_utf8_lossy(&info.stdout);
+        assert!(out.contains("triangles:  4\n"), "{name}: {out}");
+    }
+}

@@ -5,6 +5,7 @@
 //! ply
 //! format binary_little_endian 1.0        (or ascii, binary_big_endian)
 //! comment ...                            (comment and obj_info lines are skipped)
+//! Created by ...                         (free text: skipped, see below)
 //! element vertex 8
 //! property float x                       (char uchar short ushort int uint float double,
 //! property list uchar int vertex_indices  or int8 uint8 int16 uint16 int32 uint32 float32 float64)
@@ -12,6 +13,12 @@
 //! ```
 //! Lines end with LF or CR LF. The header is read at most [`MAX_HEADER_BYTES`] far, so a file
 //! without `end_header` is an error, not an unbounded read.
+//!
+//! Old exporters (Blender 2.4x, VCG, some scanner tools) wrote free text into the header without
+//! the `comment` keyword, e.g. `Created by Blender3D 247 - www.blender.org, source file: ...`.
+//! After the format line, a line whose first word is not a PLY keyword is kept in
+//! [`Header::free_text`] and otherwise skipped (the loader warns about it); everything else
+//! about the header must still be well formed. Before the format line such a line is an error.
 
 /// How far the header is searched for `end_header`.
 pub(super) const MAX_HEADER_BYTES: usize = 1 << 20;
@@ -190,6 +197,9 @@ pub(super) struct Header {
     pub elements: Vec<Element>,
     /// Byte offset of the first data byte (just after the `end_header` line).
     pub data_offset: usize,
+    /// Lines after the format line whose first word is no PLY keyword, skipped: (1-based line
+    /// number, the line).
+    pub free_text: Vec<(usize, String)>,
 }
 
 /// Parses the header at the start of `bytes` (which may hold data after it). Errors name the
@@ -199,6 +209,7 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Header, String> {
     let mut line_no = 0usize;
     let mut format = None;
     let mut elements: Vec<Element> = Vec::new();
+    let mut free_text = Vec::new();
     loop {
         let Some(len) = bytes[pos..].iter().position(|&b| b == b'\n') else {
             return Err(if bytes.len() >= MAX_HEADER_BYTES {
@@ -309,9 +320,15 @@ pub(super) fn parse(bytes: &[u8]) -> Result<Header, String> {
                     format,
                     elements,
                     data_offset: pos,
+                    free_text,
                 });
             }
-            other => return Err(err(format!("unknown header keyword {other:?}"))),
+            _ if format.is_some() => free_text.push((line_no, line.to_string())),
+            other => {
+                return Err(err(format!(
+                    "unknown header keyword {other:?} before the format line"
+                )))
+            }
         }
     }
 }
@@ -373,11 +390,45 @@ mod tests {
                 "ends before its end_header",
             ),
             (
-                b"ply\nformat ascii 1.0\nbogus\nend_header\n",
-                "unknown header keyword",
+                b"ply\nbogus\nformat ascii 1.0\nend_header\n",
+                "unknown header keyword \"bogus\" before the format line",
             ),
         ];
         for (text, needle) in cases {
+            let e = parse(text).unwrap_err();
+            assert!(e.contains(needle), "{e:?} lacks {needle:?}");
+        }
+    }
+
+    #[test]
+    fn free_text_after_the_format_line_is_kept_and_skipped() {
+        let text = b"ply\r\nformat ascii 1.0\r\nCreated by Blender3D 247 - www.blender.org\r\n\
+            element vertex 1\r\nproperty float x\r\nVCG  exported\r\nend_header\r\n";
+        let h = parse(text).unwrap();
+        assert_eq!(
+            h.free_text,
+            vec![
+                (3, "Created by Blender3D 247 - www.blender.org".to_string()),
+                (6, "VCG  exported".to_string())
+            ]
+        );
+        assert_eq!(h.elements.len(), 1);
+        assert_eq!(h.elements[0].properties.len(), 1);
+        // A free-text line does not excuse a broken header around it.
+        for (text, needle) in [
+            (
+                &b"ply\nformat ascii 1.0\nCreated by me\nproperty float x\nend_header\n"[..],
+                "a property before any element",
+            ),
+            (
+                b"ply\nformat ascii 1.0\nCreated by me\nelement v 1\nproperty half x\nend_header\n",
+                "unknown property type",
+            ),
+            (
+                b"ply\nformat ascii 1.0\nCreated by me\nelement v 1\n",
+                "ends before its end_header",
+            ),
+        ] {
             let e = parse(text).unwrap_err();
             assert!(e.contains(needle), "{e:?} lacks {needle:?}");
         }

@@ -117,6 +117,9 @@ fn load_with(path: &Path, opts: &LoadOptions, window: Option<usize>) -> Result<S
     let header = header::parse(&head).map_err(|m| error(path, m))?;
     drop(head);
     let mut warnings = Vec::new();
+    if let Some(w) = free_text_warning(&header, path) {
+        warnings.push(w);
+    }
     let layout = layout(&header, path, &mut warnings)?;
     check_sizes(&header, file_len).map_err(|m| error(path, m))?;
 
@@ -138,6 +141,25 @@ fn load_with(path: &Path, opts: &LoadOptions, window: Option<usize>) -> Result<S
     };
     drop(file);
     assemble(parsed, path, opts, warnings)
+}
+
+/// One warning for the header's free-text lines (see [`header`]): the first one quoted (cut at
+/// 80 characters), the others counted.
+fn free_text_warning(header: &Header, path: &Path) -> Option<String> {
+    let ((line_no, text), rest) = header.free_text.split_first()?;
+    let mut quoted: String = text.chars().take(80).collect();
+    if quoted.len() < text.len() {
+        quoted.push_str("...");
+    }
+    let more = match rest.len() {
+        0 => String::new(),
+        n => format!(" (and {n} more such line{})", if n == 1 { "" } else { "s" }),
+    };
+    Some(format!(
+        "{}: header line {line_no} has no PLY keyword (free text without \"comment\"), skipped: \
+         {quoted:?}{more}",
+        path.display()
+    ))
 }
 
 /// The first bytes of the file, enough for any header [`header::parse`] accepts.

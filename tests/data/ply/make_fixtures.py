@@ -63,3 +63,19 @@ write("bad_format.ply", b"ply\nformat binary_middle_endian 1.0\nelement vertex 0
 write("no_z.ply", b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
       b"element face 1\nproperty list uchar int vertex_indices\nend_header\n"
       b"0 0\n1 0\n0 1\n3 0 1 2\n")
+
+# Free text in the header without the "comment" keyword, as Blender 2.4x wrote it (third line),
+# in an ASCII file with normals and s/t like Blender's and in a binary little-endian file.
+BLENDER = "Created by Blender3D 247 - www.blender.org, source file: 'tetra.blend'"
+lines = ["ply", "format ascii 1.0", BLENDER, "element vertex 4",
+         "property float x", "property float y", "property float z",
+         "property float nx", "property float ny", "property float nz",
+         "property float s", "property float t",
+         "element face 4", "property list uchar uint vertex_indices", "end_header"]
+for (x, y, z) in TETRA:
+    lines.append("%g %g %g 0 0 1 %g %g" % (x, y, z, x, y))
+lines += ["3 %d %d %d" % f for f in FACES]
+write("free_text_ascii.ply", ("\n".join(lines) + "\n").encode())
+write("free_text_binary.ply", binary("binary_little_endian", TETRA, FACES).replace(
+    b"comment written by make_fixtures.py (struct)\n",
+    (BLENDER + "\nVCG exported this mesh\n").encode()))
