@@ -17,9 +17,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-/// Without settings a scene renders with MIS path tracing at depth 8.
+/// Without settings a scene renders with MIS path tracing at depth 8, one light sample (and so
+/// one BSDF sample) per vertex, as Mitsuba and pbrt do by default.
 pub(crate) const DEFAULT_MAX_DEPTH: u32 = 8;
 pub(crate) const DEFAULT_DIRECT: &str = "mis";
+pub(crate) const DEFAULT_SAMPLES: u32 = 1;
 /// Error batches of the Sobol samplers when an error estimate is asked for: 7 degrees of freedom
 /// per pixel.
 pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
@@ -46,11 +48,11 @@ pub(crate) struct RenderArgs {
     /// Worker threads (default or 0: one per core; more than 8 per core are lowered to that).
     #[arg(long, value_parser = lumiere::threads::parse_threads)]
     pub(crate) threads: Option<usize>,
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub(crate) eye: Option<String>,
-    #[arg(long = "look-at", value_name = "X,Y,Z")]
+    #[arg(long = "look-at", allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub(crate) look_at: Option<String>,
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub(crate) up: Option<String>,
     /// Vertical field of view in degrees.
     #[arg(long)]
@@ -58,7 +60,7 @@ pub(crate) struct RenderArgs {
     /// Direct-light estimator: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis.
     #[arg(long)]
     pub(crate) direct: Option<String>,
-    /// Directions or light points per shading point (N).
+    /// Directions or light points per shading point (N; default: the scene file's, else 1).
     #[arg(long)]
     pub(crate) samples: Option<u32>,
     /// Path length limit (1 = direct light only).
@@ -73,8 +75,8 @@ pub(crate) struct RenderArgs {
     /// Sampler: independent, sobol or zsobol.
     #[arg(long)]
     pub(crate) sampler: Option<String>,
-    /// Exposure in stops for PNG output.
-    #[arg(long, default_value_t = 0.0)]
+    /// Exposure in stops for PNG output (negative darkens).
+    #[arg(long, allow_negative_numbers = true, default_value_t = 0.0)]
     pub(crate) exposure: f32,
     /// Write timings and ray counts as JSON.
     #[arg(long, value_name = "FILE.json")]
@@ -87,7 +89,7 @@ pub(crate) struct RenderArgs {
     #[arg(long, value_name = "ISA", default_value = "auto")]
     pub(crate) simd: lumiere::simd::Isa,
     /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
-    #[arg(long, value_name = "X0,Y0,X1,Y1")]
+    #[arg(long, allow_hyphen_values = true, value_name = "X0,Y0,X1,Y1")]
     pub(crate) crop: Option<String>,
     /// Render only camera samples A..B (of 0..spp) of each pixel, as a mergeable part.
     #[arg(long = "sample-range", value_name = "A..B")]
@@ -187,7 +189,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .or(rs.direct.as_deref())
         .unwrap_or(DEFAULT_DIRECT)
         .parse()?;
-    let samples = a.samples.or(rs.samples).unwrap_or(16);
+    let samples = a.samples.or(rs.samples).unwrap_or(DEFAULT_SAMPLES);
     if samples == 0 {
         bail!("--samples 0: each shading point needs at least one direction or light point");
     }

@@ -16,7 +16,11 @@ pub(crate) struct SceneArgs {
     #[arg(long = "emit", value_name = "MATERIAL=R,G,B")]
     pub(crate) emit: Vec<String>,
     /// Add a point light: X,Y,Z,R,G,B (position, intensity). May be repeated.
-    #[arg(long = "point-light", value_name = "X,Y,Z,R,G,B")]
+    #[arg(
+        long = "point-light",
+        allow_hyphen_values = true,
+        value_name = "X,Y,Z,R,G,B"
+    )]
     pub(crate) point_light: Vec<String>,
     /// OBJ parser: auto (our parallel parser, tobj for anything it does not cover) or tobj.
     #[arg(long = "obj-parser", default_value = "auto", value_parser = ["auto", "tobj"])]
