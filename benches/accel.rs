@@ -1,4 +1,4 @@
-//! Criterion bench of the two backends on a displaced sphere of 10^5 triangles: build time and
+//! Criterion bench of every backend on a displaced sphere of 10^5 triangles: build time and
 //! the three ray sets of `lumiere::accel_bench` (coherent camera, incoherent bounce, shadow),
 //! timed separately. The full sweep over sizes and Embree settings is
 //! `cargo run --release --example bench_accel` (see docs/accel.md).

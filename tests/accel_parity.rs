@@ -9,8 +9,8 @@
 use glam::Vec3;
 use lumiere::accel::gen::displaced_sphere;
 use lumiere::accel::{
-    self, AccelError, Backend, BruteForceTracer, BvhQuality, BvhTracer, EmbreeOptions,
-    EmbreeTracer, Tracer,
+    self, AccelError, Backend, BruteForceTracer, BvhQuality, EmbreeOptions, EmbreeTracer,
+    ObvhsTracer, Tracer,
 };
 use lumiere::accel_bench::{camera_rays, random_rays, shadow_rays};
 use lumiere::embree::SceneFlags;
@@ -210,14 +210,18 @@ fn check(mesh_name: &str, mesh: Arc<TriangleMesh>, sets: RaySets, watertight_set
             &all,
         ),
         (
-            accel::build(Backend::Bvh, Arc::clone(&mesh), &EmbreeOptions::default()).unwrap(),
+            Box::new(ObvhsTracer::build_with(Arc::clone(&mesh), BvhQuality::Slow).unwrap()),
             &all,
         ),
+    ]
+    .into_iter()
+    .chain(Backend::ALL[1..].iter().map(|&b| {
         (
-            Box::new(BvhTracer::build_with(Arc::clone(&mesh), BvhQuality::Slow).unwrap()),
+            accel::build(b, Arc::clone(&mesh), &EmbreeOptions::default()).unwrap(),
             &all,
-        ),
-    ];
+        )
+    }))
+    .collect();
     for (tracer, sets) in &tracers {
         let total: usize = sets.iter().map(|(_, r)| r.len()).sum();
         let (problems, hits) = compare(mesh_name, sets, &reference, tracer.as_ref());
@@ -260,7 +264,7 @@ fn grid_with_shared_edges_agrees_and_never_leaks() {
         vec![("edges", edge_rays())],
     );
     // Every edge ray crosses the grid's interior: none may slip through.
-    let bvh = BvhTracer::build(mesh).unwrap();
+    let bvh = ObvhsTracer::build(mesh).unwrap();
     let leaks = edge_rays()
         .iter()
         .filter(|r| bvh.intersect(r).is_none())
@@ -271,7 +275,7 @@ fn grid_with_shared_edges_agrees_and_never_leaks() {
 #[test]
 fn shadow_rays_stop_before_tfar_and_start_after_tnear() {
     let mesh = grid();
-    let bvh = BvhTracer::build(Arc::clone(&mesh)).unwrap();
+    let bvh = ObvhsTracer::build(Arc::clone(&mesh)).unwrap();
     let embree = accel::build(Backend::Embree, mesh, &EmbreeOptions::default()).unwrap();
     let o = Vec3::new(3.3, 4.6, 2.0);
     let d = Vec3::new(0.0, 0.0, -4.0); // the plane is at t = 0.5
@@ -409,7 +413,7 @@ fn instanced_scenes_agree_on_instance_primitive_and_t() {
     let tracers: Vec<Box<dyn Tracer>> = vec![
         accel::build_instances(Backend::Embree, &g, &EmbreeOptions::default()).unwrap(),
         Box::new(EmbreeTracer::build_instances(&g, &robust()).unwrap()),
-        accel::build_instances(Backend::Bvh, &g, &EmbreeOptions::default()).unwrap(),
+        accel::build_instances(Backend::Obvhs, &g, &EmbreeOptions::default()).unwrap(),
     ];
     let mut hits_total = 0;
     let mut problems = Vec::new();

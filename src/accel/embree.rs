@@ -185,6 +185,10 @@ impl Tracer for EmbreeTracer {
         self.scene.occluded_batch(rays, occluded, coherent)
     }
 
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(EmbreeTracer::memory_bytes(self))
+    }
+
     fn name(&self) -> String {
         format!("embree {}", rtc::version())
     }

@@ -1,38 +1,89 @@
 //! The tracing interface between shading and acceleration structures (pbrt's `Intersect` /
-//! `IntersectP`): the integrators see only [`Tracer`], so Embree and a pure-Rust BVH are compared
-//! through exactly the same shading code. One file per backend.
+//! `IntersectP`): the integrators see only [`Tracer`], so Embree and the pure-Rust BVHs are
+//! compared through exactly the same shading code. One file per backend, named after its crate:
+//! [`embree`] (Intel Embree through FFI), [`obvhs`] (its compressed 8-wide BVH), [`obvhs_bvh2`]
+//! (its binary BVH), [`bvh`] (the `bvh` crate's SAH BVH) and [`parry`] (parry3d's BVH, binned or
+//! PLOC). The pure-Rust ones share the leaf triangles and the watertight test ([`leaves`],
+//! [`watertight`]); [`brute`] is the reference for tests. `docs/accel.md` compares them.
 
+pub mod brute;
 pub mod bvh;
 mod embree;
 pub mod gen;
+pub mod instanced;
+pub mod leaves;
+pub mod obvhs;
+pub mod obvhs_bvh2;
+pub mod parry;
+pub mod watertight;
 
-pub use self::bvh::instanced::InstancedBvhTracer;
-pub use self::bvh::{BruteForceTracer, BvhError, BvhQuality, BvhTracer};
+pub use self::brute::BruteForceTracer;
+pub use self::bvh::BvhCrateTracer;
 pub use self::embree::{auto_build, EmbreeOptions, EmbreeTracer, LARGE_MESH_TRIANGLES};
+pub use self::instanced::InstancedBvhTracer;
+pub use self::leaves::BvhError;
+pub use self::obvhs::{BvhQuality, ObvhsTracer};
+pub use self::obvhs_bvh2::ObvhsBvh2Tracer;
+pub use self::parry::{ParryBuild, ParryTracer};
 
 use crate::geometry::{Hit, Instances, Ray, TriangleMesh};
 use std::sync::Arc;
 
-/// Which acceleration structure traces the rays (`--accel embree|bvh`).
+/// Which acceleration structure traces the rays (`--accel NAME`, names after the crates).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum Backend {
     /// Intel Embree through FFI.
     #[default]
     Embree,
-    /// The pure-Rust compressed wide BVH ([`BvhTracer`]).
+    /// `obvhs`'s compressed wide BVH ([`ObvhsTracer`]).
+    Obvhs,
+    /// `obvhs`'s binary BVH ([`ObvhsBvh2Tracer`]).
+    ObvhsBvh2,
+    /// The `bvh` crate's SAH BVH ([`BvhCrateTracer`]).
     Bvh,
+    /// parry3d's BVH, binned SAH build ([`ParryTracer`]).
+    Parry,
+    /// parry3d's BVH, PLOC build.
+    ParryPloc,
 }
 
 impl Backend {
     /// Every backend, in the order benchmarks list them.
-    pub const ALL: [Backend; 2] = [Backend::Embree, Backend::Bvh];
+    pub const ALL: [Backend; 6] = [
+        Backend::Embree,
+        Backend::Obvhs,
+        Backend::ObvhsBvh2,
+        Backend::Bvh,
+        Backend::Parry,
+        Backend::ParryPloc,
+    ];
 
     /// The name used on the command line and in reports.
     pub const fn name(self) -> &'static str {
         match self {
             Self::Embree => "embree",
+            Self::Obvhs => "obvhs",
+            Self::ObvhsBvh2 => "obvhs-bvh2",
             Self::Bvh => "bvh",
+            Self::Parry => "parry",
+            Self::ParryPloc => "parry-ploc",
         }
+    }
+
+    /// The names of [`Backend::ALL`], comma-separated.
+    pub fn names() -> String {
+        Self::ALL.map(Self::name).join(", ")
+    }
+
+    /// Builds this backend's single-mesh tracer, a pure-Rust one (every backend but Embree).
+    fn build_pure(self, mesh: Arc<TriangleMesh>) -> Result<Box<dyn Tracer>, BvhError> {
+        Ok(match self {
+            Self::Embree | Self::Obvhs => Box::new(ObvhsTracer::build(mesh)?),
+            Self::ObvhsBvh2 => Box::new(ObvhsBvh2Tracer::build(mesh)?),
+            Self::Bvh => Box::new(BvhCrateTracer::build(mesh)?),
+            Self::Parry => Box::new(ParryTracer::build(mesh, ParryBuild::Binned)?),
+            Self::ParryPloc => Box::new(ParryTracer::build(mesh, ParryBuild::Ploc)?),
+        })
     }
 }
 
@@ -55,7 +106,7 @@ impl std::str::FromStr for Backend {
 /// Why an acceleration structure could not be chosen or built.
 #[derive(Debug, thiserror::Error)]
 pub enum AccelError {
-    #[error("unknown acceleration backend {0:?} (valid: embree, bvh)")]
+    #[error("unknown acceleration backend {0:?} (valid: {names})", names = Backend::names())]
     UnknownBackend(String),
     #[error("Embree: {0}")]
     Embree(#[from] crate::embree::Error),
@@ -63,7 +114,7 @@ pub enum AccelError {
     Bvh(#[from] BvhError),
 }
 
-/// Builds the chosen backend over `mesh`; `embree` options are ignored by the BVH.
+/// Builds the chosen backend over `mesh`; `embree` options are ignored by the others.
 pub fn build(
     backend: Backend,
     mesh: Arc<TriangleMesh>,
@@ -71,12 +122,13 @@ pub fn build(
 ) -> Result<Box<dyn Tracer>, AccelError> {
     Ok(match backend {
         Backend::Embree => Box::new(EmbreeTracer::build(mesh, embree)?),
-        Backend::Bvh => Box::new(BvhTracer::build(mesh)?),
+        other => other.build_pure(mesh)?,
     })
 }
 
-/// Builds the chosen backend over a scene of instances: Embree's instances, or the BVH's two
-/// levels; one mesh placed once with the identity is built as a plain mesh, as [`build`] does.
+/// Builds the chosen backend over a scene of instances: Embree's instances, or, for a pure-Rust
+/// backend, two levels (an `obvhs` BVH over the instances, the backend's own structure per
+/// mesh); one mesh placed once with the identity is built as a plain mesh, as [`build`] does.
 pub fn build_instances(
     backend: Backend,
     geometry: &Instances,
@@ -87,7 +139,11 @@ pub fn build_instances(
     }
     Ok(match backend {
         Backend::Embree => Box::new(EmbreeTracer::build_instances(geometry, embree)?),
-        Backend::Bvh => Box::new(InstancedBvhTracer::build(geometry, BvhQuality::default())?),
+        other => Box::new(InstancedBvhTracer::build_with(
+            geometry,
+            BvhQuality::default(),
+            |mesh| other.build_pure(mesh),
+        )?),
     })
 }
 
@@ -117,6 +173,11 @@ pub trait Tracer: Send + Sync {
         }
     }
 
-    /// A short name for logs and stats ("embree 3.13.5", "bvh").
+    /// Bytes of the acceleration structure (without the mesh), where the backend knows them.
+    fn memory_bytes(&self) -> Option<usize> {
+        None
+    }
+
+    /// A short name for logs and stats ("embree 3.13.5", "obvhs (cwbvh, medium)").
     fn name(&self) -> String;
 }

@@ -16,7 +16,7 @@
 pub mod plot;
 
 use crate::accel::{
-    gen, AccelError, Backend, BvhQuality, BvhTracer, EmbreeOptions, EmbreeTracer, Tracer,
+    gen, AccelError, Backend, BvhQuality, EmbreeOptions, EmbreeTracer, ObvhsTracer, Tracer,
 };
 use crate::embree::{BuildQuality, SceneFlags};
 use crate::geometry::{offset_ray_origin, Hit, Ray, TriangleMesh};
@@ -186,7 +186,7 @@ impl BenchConfig {
                 if compact { "+compact" } else { "" }
             )
         };
-        let bvh_name = |q: &BvhQuality| format!("bvh:{}", q.name());
+        let bvh_name = |q: &BvhQuality| format!("obvhs:{}", q.name());
         let known: Vec<String> = config
             .embree
             .iter()
@@ -316,9 +316,9 @@ pub fn bench_accel(
         rows.push(row);
     }
     for &quality in &config.bvh {
-        let mut row = empty(Backend::Bvh, quality.name().to_owned());
+        let mut row = empty(Backend::Obvhs, quality.name().to_owned());
         let start = Instant::now();
-        let tracer = BvhTracer::build_with(Arc::clone(mesh), quality)?;
+        let tracer = ObvhsTracer::build_with(Arc::clone(mesh), quality)?;
         row.build_s = start.elapsed().as_secs_f64();
         row.memory_bytes = tracer.memory_bytes();
         measure(&tracer, &sets, &mut row);
@@ -465,7 +465,7 @@ pub fn write_markdown(rows: &[BenchRow], w: &mut impl Write) -> io::Result<()> {
             rows.iter()
                 .find(|r| r.triangles == n && r.backend == b && r.variant == "medium")
         };
-        if let (Some(e), Some(b)) = (find(Backend::Embree), find(Backend::Bvh)) {
+        if let (Some(e), Some(b)) = (find(Backend::Embree), find(Backend::Obvhs)) {
             let q = |x: f64, y: f64| x / y;
             writeln!(
                 w,
@@ -561,7 +561,7 @@ mod tests {
     fn variants_restrict_the_sweep_and_unknown_names_fail() {
         let all = BenchConfig::with_variants(&[]).unwrap();
         assert_eq!((all.embree.len(), all.bvh.len()), (6, 2));
-        let names = ["bvh:medium".to_string(), "embree:medium".to_string()];
+        let names = ["obvhs:medium".to_string(), "embree:medium".to_string()];
         let some = BenchConfig::with_variants(&names).unwrap();
         assert_eq!(some.embree, vec![(BuildQuality::Medium, false)]);
         assert_eq!(some.bvh, vec![BvhQuality::Medium]);
@@ -571,7 +571,10 @@ mod tests {
             (vec![(BuildQuality::Low, true)], 0)
         );
         let e = BenchConfig::with_variants(&["embree:ultra".to_string()]).unwrap_err();
-        assert!(e.contains("embree:ultra") && e.contains("bvh:fast"), "{e}");
+        assert!(
+            e.contains("embree:ultra") && e.contains("obvhs:fast"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -603,7 +606,7 @@ mod tests {
         // The CSV reads back (to the printed precision).
         let back = read_csv(&csv).unwrap();
         assert_eq!(back.len(), 2);
-        assert_eq!((back[1].backend, back[1].triangles), (Backend::Bvh, n));
+        assert_eq!((back[1].backend, back[1].triangles), (Backend::Obvhs, n));
         assert!((back[0].camera_mrays - rows[0].camera_mrays).abs() < 1e-3);
         assert!(read_csv("a,b\n").is_err());
     }

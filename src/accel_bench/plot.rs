@@ -232,7 +232,7 @@ mod tests {
     fn svg_has_a_line_per_series_and_png_decodes() {
         let rows: Vec<BenchRow> = [10_000, 100_000, 1_000_000]
             .iter()
-            .flat_map(|&n| [row(Backend::Embree, n, 8.0), row(Backend::Bvh, n, 2.0)])
+            .flat_map(|&n| [row(Backend::Embree, n, 8.0), row(Backend::Obvhs, n, 2.0)])
             .collect();
         let s = svg(&rows, (900, 400)).unwrap();
         // Both configurations' colours, and a line per series at least (the grid and the
@@ -240,7 +240,7 @@ mod tests {
         assert!(s.matches("<polyline").count() >= 8, "{s}");
         assert!(s.contains("#1F77B4") && s.contains("#D62728"), "{s}");
         if font_available() {
-            assert!(s.contains("bvh medium") && s.contains("Mrays/s"));
+            assert!(s.contains("obvhs medium") && s.contains("Mrays/s"));
         }
         let p = png(&rows, (450, 200)).unwrap();
         let img = image::load_from_memory(&p).unwrap();

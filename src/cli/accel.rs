@@ -8,7 +8,8 @@ use lumiere::embree::{BuildQuality, SceneFlags};
 /// How the acceleration structure is built.
 #[derive(Args, Clone)]
 pub(crate) struct AccelArgs {
-    /// Acceleration structure: embree or bvh (pure Rust).
+    /// Acceleration structure: embree, or a pure-Rust BVH named after its crate: obvhs
+    /// (compressed 8-wide), obvhs-bvh2, bvh, parry (binned SAH) or parry-ploc.
     #[arg(long, default_value = "embree")]
     pub(crate) accel: String,
     /// Embree build quality: low (Morton), medium, high, or auto: high, but low from

@@ -1,6 +1,7 @@
 //! Two-level BVH for scenes of instances (pbrt-v4 §7.1.4; the same split as Embree's instances):
-//! one [`BvhTracer`] per distinct mesh, built in the mesh's own space, and a top-level compressed
-//! wide BVH over the world-space boxes of the instances. A ray descends the top level in world
+//! one tracer per distinct mesh (any pure-Rust backend's, [`ObvhsTracer`] by default), built in
+//! the mesh's own space, and a top-level `obvhs` compressed wide BVH over the world-space boxes
+//! of the instances. A ray descends the top level in world
 //! space; at an instance it is carried into the mesh's space by the instance's inverse transform
 //! (`o' = M⁻¹ o`, `d' = M⁻¹ d`, so `t` needs no conversion) and traced through that mesh's BVH
 //! with the closest `t` found so far as its `tfar`.
@@ -12,12 +13,13 @@
 //! Hits carry `inst_id` (the instance's index), `prim_id` in its mesh and `ng` in the mesh's
 //! space, as Embree reports instanced hits.
 
-use super::{BvhError, BvhQuality, BvhTracer};
+use super::{BvhError, BvhQuality, ObvhsTracer};
 use crate::accel::Tracer;
-use crate::geometry::{mesh_bounds, Hit, Instances, Ray, Transform};
+use crate::geometry::{mesh_bounds, Hit, Instances, Ray, Transform, TriangleMesh};
+use ::obvhs::aabb::Aabb;
+use ::obvhs::cwbvh::CwBvh;
 use glam::Vec3A;
-use obvhs::aabb::Aabb;
-use obvhs::cwbvh::CwBvh;
+use std::sync::Arc;
 use std::time::Duration;
 
 /// A BVH over instances of meshes, each mesh's BVH shared by all its instances.
@@ -28,19 +30,30 @@ pub struct InstancedBvhTracer {
     leaf_instances: Vec<u32>,
     /// Per instance: its mesh and transform.
     instances: Vec<(u32, Transform)>,
-    /// One BVH per mesh, in the mesh's space.
-    meshes: Vec<BvhTracer>,
-    quality: BvhQuality,
+    /// One tracer per mesh, in the mesh's space.
+    meshes: Vec<Box<dyn Tracer>>,
 }
 
 impl InstancedBvhTracer {
     /// Builds one BVH per mesh and the top level over the instances, with the given preset for
     /// both.
     pub fn build(geometry: &Instances, quality: BvhQuality) -> Result<Self, BvhError> {
+        Self::build_with(geometry, quality, |m| {
+            Ok(Box::new(ObvhsTracer::build_with(m, quality)?) as Box<dyn Tracer>)
+        })
+    }
+
+    /// Builds each mesh's tracer with `per_mesh` and the top level (`obvhs` with the preset
+    /// `quality`) over the instances.
+    pub fn build_with(
+        geometry: &Instances,
+        quality: BvhQuality,
+        per_mesh: impl Fn(Arc<TriangleMesh>) -> Result<Box<dyn Tracer>, BvhError>,
+    ) -> Result<Self, BvhError> {
         let meshes = geometry
             .meshes
             .iter()
-            .map(|m| BvhTracer::build_with(std::sync::Arc::clone(m), quality))
+            .map(|m| per_mesh(Arc::clone(m)))
             .collect::<Result<Vec<_>, _>>()?;
         let bounds: Vec<_> = geometry.meshes.iter().map(|m| mesh_bounds(m)).collect();
         let mut boxes = Vec::new();
@@ -61,7 +74,8 @@ impl InstancedBvhTracer {
             (None, Vec::new())
         } else {
             let mut core_time = Duration::ZERO;
-            let bvh = obvhs::cwbvh::builder::build_cwbvh(&boxes, quality.params(), &mut core_time);
+            let bvh =
+                ::obvhs::cwbvh::builder::build_cwbvh(&boxes, quality.params(), &mut core_time);
             let order = bvh
                 .primitive_indices
                 .iter()
@@ -74,14 +88,13 @@ impl InstancedBvhTracer {
             leaf_instances,
             instances,
             meshes,
-            quality,
         })
     }
 
     /// Bytes held by the top level and every mesh's BVH (without the meshes themselves).
     pub fn memory_bytes(&self) -> usize {
         let top = self.top.as_ref().map_or(0, |b| {
-            b.nodes.capacity() * std::mem::size_of::<obvhs::cwbvh::node::CwBvhNode>()
+            b.nodes.capacity() * std::mem::size_of::<::obvhs::cwbvh::node::CwBvhNode>()
                 + b.primitive_indices.capacity() * 4
         });
         top + self.leaf_instances.capacity() * 4
@@ -89,12 +102,12 @@ impl InstancedBvhTracer {
             + self
                 .meshes
                 .iter()
-                .map(BvhTracer::memory_bytes)
+                .map(|m| m.memory_bytes().unwrap_or(0))
                 .sum::<usize>()
     }
 
-    fn world_ray(ray: &Ray) -> obvhs::ray::Ray {
-        obvhs::ray::Ray::new(
+    fn world_ray(ray: &Ray) -> ::obvhs::ray::Ray {
+        ::obvhs::ray::Ray::new(
             Vec3A::from(ray.o),
             Vec3A::from(ray.d),
             ray.tnear.max(0.0),
@@ -111,7 +124,7 @@ impl Tracer for InstancedBvhTracer {
         }
         let mut best: Option<Hit> = None;
         let mut tfar = ray.tfar;
-        let mut ray_hit = obvhs::ray::RayHit::none();
+        let mut ray_hit = ::obvhs::ray::RayHit::none();
         top.ray_traverse(Self::world_ray(ray), &mut ray_hit, |_, leaf| {
             let inst = self.leaf_instances[leaf];
             let (mesh, transform) = &self.instances[inst as usize];
@@ -147,10 +160,16 @@ impl Tracer for InstancedBvhTracer {
         })
     }
 
+    fn memory_bytes(&self) -> Option<usize> {
+        Some(InstancedBvhTracer::memory_bytes(self))
+    }
+
     fn name(&self) -> String {
         format!(
-            "bvh (obvhs cwbvh, {}, two levels over {} instances)",
-            self.quality.name(),
+            "{}, two levels over {} instances",
+            self.meshes
+                .first()
+                .map_or_else(|| "empty".to_string(), |m| m.name()),
             self.instances.len()
         )
     }
