@@ -6,6 +6,7 @@ use clap::{Parser, Subcommand};
 mod cli;
 mod split;
 
+use cli::accel::{cmd_bench_accel, BenchAccelArgs};
 use cli::inspect::*;
 use cli::render::*;
 use cli::tools::*;

@@ -496,3 +496,236 @@ fn instanced_scenes_agree_on_instance_primitive_and_t() {
         problems[..problems.len().min(10)].join("\n")
     );
 }
+
+/// Bad input through one backend: it must build or refuse with an error (never panic), and
+/// answer exactly as brute force does (a correct miss where nothing can be hit).
+fn bad_input(backend: Backend) {
+    let build = |mesh: &Arc<TriangleMesh>| {
+        accel::build(backend, Arc::clone(mesh), &EmbreeOptions::default())
+            .unwrap_or_else(|e| panic!("{backend}: building failed: {e}"))
+    };
+    let nan = f32::NAN;
+    let inf = f32::INFINITY;
+    // Rays a renderer must survive: NaN or infinite origins and directions, a zero direction,
+    // an empty or NaN range, and ordinary rays.
+    let down = Vec3::new(0.0, 0.0, -1.0);
+    let mut rays = vec![
+        Ray::new(Vec3::new(0.3, 0.3, 1.0), down),
+        Ray::new(Vec3::new(5.0, 5.0, 1.0), down),
+        Ray::new(Vec3::splat(nan), down),
+        Ray::new(Vec3::new(0.3, 0.3, 1.0), Vec3::splat(nan)),
+        Ray::new(Vec3::new(0.3, inf, 1.0), down),
+        Ray::new(Vec3::new(0.3, 0.3, 1.0), Vec3::new(0.0, inf, -1.0)),
+        Ray::new(Vec3::new(0.3, 0.3, 1.0), Vec3::ZERO),
+        Ray::segment(Vec3::new(0.3, 0.3, 1.0), down, 2.0, 1.0),
+        Ray::segment(Vec3::new(0.3, 0.3, 1.0), down, nan, 5.0),
+        Ray::segment(Vec3::new(0.3, 0.3, 1.0), down, 0.0, nan),
+    ];
+    rays.extend(random_rays(&grid(), 200, SEED));
+    let check = |what: &str, mesh: Arc<TriangleMesh>| {
+        let tracer = build(&mesh);
+        let reference = BruteForceTracer::new(Arc::clone(&mesh));
+        let mut batch = vec![None; rays.len()];
+        tracer.intersect_batch(&rays, &mut batch, false);
+        let mut occ = vec![false; rays.len()];
+        tracer.occluded_batch(&rays, &mut occ, false);
+        for (i, ray) in rays.iter().enumerate() {
+            let (want, got) = (reference.intersect(ray), tracer.intersect(ray));
+            let ctx = format!("{backend} {what} ray {i} {ray:?}");
+            // Finite rays must agree with brute force; for non-finite ones any answer that
+            // does not panic is acceptable only if it is a miss or a real hit.
+            if let Some(why) = disagreement(ray, want.as_ref(), got.as_ref()) {
+                let finite = ray.o.is_finite() && ray.d.is_finite() && !ray.tnear.is_nan();
+                assert!(!finite, "{ctx}: {why}");
+                if let Some(g) = got {
+                    assert!(g.t.is_finite() && g.ng.is_finite(), "{ctx}: {g:?}");
+                }
+            }
+            assert_eq!(got.is_some(), batch[i].is_some(), "{ctx}: batched");
+            assert_eq!(tracer.occluded(ray), occ[i], "{ctx}: occluded batched");
+        }
+    };
+
+    // Empty: no triangles at all.
+    let empty = Arc::new(TriangleMesh::new(Vec::new(), Vec::new(), None, Vec::new()).unwrap());
+    check("empty", empty);
+    // Only degenerate triangles: repeated corners, collinear corners, all one point.
+    let p = vec![
+        Vec3::ZERO,
+        Vec3::X,
+        Vec3::new(2.0, 0.0, 0.0),
+        Vec3::new(0.3, 0.3, 0.0),
+    ];
+    let degenerate = vec![[0, 0, 1], [0, 1, 2], [3, 3, 3], [1, 1, 1]];
+    let n = degenerate.len();
+    check(
+        "degenerate",
+        Arc::new(TriangleMesh::new(p, degenerate, None, vec![0; n]).unwrap()),
+    );
+    // Only NaN and infinite triangles.
+    let p = vec![Vec3::splat(nan), Vec3::X, Vec3::Y, Vec3::new(inf, 0.0, 0.0)];
+    let bad = vec![[0, 1, 2], [3, 1, 2], [0, 3, 0]];
+    check(
+        "non-finite",
+        Arc::new(TriangleMesh::new(p, bad, None, vec![0; 3]).unwrap()),
+    );
+    // The grid with NaN, infinite and degenerate triangles mixed in: the good ones still hit.
+    let g = grid();
+    let mut p = g.positions().to_vec();
+    let mut idx = g.indices().to_vec();
+    let base = p.len() as u32;
+    p.extend([
+        Vec3::splat(nan),
+        Vec3::new(1.0, inf, 0.0),
+        Vec3::new(3.5, 3.5, 0.5),
+    ]);
+    idx.extend([
+        [base, 0, 1],
+        [base + 1, 2, 3],
+        [base + 2, base + 2, base + 2],
+        [5, 5, 6],
+    ]);
+    let n = idx.len();
+    check(
+        "mixed",
+        Arc::new(TriangleMesh::new(p, idx, None, vec![0; n]).unwrap()),
+    );
+    // 2^31 and u32::MAX as vertex indices: the mesh refuses them before any backend sees them.
+    for index in [1u32 << 31, u32::MAX] {
+        let e = TriangleMesh::new(vec![Vec3::ZERO; 3], vec![[0, 1, index]], None, vec![0])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(&index.to_string()), "{e}");
+    }
+}
+
+/// One bad-input test per backend (item by item in [`bad_input`]).
+macro_rules! bad_input_tests {
+    ($($name:ident: $backend:expr,)*) => {$(
+        #[test]
+        fn $name() {
+            bad_input($backend);
+        }
+    )*};
+}
+
+bad_input_tests! {
+    bad_input_embree: Backend::Embree,
+    bad_input_obvhs: Backend::Obvhs,
+    bad_input_obvhs_bvh2: Backend::ObvhsBvh2,
+    bad_input_bvh: Backend::Bvh,
+    bad_input_parry: Backend::Parry,
+    bad_input_parry_ploc: Backend::ParryPloc,
+}
+
+/// Triangle counts whose ids do not fit a `u32` are a clear error for every pure-Rust backend
+/// (2^31 triangles fit; building them needs ~200 GiB, so only the count check is run).
+#[test]
+fn triangle_counts_beyond_u32_are_refused() {
+    use lumiere::accel::leaves::check_triangle_count;
+    assert!(check_triangle_count(1 << 31).is_ok());
+    let e = check_triangle_count(u32::MAX as usize)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains(&u32::MAX.to_string()) && e.contains("at most"),
+        "{e}"
+    );
+}
+
+/// Rendered images: through every backend, equal to Embree's within relMSE [`IMAGE_REL_MSE`]
+/// for direct light (the Cornell box, MIS; a generated 2·10^5-triangle displaced sphere under a
+/// point light), and, for path tracing at depth 3, bit-identical between the pure-Rust
+/// backends (they share the triangle test; Embree's own differs in the last bits, which the
+/// paths amplify: `docs/accel.md`).
+#[test]
+fn rendered_images_agree() {
+    use std::process::Command;
+    const IMAGE_REL_MSE: f64 = 1e-6;
+    let dir = std::env::temp_dir().join(format!("lumiere-accel-images-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let lumiere = |args: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_lumiere"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "lumiere {args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let rel_mse = |a: &std::path::Path, b: &std::path::Path| {
+        let json = lumiere(&[
+            "compare",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        v["rel_mse"].as_f64().unwrap()
+    };
+    let sphere = dir.join("sphere.ply");
+    lumiere(&[
+        "gen",
+        "--triangles",
+        "200000",
+        "--out",
+        sphere.to_str().unwrap(),
+    ]);
+    let cornell = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell-box.toml");
+    let direct: &[&str] = &["--direct", "mis", "--samples", "1", "--max-depth", "1"];
+    let path: &[&str] = &["--direct", "mis", "--samples", "1", "--max-depth", "3"];
+    let light: &[&str] = &["--point-light", "3,3,3,20,20,20"];
+    let scenes: [(&str, &str, Vec<&str>, bool); 3] = [
+        ("cornell-direct", cornell, direct.to_vec(), true),
+        (
+            "sphere-direct",
+            sphere.to_str().unwrap(),
+            [light, direct].concat(),
+            true,
+        ),
+        ("cornell-path", cornell, path.to_vec(), false),
+    ];
+    for (name, scene, extra, against_embree) in scenes {
+        let image = |backend: Backend| {
+            let out = dir.join(format!("{name}-{backend}.exr"));
+            let mut args = vec![
+                "render",
+                scene,
+                "--size",
+                "64x64",
+                "--spp",
+                "4",
+                "--quiet",
+                "--accel",
+                backend.name(),
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend_from_slice(&extra);
+            lumiere(&args);
+            out
+        };
+        let embree = image(Backend::Embree);
+        let obvhs = image(Backend::Obvhs);
+        for backend in Backend::ALL[1..].iter().copied() {
+            let got = image(backend);
+            if against_embree {
+                let e = rel_mse(&got, &embree);
+                assert!(
+                    e <= IMAGE_REL_MSE,
+                    "{name} through {backend}: relMSE {e:e} against Embree's image"
+                );
+            } else {
+                let e = rel_mse(&got, &obvhs);
+                assert_eq!(
+                    e, 0.0,
+                    "{name} through {backend}: relMSE {e:e} against obvhs's"
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

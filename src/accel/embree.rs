@@ -79,14 +79,25 @@ pub struct EmbreeTracer {
 
 /// The renderer's ids for an Embree hit: the instance is `instID[0]`, or the top-level `geomID`
 /// of a mesh attached directly (both are the instance's index); `geom_id` is 0, as each mesh is
-/// one geometry.
+/// one geometry. The normal's zero components are made `+0.0` ([`canonical_zeros`]).
 #[inline(always)]
 fn renderer_ids(mut h: Hit) -> Hit {
     if h.inst_id == NO_INSTANCE {
         h.inst_id = h.geom_id;
     }
     h.geom_id = 0;
+    h.ng = canonical_zeros(h.ng);
     h
+}
+
+/// `v` with every `-0.0` component replaced by `+0.0` (`-0 + 0 = +0` in round-to-nearest). The
+/// sign of a zero normal component is an accident of each triangle test's arithmetic (Embree's
+/// fused cross product and ours give different ones for axis-aligned walls), and frames that
+/// branch on a sign (Duff et al. 2017's `copysign(1, n.z)`) then turn the same sample into
+/// different directions: every backend hands out `+0.0`, so their paths stay the same.
+#[inline(always)]
+pub fn canonical_zeros(v: glam::Vec3) -> glam::Vec3 {
+    v + glam::Vec3::ZERO
 }
 
 impl EmbreeTracer {
@@ -163,26 +174,63 @@ impl EmbreeTracer {
     }
 }
 
+/// Whether Embree accepts `ray` (its `RayK::valid`): origin and direction components within
+/// `FLT_LARGE` (1.844e18), `tnear` and `tfar` not NaN. Debian's Embree asserts this in its packet
+/// kernels and aborts the process on an invalid ray, so such rays never reach it: they miss, as
+/// they do in every other backend.
+#[inline(always)]
+fn embree_valid(ray: &Ray) -> bool {
+    const FLT_LARGE: f32 = 1.844e18;
+    ray.o.abs().max_element() <= FLT_LARGE
+        && ray.d.abs().max_element() <= FLT_LARGE
+        && !ray.tnear.is_nan()
+        && !ray.tfar.is_nan()
+}
+
+/// A valid ray with an empty range, in place of an invalid one in a packet: Embree misses it.
+const EMPTY_RAY: Ray = Ray {
+    o: glam::Vec3::ZERO,
+    d: glam::Vec3::Z,
+    tnear: 1.0,
+    tfar: 0.0,
+};
+
+/// `rays` with every invalid ray replaced by [`EMPTY_RAY`], borrowed when all are valid.
+fn valid_rays(rays: &[Ray]) -> std::borrow::Cow<'_, [Ray]> {
+    if rays.iter().all(embree_valid) {
+        std::borrow::Cow::Borrowed(rays)
+    } else {
+        rays.iter()
+            .map(|r| if embree_valid(r) { *r } else { EMPTY_RAY })
+            .collect()
+    }
+}
+
 impl Tracer for EmbreeTracer {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        if !embree_valid(ray) {
+            return None;
+        }
         self.scene.intersect(ray).map(renderer_ids)
     }
 
     #[inline]
     fn occluded(&self, ray: &Ray) -> bool {
-        self.scene.occluded(ray)
+        embree_valid(ray) && self.scene.occluded(ray)
     }
 
     fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
-        self.scene.intersect_batch(rays, hits, coherent);
+        self.scene
+            .intersect_batch(&valid_rays(rays), hits, coherent);
         for h in hits.iter_mut() {
             *h = h.map(renderer_ids);
         }
     }
 
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
-        self.scene.occluded_batch(rays, occluded, coherent)
+        self.scene
+            .occluded_batch(&valid_rays(rays), occluded, coherent)
     }
 
     fn memory_bytes(&self) -> Option<usize> {

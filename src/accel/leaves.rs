@@ -2,12 +2,13 @@
 //! corners and the mesh's id, in the structure's own order), the test that a ray can hit
 //! anything, and the conversion of a watertight hit ([`super::watertight`]) into the renderer's
 //! [`Hit`] with Embree's conventions (`t` in units of `|d|`, barycentrics of vertices 1 and 2,
-//! Embree's `ng` orientation, `geom_id` and `inst_id` 0). The BVH crates differ only in how they
+//! Embree's `ng` orientation with `+0.0` for zero components, `geom_id` and `inst_id` 0). The BVH crates differ only in how they
 //! build and traverse; the primitive test and its answers are the same code for all of them, so
 //! a disagreement between backends is a traversal's.
 
 #![forbid(unsafe_code)]
 
+use super::embree::canonical_zeros;
 use super::watertight::{geometric_normal, ShearedRay, TriHit};
 use crate::geometry::{Hit, Ray, TriangleMesh};
 use glam::Vec3;
@@ -36,8 +37,14 @@ pub fn prepare(ray: &Ray) -> Option<ShearedRay> {
 
 /// Refuses meshes whose triangle ids do not fit the `u32` ids every backend stores.
 pub fn check_size(mesh: &TriangleMesh) -> Result<(), BvhError> {
-    if mesh.triangle_count() >= u32::MAX as usize {
-        return Err(BvhError::TooManyTriangles(mesh.triangle_count()));
+    check_triangle_count(mesh.triangle_count())
+}
+
+/// Refuses `count` triangles if their ids do not fit a `u32` below `u32::MAX` (which the
+/// builders use as "no primitive").
+pub fn check_triangle_count(count: usize) -> Result<(), BvhError> {
+    if count >= u32::MAX as usize {
+        return Err(BvhError::TooManyTriangles(count));
     }
     Ok(())
 }
@@ -75,7 +82,7 @@ impl LeafTri {
             geom_id: 0,
             prim_id: self.prim,
             inst_id: 0,
-            ng: geometric_normal(self.p[0], self.p[1], self.p[2]),
+            ng: canonical_zeros(geometric_normal(self.p[0], self.p[1], self.p[2])),
         }
     }
 

@@ -1,11 +1,11 @@
-//! `lumiere gen`, `bench-accel`, `merge` and `version`.
+//! `lumiere gen`, `merge` and `version` (`bench-accel` is in `accel.rs`).
 
 use super::render::check_output_format;
 use crate::split::{write_parts, PartInfo};
-use anyhow::{anyhow, Context as _, Result};
+use anyhow::Result;
 use clap::Args;
+use lumiere::accel;
 use lumiere::film::part;
-use lumiere::{accel, accel_bench};
 use std::path::PathBuf;
 
 #[derive(Args)]
@@ -33,22 +33,6 @@ pub(crate) struct GenArgs {
     pub(crate) out: PathBuf,
 }
 
-#[derive(Args)]
-pub(crate) struct BenchAccelArgs {
-    /// Mesh sizes in triangles.
-    #[arg(long, value_delimiter = ',', default_value = "10000,100000,1000000")]
-    pub(crate) sizes: Vec<usize>,
-    /// Where accel.csv and accel.md go.
-    #[arg(long = "out-dir", default_value = "bench-accel")]
-    pub(crate) out_dir: PathBuf,
-    /// Only these variants (default: all), e.g. embree:medium,embree:low+compact,bvh:medium.
-    #[arg(long, value_delimiter = ',')]
-    pub(crate) variants: Vec<String>,
-    /// Measure nothing: plot this accel.csv (of an earlier run) into --out-dir.
-    #[arg(long, value_name = "CSV")]
-    pub(crate) plot: Option<PathBuf>,
-}
-
 /// `lumiere gen`: a displaced sphere of about `--triangles` triangles as OBJ or PLY.
 pub(crate) fn cmd_gen(a: GenArgs) -> Result<()> {
     let is_ply = a
@@ -73,27 +57,6 @@ pub(crate) fn cmd_gen(a: GenArgs) -> Result<()> {
         a.out.display(),
         mesh.triangle_count(),
         mesh.vertex_count()
-    );
-    Ok(())
-}
-
-/// `lumiere bench-accel`: measure (or, with `--plot`, only plot) Embree against the BVH.
-pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
-    if let Some(csv) = &a.plot {
-        let text =
-            std::fs::read_to_string(csv).with_context(|| format!("reading {}", csv.display()))?;
-        let rows = accel_bench::read_csv(&text).map_err(|e| anyhow!("{}: {e}", csv.display()))?;
-        std::fs::create_dir_all(&a.out_dir)?;
-        accel_bench::write_plots(&rows, &a.out_dir)?;
-        eprintln!("wrote {}/accel.svg and accel.png", a.out_dir.display());
-        return Ok(());
-    }
-    let config = accel_bench::BenchConfig::with_variants(&a.variants)
-        .map_err(|e| anyhow!("--variants: {e}"))?;
-    accel_bench::run_bench_accel_with(&a.sizes, &a.out_dir, &config)?;
-    eprintln!(
-        "wrote {}/accel.csv, accel.md, accel.svg and accel.png",
-        a.out_dir.display()
     );
     Ok(())
 }
