@@ -1,7 +1,7 @@
 //! Criterion bench of every backend on a displaced sphere of 10^5 triangles: build time and
 //! the three ray sets of `lumiere::accel_bench` (coherent camera, incoherent bounce, shadow),
-//! timed separately. The full sweep over sizes and Embree settings is
-//! `cargo run --release --example bench_accel` (see docs/accel.md).
+//! timed separately. The full comparison (every ray kind, sizes, parity, medians of passes) is
+//! `lumiere bench-accel` (see docs/accel.md).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use lumiere::accel::gen::displaced_sphere;

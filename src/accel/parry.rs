@@ -2,10 +2,12 @@
 //! Rapier physics engine, built either by binned SAH (Wald 2007; parry's default) or by
 //! locally-ordered clustering (PLOC, Meister and Bittner 2018; sequential in parry), one
 //! triangle per leaf. Traversal is parry's own closest-hit query ([`Bvh::cast_ray`]: best-first
-//! over node pairs, its 4-wide SIMD box test, pruned by the closest `t` so far) and, for
-//! occlusion, its depth-first [`Bvh::traverse`] with an early exit at the first blocker. The
-//! primitive test is ours ([`super::leaves`]), as for every pure-Rust backend, so the leaf
-//! closures return our watertight `t`.
+//! over node pairs, its 4-wide SIMD box test, pruned by the closest `t` so far), for occlusion
+//! too (a blocker ends the search: see [`ParryTracer::occluded`]; parry's depth-first
+//! `Bvh::traverse` with an early exit was 1.8–2.2× slower on shadow and AO rays at 10^4
+//! triangles, its node test being the scalar
+//! one). The primitive test is ours ([`super::leaves`]), as for every pure-Rust backend, so the
+//! leaf closures return our watertight `t`.
 
 #![forbid(unsafe_code)]
 
@@ -15,7 +17,7 @@ use crate::geometry::{Hit, Ray, TriangleMesh};
 use glam::Vec3;
 use parry3d::bounding_volume::Aabb;
 use parry3d::math::Vector;
-use parry3d::partitioning::{Bvh, BvhBuildStrategy, TraversalAction};
+use parry3d::partitioning::{Bvh, BvhBuildStrategy};
 use std::sync::Arc;
 
 /// Which of parry's builders.
@@ -113,24 +115,15 @@ impl Tracer for ParryTracer {
         if self.leaves.is_empty() {
             return false;
         }
-        let pray = Self::parry_ray(ray);
-        let mut hit = false;
-        self.bvh.traverse(|node| {
-            if node.cast_ray(&pray, ray.tfar) == f32::MAX {
-                return TraversalAction::Prune;
-            }
-            if let Some(leaf) = node.leaf_data() {
-                if self.leaves[leaf as usize]
+        // parry has no any-hit query: its closest-hit search with a blocker's cost set to -inf,
+        // below every box's entry distance, so the search prunes everything left and ends.
+        self.bvh
+            .cast_ray(&Self::parry_ray(ray), ray.tfar, |leaf, _| {
+                self.leaves[leaf as usize]
                     .intersect(&sheared, ray.tfar)
-                    .is_some()
-                {
-                    hit = true;
-                    return TraversalAction::EarlyExit;
-                }
-            }
-            TraversalAction::Continue
-        });
-        hit
+                    .map(|_| f32::NEG_INFINITY)
+            })
+            .is_some()
     }
 
     fn memory_bytes(&self) -> Option<usize> {
