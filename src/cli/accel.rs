@@ -136,7 +136,7 @@ fn parse_count(s: &str) -> Result<usize> {
         .trim()
         .parse()
         .map_err(|_| anyhow!("--sizes: {s:?} is not a number"))?;
-    if !(v >= 1.0 && v <= 1e10 && v.fract() == 0.0) {
+    if !((1.0..=1e10).contains(&v) && v.fract() == 0.0) {
         bail!("--sizes: {s:?} must be a whole number of triangles from 1 to 1e10");
     }
     Ok(v as usize)
@@ -213,4 +213,20 @@ pub(crate) fn cmd_bench_accel(a: BenchAccelArgs) -> Result<()> {
         a.out_dir.display()
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_count;
+
+    #[test]
+    fn sizes_parse_in_scientific_notation_and_bad_ones_are_errors() {
+        assert_eq!(parse_count("1e6").unwrap(), 1_000_000);
+        assert_eq!(parse_count("2.5e5").unwrap(), 250_000);
+        assert_eq!(parse_count(" 100000 ").unwrap(), 100_000);
+        for bad in ["0", "1.5", "abc", "-1e4", "1e11", "NaN"] {
+            let e = parse_count(bad).unwrap_err().to_string();
+            assert!(e.contains("--sizes"), "{bad}: {e}");
+        }
+    }
 }
