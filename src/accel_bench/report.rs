@@ -72,7 +72,7 @@ pub fn csv(results: &[MeshResult]) -> [String; 3] {
     [b, t, p]
 }
 
-fn fields<'a>(line: &'a str, n: usize, at: usize) -> Result<Vec<&'a str>, String> {
+fn fields(line: &str, n: usize, at: usize) -> Result<Vec<&str>, String> {
     let f: Vec<&str> = line.split(',').collect();
     if f.len() != n {
         return Err(format!("line {at}: {} fields, expected {n}", f.len()));
@@ -150,7 +150,7 @@ pub fn read_csv(build: &str, trace: &str) -> Result<Vec<MeshResult>, String> {
     Ok(out)
 }
 
-fn trace<'a>(m: &'a MeshResult, b: Backend, k: RayKind, packets: bool) -> Option<&'a TraceRow> {
+fn trace(m: &MeshResult, b: Backend, k: RayKind, packets: bool) -> Option<&TraceRow> {
     m.traces
         .iter()
         .find(|t| t.backend == b && t.kind == k && t.packets == packets)
