@@ -635,9 +635,10 @@ fn triangle_counts_beyond_u32_are_refused() {
 
 /// Rendered images: through every backend, equal to Embree's within relMSE [`IMAGE_REL_MSE`]
 /// for direct light (the Cornell box, MIS; a generated 2·10^5-triangle displaced sphere under a
-/// point light), and, for path tracing at depth 3, bit-identical between the pure-Rust
-/// backends (they share the triangle test; Embree's own differs in the last bits, which the
-/// paths amplify: `docs/accel.md`).
+/// point light) and for path tracing at depth 3 on the sphere; on the Cornell box at depth 3,
+/// bit-identical between the pure-Rust backends (they share the triangle test; Embree's
+/// barycentrics differ in the last bits, and a shading point on the light decides by that last
+/// bit whether the light lies above its own plane: `docs/accel.md`).
 #[test]
 fn rendered_images_agree() {
     use std::process::Command;
@@ -678,14 +679,11 @@ fn rendered_images_agree() {
     let direct: &[&str] = &["--direct", "mis", "--samples", "1", "--max-depth", "1"];
     let path: &[&str] = &["--direct", "mis", "--samples", "1", "--max-depth", "3"];
     let light: &[&str] = &["--point-light", "3,3,3,20,20,20"];
-    let scenes: [(&str, &str, Vec<&str>, bool); 3] = [
+    let sphere = sphere.to_str().unwrap();
+    let scenes: [(&str, &str, Vec<&str>, bool); 4] = [
         ("cornell-direct", cornell, direct.to_vec(), true),
-        (
-            "sphere-direct",
-            sphere.to_str().unwrap(),
-            [light, direct].concat(),
-            true,
-        ),
+        ("sphere-direct", sphere, [light, direct].concat(), true),
+        ("sphere-path", sphere, [light, path].concat(), true),
         ("cornell-path", cornell, path.to_vec(), false),
     ];
     for (name, scene, extra, against_embree) in scenes {
