@@ -1,4 +1,4 @@
-//! `--accel bvh`: the [`bvh`](::bvh) crate (0.13): a binary BVH built top-down by the surface
+//! `--accel bvh`: the `bvh` crate (0.13): a binary BVH built top-down by the surface
 //! area heuristic over binned centroids (Wald 2007, "On fast Construction of SAH-based Bounding
 //! Volume Hierarchies"), one triangle per leaf, built in parallel with its rayon executor.
 //!

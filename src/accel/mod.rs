@@ -1,7 +1,7 @@
 //! The tracing interface between shading and acceleration structures (pbrt's `Intersect` /
 //! `IntersectP`): the integrators see only [`Tracer`], so Embree and the pure-Rust BVHs are
 //! compared through exactly the same shading code. One file per backend, named after its crate:
-//! [`embree`] (Intel Embree through FFI), [`obvhs`] (its compressed 8-wide BVH), [`obvhs_bvh2`]
+//! `embree` (Intel Embree through FFI), [`obvhs`] (its compressed 8-wide BVH), [`obvhs_bvh2`]
 //! (its binary BVH), [`bvh`] (the `bvh` crate's SAH BVH) and [`parry`] (parry3d's BVH, binned or
 //! PLOC). The pure-Rust ones share the leaf triangles and the watertight test ([`leaves`],
 //! [`watertight`]); [`brute`] is the reference for tests. `docs/accel.md` compares them.

@@ -1,6 +1,6 @@
 //! `--accel obvhs`: an eight-wide compressed BVH (Ylitie, Karras and Laine 2017, "Efficient
 //! Incoherent Ray Traversal on GPUs Through Compressed Wide BVHs") built and traversed by the
-//! [`obvhs`](::obvhs) crate, with our own watertight triangle test ([`super::watertight`], Woop
+//! `obvhs` crate, with our own watertight triangle test ([`super::watertight`], Woop
 //! et al. 2013) through [`super::leaves`], so the answers match Embree's. Scenes of instances go
 //! through [`super::instanced::InstancedBvhTracer`], a top-level BVH over per-mesh tracers.
 //!

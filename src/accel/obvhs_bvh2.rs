@@ -1,4 +1,4 @@
-//! `--accel obvhs-bvh2`: the binary BVH that [`obvhs`](::obvhs) builds before it compresses it
+//! `--accel obvhs-bvh2`: the binary BVH that `obvhs` builds before it compresses it
 //! into the eight-wide CWBVH of [`super::obvhs`]: PLOC (Meister and Bittner 2018, "Parallel
 //! Locally-Ordered Clustering for Bounding Volume Hierarchy Construction"), then reinsertion
 //! (Meister and Bittner 2017) and leaf collapsing by SAH cost, with the same build presets

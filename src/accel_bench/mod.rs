@@ -10,7 +10,8 @@
 //!   [`BenchConfig::passes`] passes with the slowest and fastest beside it; single rays through
 //!   `intersect` / `occluded`, and where a backend has packets (Embree: 16 or 8 wide), the
 //!   batched queries too;
-//! - **parity** with Embree on every closest-hit and occlusion ray ([`parity`]).
+//! - **parity** with Embree on every closest-hit and occlusion ray ([`parity()`],
+//!   [`mod@parity`]).
 //!
 //! Embree is built as `medium` (its default quality) with the robust flag, at every size (the
 //! renderer's `auto` switches to a Morton, compact build from 4·10^6 triangles: see
