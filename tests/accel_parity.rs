@@ -635,10 +635,10 @@ fn triangle_counts_beyond_u32_are_refused() {
 
 /// Rendered images: through every backend, equal to Embree's within relMSE [`IMAGE_REL_MSE`]
 /// for direct light (the Cornell box, MIS; a generated 2·10^5-triangle displaced sphere under a
-/// point light) and for path tracing at depth 3 on the sphere; on the Cornell box at depth 3,
-/// bit-identical between the pure-Rust backends (they share the triangle test; Embree's
-/// barycentrics differ in the last bits, and a shading point on the light decides by that last
-/// bit whether the light lies above its own plane: `docs/accel.md`).
+/// point light) and for path tracing at depth 3 on both. Embree's barycentrics differ from the
+/// shared triangle test's in the last bits; the path-traced Cornell box holds because a shading
+/// point on the light counts the light as on its plane within the point's rounding error
+/// (`LightSampler::any_above`; with a strict test its relMSE was 3.9e-5).
 #[test]
 fn rendered_images_agree() {
     use std::process::Command;
@@ -680,13 +680,13 @@ fn rendered_images_agree() {
     let path: &[&str] = &["--direct", "mis", "--samples", "1", "--max-depth", "3"];
     let light: &[&str] = &["--point-light", "3,3,3,20,20,20"];
     let sphere = sphere.to_str().unwrap();
-    let scenes: [(&str, &str, Vec<&str>, bool); 4] = [
-        ("cornell-direct", cornell, direct.to_vec(), true),
-        ("sphere-direct", sphere, [light, direct].concat(), true),
-        ("sphere-path", sphere, [light, path].concat(), true),
-        ("cornell-path", cornell, path.to_vec(), false),
+    let scenes: [(&str, &str, Vec<&str>); 4] = [
+        ("cornell-direct", cornell, direct.to_vec()),
+        ("sphere-direct", sphere, [light, direct].concat()),
+        ("sphere-path", sphere, [light, path].concat()),
+        ("cornell-path", cornell, path.to_vec()),
     ];
-    for (name, scene, extra, against_embree) in scenes {
+    for (name, scene, extra) in scenes {
         let image = |backend: Backend| {
             let out = dir.join(format!("{name}-{backend}.exr"));
             let mut args = vec![
@@ -707,22 +707,13 @@ fn rendered_images_agree() {
             out
         };
         let embree = image(Backend::Embree);
-        let obvhs = image(Backend::Obvhs);
         for backend in Backend::ALL[1..].iter().copied() {
             let got = image(backend);
-            if against_embree {
-                let e = rel_mse(&got, &embree);
-                assert!(
-                    e <= IMAGE_REL_MSE,
-                    "{name} through {backend}: relMSE {e:e} against Embree's image"
-                );
-            } else {
-                let e = rel_mse(&got, &obvhs);
-                assert_eq!(
-                    e, 0.0,
-                    "{name} through {backend}: relMSE {e:e} against obvhs's"
-                );
-            }
+            let e = rel_mse(&got, &embree);
+            assert!(
+                e <= IMAGE_REL_MSE,
+                "{name} through {backend}: relMSE {e:e} against Embree's image"
+            );
         }
     }
     let _ = std::fs::remove_dir_all(&dir);

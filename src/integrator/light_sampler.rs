@@ -6,6 +6,12 @@ use crate::sampling::AliasTable;
 use crate::scene::Scene;
 use glam::Vec3;
 
+/// The plane test of [`LightSampler::any_above`] counts a corner within this fraction of the
+/// coordinates' magnitude as on the plane: 2^-20, 8 to 16 ulps of the largest coordinate, above the
+/// few ulps that recomputing a hit point from its barycentrics can be off by. A light that lies
+/// that little above a shading point's horizon would arrive at a grazing cosine of the same order.
+pub const ABOVE_TOLERANCE: f32 = 1.0 / 1_048_576.0;
+
 /// A light: an emissive triangle (index into `Scene::emitters`) or a point light.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LightRef {
@@ -83,11 +89,17 @@ impl LightSampler {
     /// Whether any light can lie above the plane through `p` with normal `n`: false when every
     /// corner of the lights' bounding box is on or below it, so no light sample or light-seeking
     /// direction can carry light there. Only the corner farthest along `n` needs testing.
+    ///
+    /// "On" has the width of `p`'s rounding error: `scale` is the magnitude of the coordinates `p`
+    /// was computed from ([`Surface::scale`](crate::integrator::Surface::scale)), and a corner
+    /// within [`ABOVE_TOLERANCE`]` · scale` of the plane counts as on it. A shading point on a
+    /// light itself then decides the same way whichever backend's barycentrics (which differ in
+    /// the last bits) placed it, instead of by the sign of a rounding error.
     #[inline]
-    pub fn any_above(&self, p: Vec3, n: Vec3) -> bool {
+    pub fn any_above(&self, p: Vec3, n: Vec3, scale: f32) -> bool {
         let (lo, hi) = self.bounds;
         let corner = Vec3::select(n.cmpgt(Vec3::ZERO), hi, lo);
-        (corner - p).dot(n) > 0.0
+        (corner - p).dot(n) > ABOVE_TOLERANCE * scale
     }
 
     /// The probability of choosing emitter triangle `emitter`.

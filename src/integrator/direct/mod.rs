@@ -68,7 +68,7 @@ pub fn estimate_with<S: ShadowSink>(
     vis: &mut Occlusion<'_, S>,
     share_bsdf_sample: bool,
 ) -> (Vec3, bool) {
-    if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng) {
+    if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng, s.scale) {
         stats.skipped_shading_points += 1;
         return (Vec3::ZERO, false);
     }
