@@ -1,14 +1,16 @@
 //! The per-pixel error estimate is calibrated: over many seeds, the measured squared error of the
 //! pixels' gray values against a converged reference, pooled, equals the pooled estimated
 //! variance of their means, for independent samples (sample variance) and for the Sobol
-//! samplers (spread of independently scrambled batches). And adaptive sampling stops where its
-//! target is met.
+//! samplers (spread of independently scrambled batches). Per-pixel adaptive sampling stops where
+//! its target is met; the image-level planner's reported image relMSE matches the measured one,
+//! and its budget is kept.
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
+use lumiere::film::summarize;
 use lumiere::film::{ErrorModel, Film};
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render, Adaptive, RenderOptions};
+use lumiere::render::{render, Adaptive, Goal, RenderOptions};
 use lumiere::sampling::{SamplerKind, ALL_SAMPLERS};
 use lumiere::scene::{load_obj, Camera, LoadOptions, Scene};
 use std::path::Path;
@@ -162,7 +164,7 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
     let fx = fixture();
     for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
         let a = Adaptive {
-            target: 0.02,
+            goal: Goal::PixelError(0.02),
             min_spp: 16,
             max_spp: 256,
         };
@@ -185,10 +187,7 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
             );
             if c < 256 {
                 stopped_early += 1;
-                assert!(
-                    e.unwrap() <= a.target,
-                    "{sampler}: stopped at {c} with {e:?}"
-                );
+                assert!(e.unwrap() <= 0.02, "{sampler}: stopped at {c} with {e:?}");
             }
         }
         assert!(
@@ -198,5 +197,126 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
         // Deterministic for any thread count.
         let one = fx.render(sampler, 5, opts(1));
         assert!(one.sums() == film.sums() && one.counts() == film.counts());
+    }
+}
+
+/// Seeds of the image-level planner's check: the ratio of pooled measured to pooled estimated
+/// image relMSE then has a standard error near 0.011 (independent) and 0.02 (zsobol), printed,
+/// against the ±0.15 checked.
+const PLAN_SEEDS: u64 = 48;
+
+#[test]
+fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
+    let fx = fixture();
+    let reference = fx.render(
+        SamplerKind::Independent,
+        1_000_003,
+        RenderOptions {
+            samples: 0..REFERENCE_SPP,
+            spp: REFERENCE_SPP,
+            ..Default::default()
+        },
+    );
+    let reference = gray_and_variance(&reference);
+    // The emitter and the pixels next to it (whose error is that of the light's edge) are left
+    // out of the comparison.
+    let s = SIDE as i64;
+    let emitter: Vec<bool> = reference.iter().map(|(y, _)| *y > 1.0).collect();
+    let near_emitter: Vec<bool> = (0..s * s)
+        .map(|i| {
+            let (x, y) = (i % s, i / s);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    (0..s).contains(&u) && (0..s).contains(&v) && emitter[(v * s + u) as usize]
+                })
+            })
+        })
+        .collect();
+    let target = 0.08;
+    for sampler in [SamplerKind::Independent, SamplerKind::ZSobol] {
+        let opts = |goal, threads| RenderOptions {
+            samples: 0..256,
+            spp: 256,
+            error_batches: 8,
+            adaptive: Some(Adaptive {
+                goal,
+                min_spp: 16,
+                max_spp: 256,
+            }),
+            threads: Some(threads),
+            ..Default::default()
+        };
+        let (mut measured, mut estimated) = (Vec::new(), Vec::new());
+        let mut spread_counts = false;
+        for seed in 0..PLAN_SEEDS {
+            let film = fx.render(sampler, seed, opts(Goal::ImageError(target), 2));
+            let counts = film.counts();
+            let b = if sampler.is_quasi_random() { 8 } else { 1 };
+            assert!(counts
+                .iter()
+                .all(|&c| (16..=256).contains(&c) && c % b == 0));
+            spread_counts |= counts.iter().max() > counts.iter().min();
+            let gv = gray_and_variance(&film);
+            let errs = film.relative_errors();
+            let (mut m, mut e, mut k) = (0.0, 0.0, 0.0);
+            for i in 0..gv.len() {
+                if near_emitter[i] {
+                    continue;
+                }
+                let ((y, _), (r, rvar)) = (gv[i], reference[i]);
+                // Measured less the reference's own variance, which it also contains.
+                m += ((y - r).powi(2) - rvar.unwrap()) / (r.abs() + 0.01).powi(2);
+                // The render's own estimate: σ̂² / (|ȳ| + ε)², its mean over the window is the
+                // summary's rel_mse.
+                e += errs[i].unwrap().powi(2);
+                k += 1.0;
+            }
+            measured.push(m / k);
+            estimated.push(e / k);
+            // The summary's estimate over the whole image is the same quantity.
+            let all = summarize(errs.iter().copied()).rel_mse;
+            let sum_all: f64 = errs.iter().map(|e| e.unwrap().powi(2)).sum();
+            assert!((all - sum_all / errs.len() as f64).abs() <= 1e-12 * all);
+            if seed == 0 {
+                // Deterministic for any thread count.
+                let one = fx.render(sampler, seed, opts(Goal::ImageError(target), 1));
+                assert!(one.sums() == film.sums() && one.counts() == film.counts());
+                // A budget is a mean over the image, within one batch per pixel.
+                let budget = fx.render(sampler, seed, opts(Goal::MeanSpp(48.0), 2));
+                let mean = budget.counts().iter().sum::<u64>() as f64 / counts.len() as f64;
+                assert!(mean <= 48.0 && mean > 48.0 - b as f64, "{sampler}: {mean}");
+            }
+        }
+        assert!(spread_counts, "{sampler}: every pixel took the same count");
+        let n = measured.len() as f64;
+        let (sm, se) = (measured.iter().sum::<f64>(), estimated.iter().sum::<f64>());
+        let ratio = sm / se;
+        let spread: f64 = measured
+            .iter()
+            .zip(&estimated)
+            .map(|(m, e)| (m - ratio * e).powi(2))
+            .sum();
+        let ratio_se = spread.sqrt() / se;
+        eprintln!(
+            "{sampler}: image relMSE measured / estimated = {ratio:.4} ± {ratio_se:.4}; mean measured {:.3e}, target {:.3e}",
+            sm / n,
+            target * target
+        );
+        assert!(
+            ratio_se < 0.05,
+            "{sampler}: too noisy to check ±0.15 ({ratio_se})"
+        );
+        assert!(
+            (ratio - 1.0).abs() <= 0.15,
+            "{sampler}: {ratio} ± {ratio_se}"
+        );
+        // The plan predicts i.i.d. convergence; low-discrepancy samples converge at least as fast.
+        assert!(
+            sm / n < 1.2 * target * target,
+            "{sampler}: {} vs {}",
+            sm / n,
+            target * target
+        );
     }
 }

@@ -316,6 +316,29 @@ fn crop_and_sample_range_are_validated() {
 #[test]
 fn adaptive_renders_split_by_window_merge_exactly_and_refuse_sample_ranges() {
     let dir = TempDir::new("split-merge", "adaptive");
+    // The image-level planner (its pilot pass covers the whole image in every part) and the
+    // per-pixel one.
+    for goal in ["--target-error", "--pixel-error"] {
+        let adaptive = [goal, "0.05", "--min-spp", "8", "--max-spp", "32"];
+        let full = dir.path("full.exr");
+        render(&full, &adaptive);
+        let mut parts = Vec::new();
+        for (i, w) in WINDOWS.iter().enumerate() {
+            let p = dir.path(&format!("a-{i}.exr"));
+            render(&p, &[&["--crop", w][..], &adaptive].concat());
+            parts.push(p);
+        }
+        let merged = dir.path("merged.exr");
+        let o = merge(&parts, &merged);
+        assert!(o.status.success(), "{}", stderr(&o));
+        assert!(
+            exr_bits(&merged).2 == exr_bits(&full).2,
+            "{goal}: adaptive parts merge to a different image"
+        );
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.path("merged.exr.json")).unwrap()).unwrap();
+        assert_eq!(meta["adaptive"], serde_json::json!(true));
+    }
     let adaptive = [
         "--target-error",
         "0.05",
@@ -324,26 +347,6 @@ fn adaptive_renders_split_by_window_merge_exactly_and_refuse_sample_ranges() {
         "--max-spp",
         "32",
     ];
-    let full = dir.path("full.exr");
-    render(&full, &adaptive);
-    let mut parts = Vec::new();
-    for (i, w) in WINDOWS.iter().enumerate() {
-        let p = dir.path(&format!("a-{i}.exr"));
-        render(&p, &[&["--crop", w][..], &adaptive].concat());
-        parts.push(p);
-    }
-    let merged = dir.path("merged.exr");
-    let o = merge(&parts, &merged);
-    assert!(o.status.success(), "{}", stderr(&o));
-    assert!(
-        exr_bits(&merged).2 == exr_bits(&full).2,
-        "adaptive parts merge to a different image"
-    );
-    // Adaptive sampling took different counts in different pixels.
-    let meta: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.path("merged.exr.json")).unwrap()).unwrap();
-    assert_eq!(meta["adaptive"], serde_json::json!(true));
-
     let scene = scene();
     let o = lumiere(
         &[

@@ -100,10 +100,20 @@ pub(crate) struct RenderArgs {
     /// (default 8 with --error-out or --target-error, else 1: no estimate).
     #[arg(long = "error-batches", value_name = "B")]
     pub(crate) error_batches: Option<u32>,
-    /// Adaptive sampling: each pixel stops once its estimated relative standard error is below E
-    /// (or at --max-spp).
+    /// Adaptive sampling to an image relative error E: after a pilot pass of --min-spp, each pixel
+    /// gets samples in proportion to its estimated sigma / (mean + 0.01), so that the image's
+    /// estimated relMSE (of the gray value, over the whole image) is E^2 (pixels stop at
+    /// --max-spp).
     #[arg(long = "target-error", value_name = "E")]
     pub(crate) target_error: Option<f64>,
+    /// Adaptive sampling to a budget: a mean of N samples per pixel, shared out after the pilot
+    /// pass in proportion to each pixel's estimated sigma / (mean + 0.01).
+    #[arg(long = "budget-spp", value_name = "N")]
+    pub(crate) budget_spp: Option<f64>,
+    /// Per-pixel adaptive sampling: each pixel doubles its samples until its own estimated
+    /// relative standard error is below E (or it reaches --max-spp).
+    #[arg(long = "pixel-error", value_name = "E")]
+    pub(crate) pixel_error: Option<f64>,
     /// Adaptive sampling: samples every pixel takes first (default 16, at most --max-spp).
     #[arg(long = "min-spp", value_name = "N")]
     pub(crate) min_spp: Option<u32>,
@@ -242,7 +252,14 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             );
         }
     }
-    let wants_error = a.error_out.is_some() || a.target_error.is_some();
+    let goal = match (a.target_error, a.budget_spp, a.pixel_error) {
+        (None, None, None) => None,
+        (Some(e), None, None) => Some(lumiere::render::Goal::ImageError(e)),
+        (None, Some(n), None) => Some(lumiere::render::Goal::MeanSpp(n)),
+        (None, None, Some(e)) => Some(lumiere::render::Goal::PixelError(e)),
+        _ => bail!("--target-error, --budget-spp and --pixel-error are three kinds of adaptive sampling: give one"),
+    };
+    let wants_error = a.error_out.is_some() || goal.is_some();
     let error_batches = match (a.error_batches, sampler.is_quasi_random()) {
         (Some(0), _) => bail!("--error-batches 0: at least one batch is needed"),
         (Some(b), true) if b > lumiere::film::part::MAX_ERROR_BATCHES => {
@@ -262,20 +279,20 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     if wants_error && sampler.is_quasi_random() && error_batches < 2 {
         bail!("--sampler {sampler} with --error-batches 1 has no sound error estimate (the sample variance of low-discrepancy points overstates it): use --error-batches 2 or more");
     }
-    let adaptive = match a.target_error {
+    let adaptive = match goal {
         None => {
             if a.min_spp.is_some() || a.max_spp.is_some() {
-                bail!("--min-spp and --max-spp set the range of adaptive sampling: give --target-error E too");
+                bail!("--min-spp and --max-spp set the range of adaptive sampling: give --target-error E (or --budget-spp N, --pixel-error E) too");
             }
             None
         }
-        Some(target) => {
+        Some(goal) => {
             if a.sample_range.is_some() {
-                bail!("--sample-range cannot be combined with --target-error: which samples a pixel takes depends on the samples before them, so adaptive renders split by --crop only");
+                bail!("--sample-range cannot be combined with --target-error, --budget-spp or --pixel-error: which samples a pixel takes depends on the samples before them, so adaptive renders split by --crop only");
             }
             let min_spp = a.min_spp.unwrap_or(DEFAULT_MIN_SPP.min(spp));
             Some(lumiere::render::Adaptive {
-                target,
+                goal,
                 min_spp,
                 max_spp: spp,
             })
@@ -406,10 +423,16 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         );
         if let Some(s) = &summary {
             eprintln!(
-                "estimated relative standard error per pixel: mean {:.3e}, 95th percentile {:.3e}, max {:.3e}",
-                s.mean, s.p95, s.max
+                "estimated relative standard error per pixel: mean {:.3e}, 95th percentile {:.3e}, max {:.3e}; estimated image relMSE (gray value) {:.3e}",
+                s.mean, s.p95, s.max, s.rel_mse
             );
         }
+    }
+    if let Some(p) = out.plan.filter(|p| p.target_unreachable) {
+        eprintln!(
+            "warning: the target error is out of reach within --max-spp: every pixel with variance took the maximum (predicted image relMSE {:.3e})",
+            p.predicted_rel_mse
+        );
     }
     if out.film.rejected() > 0 {
         eprintln!(
@@ -454,7 +477,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 .collect();
             let total: u64 = counts.iter().sum();
             json["adaptive"] = serde_json::json!({
-                "target_error": ad.target,
+                "goal": match ad.goal {
+                    lumiere::render::Goal::ImageError(e) => serde_json::json!({"image_error": e}),
+                    lumiere::render::Goal::MeanSpp(n) => serde_json::json!({"budget_spp": n}),
+                    lumiere::render::Goal::PixelError(e) => serde_json::json!({"pixel_error": e}),
+                },
+                "plan": out.plan,
                 "min_spp": ad.min_spp,
                 "max_spp": ad.max_spp,
                 "mean_spp": total as f64 / counts.len().max(1) as f64,

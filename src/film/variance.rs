@@ -119,7 +119,9 @@ pub fn relative_standard_error(mean: f64, var: f64) -> f64 {
 }
 
 /// Per-pixel relative errors summed up: how many pixels have an estimate, their mean, 95th and
-/// 99th percentiles and maximum.
+/// 99th percentiles and maximum, and the mean of their squares: the estimated relMSE of the gray
+/// value over those pixels (the expected `1/P Σ (Y − Y_ref)² / (|Y_ref| + ε)²`, up to the
+/// estimate's use of the pixel's own mean in the denominator).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct ErrorSummary {
     pub pixels_estimated: u64,
@@ -128,6 +130,7 @@ pub struct ErrorSummary {
     pub p95: f64,
     pub p99: f64,
     pub max: f64,
+    pub rel_mse: f64,
 }
 
 /// The summary of `errors` (`None`: no estimate for that pixel).
@@ -158,6 +161,11 @@ pub fn summarize(errors: impl Iterator<Item = Option<f64>>) -> ErrorSummary {
         p95: pct(0.95),
         p99: pct(0.99),
         max: v.last().copied().unwrap_or(f64::NAN),
+        rel_mse: if v.is_empty() {
+            f64::NAN
+        } else {
+            v.iter().map(|e| e * e).sum::<f64>() / v.len() as f64
+        },
     }
 }
 
@@ -172,6 +180,12 @@ mod tests {
         assert_eq!((s.pixels_estimated, s.pixels_without_estimate), (100, 2));
         assert_eq!((s.p95, s.p99, s.max), (95.0, 99.0, 100.0));
         assert!((s.mean - 50.5).abs() < 1e-12);
+        // (1² + ... + 100²) / 100 = 101 · 201 / 6.
+        assert!(
+            (s.rel_mse - 101.0 * 201.0 / 6.0).abs() < 1e-9,
+            "{}",
+            s.rel_mse
+        );
         assert!(summarize([None].into_iter()).mean.is_nan());
     }
 

@@ -5,6 +5,8 @@
 
 #![forbid(unsafe_code)]
 
+pub mod plan;
+
 use crate::embree::enable_flush_to_zero;
 use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
@@ -47,14 +49,29 @@ pub struct RenderOptions {
     pub isa: Isa,
 }
 
-/// Adaptive sampling: every pixel takes `min_spp` samples, then, pass after pass, the pixels
-/// whose estimated relative standard error (`film::variance`) is still above `target` double
-/// their samples, up to `max_spp`. A pixel's decisions depend on its own samples only, so the
-/// result does not depend on thread count or tile order, and crop-split renders merge. Sample
-/// indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's `spp`).
+/// What adaptive sampling aims at.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Goal {
+    /// The image's estimated relative error: the pilot pass plans each pixel's samples by
+    /// [`plan`]'s eq. (1) so that the image's relMSE (of the gray value, over the whole image) is
+    /// predicted to be at most E².
+    ImageError(f64),
+    /// A mean of N samples per pixel over the image, shared out by [`plan`]'s eq. (1).
+    MeanSpp(f64),
+    /// Each pixel on its own: pass after pass, the pixels whose estimated relative standard error
+    /// is still above E double their samples.
+    PixelError(f64),
+}
+
+/// Adaptive sampling: every pixel takes `min_spp` samples (the pilot pass), then more, up to
+/// `max_spp`, as [`Goal`] says. The plan depends on the pilot over the whole image and on each
+/// pixel's own samples only, so the result does not depend on thread count or tile order, and
+/// crop-split renders merge to the full render (a crop render runs the pilot over the whole
+/// image). Sample indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's
+/// `spp`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adaptive {
-    pub target: f64,
+    pub goal: Goal,
     pub min_spp: u32,
     pub max_spp: u32,
 }
@@ -62,10 +79,14 @@ pub struct Adaptive {
 impl Adaptive {
     /// The settings must give an error estimate and a sensible ladder.
     fn check(&self, model: ErrorModel) -> Result<(), RenderError> {
-        if !(self.target.is_finite() && self.target > 0.0) {
+        let (name, value) = match self.goal {
+            Goal::ImageError(e) => ("target error", e),
+            Goal::MeanSpp(n) => ("sample budget", n),
+            Goal::PixelError(e) => ("pixel target error", e),
+        };
+        if !(value.is_finite() && value > 0.0) {
             return Err(RenderError::Adaptive(format!(
-                "target error {} must be a positive number",
-                self.target
+                "{name} {value} must be a positive number"
             )));
         }
         if self.min_spp < 2 || self.min_spp > self.max_spp {
@@ -73,6 +94,14 @@ impl Adaptive {
                 "need 2 <= min spp <= max spp, got {} and {}",
                 self.min_spp, self.max_spp
             )));
+        }
+        if let Goal::MeanSpp(n) = self.goal {
+            if n < f64::from(self.min_spp) || n > f64::from(self.max_spp) {
+                return Err(RenderError::Adaptive(format!(
+                    "a budget of {n} samples per pixel must lie between min spp {} and max spp {}",
+                    self.min_spp, self.max_spp
+                )));
+            }
         }
         if let ErrorModel::Batches(b) = model {
             if b < 2 || !self.min_spp.is_multiple_of(b) {
@@ -86,6 +115,18 @@ impl Adaptive {
     }
 }
 
+/// What the planner of [`Goal::ImageError`] and [`Goal::MeanSpp`] decided after the pilot pass.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct PlanReport {
+    /// The scale λ of eq. (1): n_i = λ r_i.
+    pub lambda: f64,
+    /// The image relMSE the plan predicts (i.i.d. scaling of the pilot's estimates).
+    pub predicted_rel_mse: f64,
+    /// Whether the target could not be reached within `max_spp` (every pixel then takes
+    /// `max_spp`, except those without variance).
+    pub target_unreachable: bool,
+}
+
 /// A finished (or cancelled) render.
 pub struct RenderOutput {
     pub film: Film,
@@ -94,6 +135,8 @@ pub struct RenderOutput {
     pub threads: usize,
     /// Whether the render was stopped early through the cancel flag.
     pub cancelled: bool,
+    /// The plan of the adaptive pilot pass, for goals that plan.
+    pub plan: Option<PlanReport>,
 }
 
 /// Why a render could not start.
@@ -161,11 +204,13 @@ pub fn render(
         progress: opts.progress,
         cancel,
     };
-    match &opts.adaptive {
+    let mut plan_report = None;
+    match opts.adaptive.as_ref().map(|a| (a, a.goal)) {
         None => {
-            cancelled = pass.run(&pool, &mut film, &mut stats, opts.samples.clone(), None, "");
+            let work = Work::Every(opts.samples.clone());
+            cancelled = pass.run(&pool, &mut film, &mut stats, &work, "");
         }
-        Some(a) => {
+        Some((a, Goal::PixelError(target))) => {
             let mut active = vec![true; w as usize * h as usize];
             let mut n = 0;
             let mut next = a.min_spp.min(a.max_spp);
@@ -173,10 +218,15 @@ pub fn render(
             while next > n && !cancelled {
                 let left = active.iter().filter(|&&x| x).count();
                 let label = format!("pass {pass_index}: {left} pixels, {n}..{next} spp; ");
-                cancelled = pass.run(&pool, &mut film, &mut stats, n..next, Some(&active), &label);
+                let ranges: Vec<_> = active
+                    .iter()
+                    .map(|&act| if act { n..next } else { 0..0 })
+                    .collect();
+                let work = Work::PerPixel(&ranges);
+                cancelled = pass.run(&pool, &mut film, &mut stats, &work, &label);
                 for (act, e) in active.iter_mut().zip(film.relative_errors()) {
                     // A pixel without an estimate yet keeps sampling.
-                    *act = *act && e.is_none_or(|e| e > a.target);
+                    *act = *act && e.is_none_or(|e| e > target);
                 }
                 n = next;
                 next = (2 * n).min(a.max_spp);
@@ -186,6 +236,16 @@ pub fn render(
                 }
             }
         }
+        Some((a, Goal::ImageError(e))) => {
+            let scale = Scale::RelMse(e * e);
+            (plan_report, cancelled) =
+                planned_passes(&pass, &pool, &mut film, &mut stats, a, scale);
+        }
+        Some((a, Goal::MeanSpp(n))) => {
+            let scale = Scale::MeanSpp(n);
+            (plan_report, cancelled) =
+                planned_passes(&pass, &pool, &mut film, &mut stats, a, scale);
+        }
     }
     Ok(RenderOutput {
         film,
@@ -193,10 +253,92 @@ pub fn render(
         seconds: start.elapsed().as_secs_f64(),
         threads: pool.current_num_threads(),
         cancelled,
+        plan: plan_report,
     })
 }
 
+/// What the planner's scale λ is chosen for.
+#[derive(Clone, Copy, Debug)]
+enum Scale {
+    /// A predicted image relMSE.
+    RelMse(f64),
+    /// A mean sample count per pixel.
+    MeanSpp(f64),
+}
+
+/// Adaptive sampling that plans ([`Goal::ImageError`], [`Goal::MeanSpp`]): the pilot pass of
+/// `min_spp` samples over the whole image (also for a crop, so that every part plans as the whole
+/// render), the counts of [`plan`] from its pooled estimates, then passes that double each pixel
+/// of the window towards its count, so that the progress bar and a cancel see steps of work.
+/// Returns the plan (`None` if cancelled in the pilot) and whether the render was cancelled.
+fn planned_passes(
+    pass: &Pass,
+    pool: &rayon::ThreadPool,
+    film: &mut Film,
+    stats: &mut Stats,
+    a: &Adaptive,
+    scale: Scale,
+) -> (Option<PlanReport>, bool) {
+    let (w, h) = (film.width(), film.height());
+    let model = film.model();
+    let pilot = Pass {
+        window: [0, 0, w, h],
+        ..*pass
+    };
+    let all = vec![0..a.min_spp; w as usize * h as usize];
+    let label = format!("pass 1 (pilot): {} pixels, {} spp; ", all.len(), a.min_spp);
+    if pilot.run(pool, film, stats, &Work::PerPixel(&all), &label) {
+        return (None, true);
+    }
+    let q = plan::pooled_relative_variance(w, h, &film.relative_errors(), film.counts());
+    let (lambda, target_unreachable) = match scale {
+        Scale::RelMse(t) => match plan::scale_for_rel_mse(&q, t, a.min_spp, a.max_spp, model) {
+            Some(l) => (l, false),
+            // Every pixel with variance at max_spp.
+            None => (f64::MAX, true),
+        },
+        Scale::MeanSpp(n) => (
+            plan::scale_for_mean_spp(&q, n, a.min_spp, a.max_spp, model),
+            false,
+        ),
+    };
+    let planned = plan::allocate(&q, lambda, a.min_spp, a.max_spp, model);
+    let report = PlanReport {
+        lambda,
+        predicted_rel_mse: plan::predicted_rel_mse(&q, &planned),
+        target_unreachable,
+    };
+    let [x0, y0, x1, y1] = pass.window;
+    let (mut done, mut cap) = (a.min_spp, a.min_spp);
+    let mut pass_index = 2;
+    loop {
+        cap = cap.saturating_mul(2).min(a.max_spp);
+        let mut ranges = vec![0..0; all.len()];
+        let mut left = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = y as usize * w as usize + x as usize;
+                let (have, want) = (planned[i].min(done), planned[i].min(cap));
+                if want > have {
+                    ranges[i] = have..want;
+                    left += 1;
+                }
+            }
+        }
+        if left == 0 {
+            return (Some(report), false);
+        }
+        let label = format!("pass {pass_index}: {left} pixels, up to {cap} spp; ");
+        if pass.run(pool, film, stats, &Work::PerPixel(&ranges), &label) {
+            return (Some(report), true);
+        }
+        done = cap;
+        pass_index += 1;
+    }
+}
+
 /// What one pass over the window's tiles needs.
+#[derive(Clone, Copy)]
 struct Pass<'a> {
     ctx: &'a Context<'a>,
     camera: &'a Camera,
@@ -207,16 +349,35 @@ struct Pass<'a> {
     cancel: Option<&'a AtomicBool>,
 }
 
+/// The samples a pass renders.
+enum Work<'a> {
+    /// Samples `start..end` of every pixel of the window.
+    Every(std::ops::Range<u32>),
+    /// Each pixel its own samples: a range per pixel of the whole image, row-major (empty for
+    /// pixels that take none, and ignored outside the window).
+    PerPixel(&'a [std::ops::Range<u32>]),
+}
+
+impl Work<'_> {
+    /// The samples of pixel `i` (row-major over the whole image).
+    #[inline]
+    fn of(&self, i: usize) -> std::ops::Range<u32> {
+        match self {
+            Work::Every(r) => r.clone(),
+            Work::PerPixel(ranges) => ranges[i].clone(),
+        }
+    }
+}
+
 impl Pass<'_> {
-    /// Renders samples `samples` of every pixel of the window (of the pixels `active` marks, if
-    /// given: a mask over the whole image) into `film`. Returns whether it was cancelled.
+    /// Renders the samples `work` names of the window's pixels into `film`. Returns whether it
+    /// was cancelled.
     fn run(
         &self,
         pool: &rayon::ThreadPool,
         film: &mut Film,
         stats: &mut Stats,
-        samples: std::ops::Range<u32>,
-        active: Option<&[bool]>,
+        work: &Work,
         label: &str,
     ) -> bool {
         let [x0, y0, x1, y1] = self.window;
@@ -225,8 +386,8 @@ impl Pass<'_> {
         for ty in (y0..y1).step_by(TILE_SIZE as usize) {
             for tx in (x0..x1).step_by(TILE_SIZE as usize) {
                 let (tx1, ty1) = ((tx + TILE_SIZE).min(x1), (ty + TILE_SIZE).min(y1));
-                let any = active.is_none_or(|a| {
-                    (ty..ty1).any(|y| (tx..tx1).any(|x| a[y as usize * width + x as usize]))
+                let any = (ty..ty1).any(|y| {
+                    (tx..tx1).any(|x| !work.of(y as usize * width + x as usize).is_empty())
                 });
                 if any {
                     tiles.push(film.tile(tx, ty, tx1, ty1));
@@ -253,14 +414,12 @@ impl Pass<'_> {
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                         return (tile, stats, false);
                     }
-                    let mask = active.map(|a| (a, width));
                     render_tile(
                         self.ctx,
                         self.camera,
                         self.sampler,
                         self.isa,
-                        &samples,
-                        mask,
+                        (work, width),
                         &mut tile,
                         &mut stats,
                     );
@@ -302,34 +461,44 @@ fn render_tile(
     camera: &Camera,
     sampler: &Sampler,
     isa: Isa,
-    samples: &std::ops::Range<u32>,
-    active: Option<(&[bool], usize)>,
+    (work, width): (&Work, usize),
     tile: &mut FilmTile,
     stats: &mut Stats,
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
     let tw = (x1 - x0) as usize;
-    // The tile's pixels to render, in pixel order: all of them, or those `active` marks.
-    let mut pix = [0u16; TILE_PIXELS];
-    let mut n = 0;
+    // Each of the tile's pixels' samples, and the sample indices any of them takes.
+    let mut ranges: [std::ops::Range<u32>; TILE_PIXELS] = std::array::from_fn(|_| 0..0);
+    let (mut lo, mut hi) = (u32::MAX, 0);
     for y in y0..y1 {
         for x in x0..x1 {
-            if active.is_none_or(|(a, w)| a[y as usize * w + x as usize]) {
-                pix[n] = ((y - y0) as usize * tw + (x - x0) as usize) as u16;
+            let r = work.of(y as usize * width + x as usize);
+            if !r.is_empty() {
+                (lo, hi) = (lo.min(r.start), hi.max(r.end));
+            }
+            ranges[(y - y0) as usize * tw + (x - x0) as usize] = r;
+        }
+    }
+    if lo >= hi {
+        return;
+    }
+    // The tile's pixels that take the current sample, in pixel order, and their coordinates:
+    // chosen once when every pixel takes the same samples, else per sample.
+    let mut pix = [0u16; TILE_PIXELS];
+    let (mut xs, mut ys) = ([0u32; TILE_PIXELS], [0u32; TILE_PIXELS]);
+    let select = |s: u32, pix: &mut [u16; TILE_PIXELS], xs: &mut [u32], ys: &mut [u32]| {
+        let mut n = 0;
+        for (i, r) in ranges[..tw * (y1 - y0) as usize].iter().enumerate() {
+            if r.contains(&s) {
+                pix[n] = i as u16;
+                (xs[n], ys[n]) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
                 n += 1;
             }
         }
-    }
-    debug_assert!(n <= TILE_PIXELS);
-    let at = |k: usize| {
-        let i = pix[k] as usize;
-        (x0 + (i % tw) as u32, y0 + (i / tw) as u32)
+        n
     };
-    // The pixels' coordinates and their jitter, in lanes where the sampler allows it.
-    let (mut xs, mut ys) = ([0u32; TILE_PIXELS], [0u32; TILE_PIXELS]);
-    for k in 0..n {
-        (xs[k], ys[k]) = at(k);
-    }
+    let uniform = matches!(work, Work::Every(_));
+    let mut n = select(lo, &mut pix, &mut xs, &mut ys);
     let (mut jx, mut jy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
     let (mut dx, mut dy, mut dz) = (
         [0f32; TILE_PIXELS],
@@ -339,7 +508,7 @@ fn render_tile(
     let mut index = [0u32; TILE_PIXELS];
     let (mut ux, mut uy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
     let mut streams: [SampleStream; TILE_PIXELS] =
-        std::array::from_fn(|_| sampler.stream(x0, y0, samples.start));
+        std::array::from_fn(|_| sampler.stream(x0, y0, lo));
     let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
     let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut surfaces: [Option<Surface>; TILE_PIXELS] = [None; TILE_PIXELS];
@@ -357,7 +526,13 @@ fn render_tile(
     let mut bsdf_samples: [Option<BsdfSample>; TILE_PIXELS] = [None; TILE_PIXELS];
     let mut shadows = ShadowQueue::default();
     shadows.isa = isa;
-    for s in samples.clone() {
+    for s in lo..hi {
+        if !uniform {
+            n = select(s, &mut pix, &mut xs, &mut ys);
+            if n == 0 {
+                continue;
+            }
+        }
         let px = (&xs[..n], &ys[..n]);
         let first = (&mut index[..], &mut ux[..], &mut uy[..]);
         let lanes = sampler.pixel_jitters(isa, s, px, (&mut jx, &mut jy), first);
@@ -444,7 +619,7 @@ fn render_tile(
         }
         let batch = sampler.batch_of(s);
         for i in 0..n {
-            let (x, y) = at(i);
+            let (x, y) = (xs[i], ys[i]);
             tile.add_sample_in_batch(x, y, paths[i].l + radiance[i], batch);
         }
     }
