@@ -7,7 +7,7 @@
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
-use lumiere::film::summarize;
+use lumiere::film::variance::image_rel_mse;
 use lumiere::film::{ErrorModel, Film};
 use lumiere::integrator::{Context, DirectMethod, Settings};
 use lumiere::render::{render, Adaptive, Goal, RenderOptions};
@@ -34,6 +34,10 @@ struct Fixture {
 }
 
 fn fixture() -> Fixture {
+    fixture_of_side(SIDE)
+}
+
+fn fixture_of_side(side: u32) -> Fixture {
     let scene = load_obj(Path::new(OBJ), &LoadOptions::default()).unwrap();
     let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default()).unwrap();
     let camera = Camera::look_at(
@@ -41,8 +45,8 @@ fn fixture() -> Fixture {
         Vec3::new(278.0, 273.0, 0.0),
         Vec3::Y,
         39.3077,
-        SIDE,
-        SIDE,
+        side,
+        side,
     )
     .unwrap();
     Fixture {
@@ -54,10 +58,20 @@ fn fixture() -> Fixture {
 
 impl Fixture {
     fn render(&self, sampler: SamplerKind, seed: u64, opts: RenderOptions) -> Film {
+        self.render_to_depth(sampler, seed, opts, 1)
+    }
+
+    fn render_to_depth(
+        &self,
+        sampler: SamplerKind,
+        seed: u64,
+        opts: RenderOptions,
+        max_depth: u32,
+    ) -> Film {
         let settings = Settings {
             direct: DirectMethod::Mis,
             samples: 1,
-            max_depth: 1,
+            max_depth,
             seed,
             sampler,
             ..Settings::default()
@@ -200,27 +214,37 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
     }
 }
 
-/// Seeds of the image-level planner's check: the ratio of pooled measured to pooled estimated
-/// image relMSE then has a standard error near 0.011 (independent) and 0.02 (zsobol), printed,
-/// against the ±0.15 checked.
-const PLAN_SEEDS: u64 = 48;
+/// Image side of the image-level planner's check: the estimate's 3×3 medians need edges to be a
+/// small part of the image (at 32 × 32 the box's edges and the light's rim are a tenth of it).
+const PLAN_SIDE: u32 = 64;
+/// Seeds of that check: the ratio of pooled measured to pooled estimated image relMSE then has a
+/// standard error (printed; measured 0.005 independent, 0.013 zsobol) well below the ±0.15
+/// checked. Measured ratios 1.000 and 1.064.
+const PLAN_SEEDS: u64 = 16;
+/// Path tracing to depth 3, the noise the planner is for. (On direct light alone, the medians of
+/// the planner's estimate overstate the error at the sharp shadow and light edges: measured /
+/// estimated 0.83 at 64², independent sampler.)
+const PLAN_DEPTH: u32 = 3;
+/// The reference of that check (its own noise is subtracted).
+const PLAN_REFERENCE_SPP: u32 = 4096;
 
 #[test]
 fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
-    let fx = fixture();
-    let reference = fx.render(
+    let fx = fixture_of_side(PLAN_SIDE);
+    let reference = fx.render_to_depth(
         SamplerKind::Independent,
         1_000_003,
         RenderOptions {
-            samples: 0..REFERENCE_SPP,
-            spp: REFERENCE_SPP,
+            samples: 0..PLAN_REFERENCE_SPP,
+            spp: PLAN_REFERENCE_SPP,
             ..Default::default()
         },
+        PLAN_DEPTH,
     );
     let reference = gray_and_variance(&reference);
     // The emitter and the pixels next to it (whose error is that of the light's edge) are left
     // out of the comparison.
-    let s = SIDE as i64;
+    let s = PLAN_SIDE as i64;
     let emitter: Vec<bool> = reference.iter().map(|(y, _)| *y > 1.0).collect();
     let near_emitter: Vec<bool> = (0..s * s)
         .map(|i| {
@@ -238,7 +262,8 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
         let opts = |goal, threads| RenderOptions {
             samples: 0..256,
             spp: 256,
-            error_batches: 8,
+            // As the command line's planner does (see PLANNED_ERROR_BATCHES).
+            error_batches: 2,
             adaptive: Some(Adaptive {
                 goal,
                 min_spp: 16,
@@ -250,16 +275,16 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
         let (mut measured, mut estimated) = (Vec::new(), Vec::new());
         let mut spread_counts = false;
         for seed in 0..PLAN_SEEDS {
-            let film = fx.render(sampler, seed, opts(Goal::ImageError(target), 2));
+            let film =
+                fx.render_to_depth(sampler, seed, opts(Goal::ImageError(target), 2), PLAN_DEPTH);
             let counts = film.counts();
-            let b = if sampler.is_quasi_random() { 8 } else { 1 };
+            let b = if sampler.is_quasi_random() { 2 } else { 1 };
             assert!(counts
                 .iter()
                 .all(|&c| (16..=256).contains(&c) && c % b == 0));
             spread_counts |= counts.iter().max() > counts.iter().min();
             let gv = gray_and_variance(&film);
-            let errs = film.relative_errors();
-            let (mut m, mut e, mut k) = (0.0, 0.0, 0.0);
+            let (mut m, mut k) = (0.0, 0.0);
             for i in 0..gv.len() {
                 if near_emitter[i] {
                     continue;
@@ -267,23 +292,36 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
                 let ((y, _), (r, rvar)) = (gv[i], reference[i]);
                 // Measured less the reference's own variance, which it also contains.
                 m += ((y - r).powi(2) - rvar.unwrap()) / (r.abs() + 0.01).powi(2);
-                // The render's own estimate: σ̂² / (|ȳ| + ε)², its mean over the window is the
-                // summary's rel_mse.
-                e += errs[i].unwrap().powi(2);
                 k += 1.0;
             }
             measured.push(m / k);
-            estimated.push(e / k);
-            // The summary's estimate over the whole image is the same quantity.
-            let all = summarize(errs.iter().copied()).rel_mse;
-            let sum_all: f64 = errs.iter().map(|e| e.unwrap().powi(2)).sum();
-            assert!((all - sum_all / errs.len() as f64).abs() <= 1e-12 * all);
+            // The render's estimate over the same pixels.
+            let gray: Vec<_> = gv.iter().map(|(y, _)| Some(*y)).collect();
+            let var: Vec<_> = gv
+                .iter()
+                .zip(&near_emitter)
+                .map(|((_, v), &out)| if out { None } else { *v })
+                .collect();
+            let window = [0, 0, PLAN_SIDE, PLAN_SIDE];
+            estimated.push(image_rel_mse(PLAN_SIDE, window, &gray, &var).unwrap());
+            let all: Vec<_> = gv.iter().map(|(_, v)| *v).collect();
+            let whole = film.estimated_rel_mse(window).unwrap();
+            assert!(
+                (whole - image_rel_mse(PLAN_SIDE, window, &gray, &all).unwrap()).abs()
+                    <= 1e-9 * whole
+            );
             if seed == 0 {
                 // Deterministic for any thread count.
-                let one = fx.render(sampler, seed, opts(Goal::ImageError(target), 1));
+                let one = fx.render_to_depth(
+                    sampler,
+                    seed,
+                    opts(Goal::ImageError(target), 1),
+                    PLAN_DEPTH,
+                );
                 assert!(one.sums() == film.sums() && one.counts() == film.counts());
                 // A budget is a mean over the image, within one batch per pixel.
-                let budget = fx.render(sampler, seed, opts(Goal::MeanSpp(48.0), 2));
+                let budget =
+                    fx.render_to_depth(sampler, seed, opts(Goal::MeanSpp(48.0), 2), PLAN_DEPTH);
                 let mean = budget.counts().iter().sum::<u64>() as f64 / counts.len() as f64;
                 assert!(mean <= 48.0 && mean > 48.0 - b as f64, "{sampler}: {mean}");
             }

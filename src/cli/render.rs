@@ -23,6 +23,12 @@ pub(crate) const DEFAULT_DIRECT: &str = "mis";
 /// Error batches of the Sobol samplers when an error estimate is asked for: 7 degrees of freedom
 /// per pixel.
 pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
+/// Error batches of the Sobol samplers for the image-level planner (`--target-error`,
+/// `--budget-spp`): each split costs the low-discrepancy points some of their advantage (at equal
+/// spp, relMSE of the diffuse Cornell box path-traced to depth 5 at 128², zsobol: 1.09× with 2
+/// batches, 1.29× with 8, against one sequence), and the planner pools its neighbours' estimates
+/// and the image estimate averages all pixels, so 1 degree of freedom per pixel is enough.
+pub(crate) const PLANNED_ERROR_BATCHES: u32 = 2;
 /// Samples every pixel takes before adaptive sampling looks at its error.
 pub(crate) const DEFAULT_MIN_SPP: u32 = 16;
 
@@ -97,7 +103,8 @@ pub(crate) struct RenderArgs {
     #[arg(long = "error-out", value_name = "FILE.exr")]
     pub(crate) error_out: Option<PathBuf>,
     /// Independently scrambled batches per pixel for the Sobol samplers' error estimate
-    /// (default 8 with --error-out or --target-error, else 1: no estimate).
+    /// (default 2 with --target-error or --budget-spp, 8 with --pixel-error or --error-out, else
+    /// 1: no estimate).
     #[arg(long = "error-batches", value_name = "B")]
     pub(crate) error_batches: Option<u32>,
     /// Adaptive sampling to an image relative error E: after a pilot pass of --min-spp, each pixel
@@ -260,6 +267,10 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         _ => bail!("--target-error, --budget-spp and --pixel-error are three kinds of adaptive sampling: give one"),
     };
     let wants_error = a.error_out.is_some() || goal.is_some();
+    let planned = matches!(
+        goal,
+        Some(lumiere::render::Goal::ImageError(_) | lumiere::render::Goal::MeanSpp(_))
+    );
     let error_batches = match (a.error_batches, sampler.is_quasi_random()) {
         (Some(0), _) => bail!("--error-batches 0: at least one batch is needed"),
         (Some(b), true) if b > lumiere::film::part::MAX_ERROR_BATCHES => {
@@ -273,6 +284,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             eprintln!("warning: --error-batches is ignored with --sampler independent: independent samples' error comes from their sample variance");
             1
         }
+        (None, true) if planned => PLANNED_ERROR_BATCHES,
         (None, true) if wants_error => DEFAULT_ERROR_BATCHES,
         (None, _) => 1,
     };
@@ -414,6 +426,10 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let summary = errors
         .as_ref()
         .map(|e| lumiere::film::summarize(e.iter().copied()));
+    let image_rel_mse = errors
+        .is_some()
+        .then(|| out.film.estimated_rel_mse(window))
+        .flatten();
     let rays = out.stats.rays();
     let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
     if !a.quiet {
@@ -423,8 +439,14 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         );
         if let Some(s) = &summary {
             eprintln!(
-                "estimated relative standard error per pixel: mean {:.3e}, 95th percentile {:.3e}, max {:.3e}; estimated image relMSE (gray value) {:.3e}",
-                s.mean, s.p95, s.max, s.rel_mse
+                "estimated relative standard error per pixel: mean {:.3e}, 95th percentile {:.3e}, max {:.3e}",
+                s.mean, s.p95, s.max
+            );
+        }
+        if let Some(e) = image_rel_mse {
+            eprintln!(
+                "estimated image relMSE (gray value): {e:.3e} (relative error {:.3e})",
+                e.sqrt()
             );
         }
     }
@@ -470,6 +492,8 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             },
             "quantity": "relative standard error of the pixel's gray value (r+g+b)/3: sigma / (|mean| + 0.01)",
             "summary": summary,
+            "image_rel_mse": image_rel_mse,
+            "image_rel_mse_quantity": "estimated relMSE of the gray value over the window: mean of sigma^2 / (|mean of the 3x3 neighbourhood| + 0.01)^2",
         });
         if let Some(ad) = &adaptive {
             let counts: Vec<u64> = lumiere::film::part::window_indices(window, width)

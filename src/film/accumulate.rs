@@ -204,6 +204,33 @@ impl Film {
         relative_errors(self.model, &self.sums, &self.counts, &self.moments)
     }
 
+    /// Each pixel's mean gray value Y = (r + g + b)/3 (`None` without samples) and the estimated
+    /// variance of that mean (`None` without an estimate, see [`super::variance`]).
+    pub fn gray_and_variances(&self) -> (Vec<Option<f64>>, Vec<Option<f64>>) {
+        let k = self.model.stride();
+        self.sums
+            .iter()
+            .zip(&self.counts)
+            .zip(self.moments.chunks_exact(k))
+            .map(|((s, &c), m)| {
+                let sum_c = channel_sum(s.x, s.y, s.z);
+                let gray = (c > 0).then(|| sum_c / 3.0 / c as f64);
+                // Y = c/3: the variance of its mean.
+                (
+                    gray,
+                    self.model.variance_of_mean(m, sum_c, c).map(|v| v / 9.0),
+                )
+            })
+            .unzip()
+    }
+
+    /// The estimated relMSE of the gray value over `window` ([`super::variance::image_rel_mse`]);
+    /// `None` without estimates.
+    pub fn estimated_rel_mse(&self, window: [u32; 4]) -> Option<f64> {
+        let (gray, var) = self.gray_and_variances();
+        super::variance::image_rel_mse(self.width, window, &gray, &var)
+    }
+
     fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
             sums: &mut self.sums,

@@ -268,8 +268,8 @@ enum Scale {
 
 /// Adaptive sampling that plans ([`Goal::ImageError`], [`Goal::MeanSpp`]): the pilot pass of
 /// `min_spp` samples over the whole image (also for a crop, so that every part plans as the whole
-/// render), the counts of [`plan`] from its pooled estimates, then passes that double each pixel
-/// of the window towards its count, so that the progress bar and a cancel see steps of work.
+/// render), the counts of [`plan`] from its pooled estimates, then one pass that takes each pixel
+/// of the window to its count.
 /// Returns the plan (`None` if cancelled in the pilot) and whether the render was cancelled.
 fn planned_passes(
     pass: &Pass,
@@ -290,7 +290,8 @@ fn planned_passes(
     if pilot.run(pool, film, stats, &Work::PerPixel(&all), &label) {
         return (None, true);
     }
-    let q = plan::pooled_relative_variance(w, h, &film.relative_errors(), film.counts());
+    let (gray, var) = film.gray_and_variances();
+    let q = plan::pooled_relative_variance(w, h, &gray, &var, film.counts());
     let (lambda, target_unreachable) = match scale {
         Scale::RelMse(t) => match plan::scale_for_rel_mse(&q, t, a.min_spp, a.max_spp, model) {
             Some(l) => (l, false),
@@ -308,33 +309,24 @@ fn planned_passes(
         predicted_rel_mse: plan::predicted_rel_mse(&q, &planned),
         target_unreachable,
     };
+    // One pass for the rest of the plan: passes in steps would add a wait for the slowest
+    // thread after each step and leave the pixels' counts unchanged.
     let [x0, y0, x1, y1] = pass.window;
-    let (mut done, mut cap) = (a.min_spp, a.min_spp);
-    let mut pass_index = 2;
-    loop {
-        cap = cap.saturating_mul(2).min(a.max_spp);
-        let mut ranges = vec![0..0; all.len()];
-        let mut left = 0;
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let i = y as usize * w as usize + x as usize;
-                let (have, want) = (planned[i].min(done), planned[i].min(cap));
-                if want > have {
-                    ranges[i] = have..want;
-                    left += 1;
-                }
+    let mut ranges = vec![0..0; all.len()];
+    let mut left = 0;
+    for y in y0..y1 {
+        for x in x0..x1 {
+            let i = y as usize * w as usize + x as usize;
+            if planned[i] > a.min_spp {
+                ranges[i] = a.min_spp..planned[i];
+                left += 1;
             }
         }
-        if left == 0 {
-            return (Some(report), false);
-        }
-        let label = format!("pass {pass_index}: {left} pixels, up to {cap} spp; ");
-        if pass.run(pool, film, stats, &Work::PerPixel(&ranges), &label) {
-            return (Some(report), true);
-        }
-        done = cap;
-        pass_index += 1;
     }
+    let top = planned.iter().max().copied().unwrap_or(a.min_spp);
+    let label = format!("pass 2 (plan): {left} pixels, up to {top} spp; ");
+    let cancelled = left > 0 && pass.run(pool, film, stats, &Work::PerPixel(&ranges), &label);
+    (Some(report), cancelled)
 }
 
 /// What one pass over the window's tiles needs.
