@@ -1,14 +1,16 @@
 //! The per-pixel error estimate is calibrated: over many seeds, the measured squared error of the
 //! pixels' gray values against a converged reference, pooled, equals the pooled estimated
 //! variance of their means, for independent samples (sample variance) and for the Sobol
-//! samplers (spread of independently scrambled batches). And adaptive sampling stops where its
-//! target is met.
+//! samplers (spread of independently scrambled batches). Per-pixel adaptive sampling stops where
+//! its target is met; the image-level planner's reported image relMSE matches the measured one,
+//! and its budget is kept.
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
+use lumiere::film::variance::image_rel_mse;
 use lumiere::film::{ErrorModel, Film};
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render, Adaptive, RenderOptions};
+use lumiere::render::{render, Adaptive, Goal, RenderOptions};
 use lumiere::sampling::{SamplerKind, ALL_SAMPLERS};
 use lumiere::scene::{load_obj, Camera, LoadOptions, Scene};
 use std::path::Path;
@@ -32,6 +34,10 @@ struct Fixture {
 }
 
 fn fixture() -> Fixture {
+    fixture_of_side(SIDE)
+}
+
+fn fixture_of_side(side: u32) -> Fixture {
     let scene = load_obj(Path::new(OBJ), &LoadOptions::default()).unwrap();
     let tracer = EmbreeTracer::build(Arc::clone(&scene.mesh), &EmbreeOptions::default()).unwrap();
     let camera = Camera::look_at(
@@ -39,8 +45,8 @@ fn fixture() -> Fixture {
         Vec3::new(278.0, 273.0, 0.0),
         Vec3::Y,
         39.3077,
-        SIDE,
-        SIDE,
+        side,
+        side,
     )
     .unwrap();
     Fixture {
@@ -52,10 +58,20 @@ fn fixture() -> Fixture {
 
 impl Fixture {
     fn render(&self, sampler: SamplerKind, seed: u64, opts: RenderOptions) -> Film {
+        self.render_to_depth(sampler, seed, opts, 1)
+    }
+
+    fn render_to_depth(
+        &self,
+        sampler: SamplerKind,
+        seed: u64,
+        opts: RenderOptions,
+        max_depth: u32,
+    ) -> Film {
         let settings = Settings {
             direct: DirectMethod::Mis,
             samples: 1,
-            max_depth: 1,
+            max_depth,
             seed,
             sampler,
             ..Settings::default()
@@ -162,7 +178,7 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
     let fx = fixture();
     for sampler in [SamplerKind::Independent, SamplerKind::Sobol] {
         let a = Adaptive {
-            target: 0.02,
+            goal: Goal::PixelError(0.02),
             min_spp: 16,
             max_spp: 256,
         };
@@ -185,10 +201,7 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
             );
             if c < 256 {
                 stopped_early += 1;
-                assert!(
-                    e.unwrap() <= a.target,
-                    "{sampler}: stopped at {c} with {e:?}"
-                );
+                assert!(e.unwrap() <= 0.02, "{sampler}: stopped at {c} with {e:?}");
             }
         }
         assert!(
@@ -198,5 +211,150 @@ fn adaptive_pixels_stop_below_the_target_or_at_the_maximum() {
         // Deterministic for any thread count.
         let one = fx.render(sampler, 5, opts(1));
         assert!(one.sums() == film.sums() && one.counts() == film.counts());
+    }
+}
+
+/// Image side of the image-level planner's check: the estimate's 3×3 medians need edges to be a
+/// small part of the image (at 32 × 32 the box's edges and the light's rim are a tenth of it).
+const PLAN_SIDE: u32 = 64;
+/// Seeds of that check: the ratio of pooled measured to pooled estimated image relMSE then has a
+/// standard error (printed; measured 0.005 independent, 0.013 zsobol) well below the ±0.15
+/// checked. Measured ratios 1.000 and 1.064.
+const PLAN_SEEDS: u64 = 16;
+/// Path tracing to depth 3, the noise the planner is for. (On direct light alone, the medians of
+/// the planner's estimate overstate the error at the sharp shadow and light edges: measured /
+/// estimated 0.83 at 64², independent sampler.)
+const PLAN_DEPTH: u32 = 3;
+/// The reference of that check (its own noise is subtracted).
+const PLAN_REFERENCE_SPP: u32 = 4096;
+
+#[test]
+fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
+    let fx = fixture_of_side(PLAN_SIDE);
+    let reference = fx.render_to_depth(
+        SamplerKind::Independent,
+        1_000_003,
+        RenderOptions {
+            samples: 0..PLAN_REFERENCE_SPP,
+            spp: PLAN_REFERENCE_SPP,
+            ..Default::default()
+        },
+        PLAN_DEPTH,
+    );
+    let reference = gray_and_variance(&reference);
+    // The emitter and the pixels next to it (whose error is that of the light's edge) are left
+    // out of the comparison.
+    let s = PLAN_SIDE as i64;
+    let emitter: Vec<bool> = reference.iter().map(|(y, _)| *y > 1.0).collect();
+    let near_emitter: Vec<bool> = (0..s * s)
+        .map(|i| {
+            let (x, y) = (i % s, i / s);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    (0..s).contains(&u) && (0..s).contains(&v) && emitter[(v * s + u) as usize]
+                })
+            })
+        })
+        .collect();
+    let target = 0.08;
+    for sampler in [SamplerKind::Independent, SamplerKind::ZSobol] {
+        let opts = |goal, threads| RenderOptions {
+            samples: 0..256,
+            spp: 256,
+            // As the command line's planner does (see PLANNED_ERROR_BATCHES).
+            error_batches: 2,
+            adaptive: Some(Adaptive {
+                goal,
+                min_spp: 16,
+                max_spp: 256,
+            }),
+            threads: Some(threads),
+            ..Default::default()
+        };
+        let (mut measured, mut estimated) = (Vec::new(), Vec::new());
+        let mut spread_counts = false;
+        for seed in 0..PLAN_SEEDS {
+            let film =
+                fx.render_to_depth(sampler, seed, opts(Goal::ImageError(target), 2), PLAN_DEPTH);
+            let counts = film.counts();
+            let b = if sampler.is_quasi_random() { 2 } else { 1 };
+            assert!(counts
+                .iter()
+                .all(|&c| (16..=256).contains(&c) && c % b == 0));
+            spread_counts |= counts.iter().max() > counts.iter().min();
+            let gv = gray_and_variance(&film);
+            let (mut m, mut k) = (0.0, 0.0);
+            for i in 0..gv.len() {
+                if near_emitter[i] {
+                    continue;
+                }
+                let ((y, _), (r, rvar)) = (gv[i], reference[i]);
+                // Measured less the reference's own variance, which it also contains.
+                m += ((y - r).powi(2) - rvar.unwrap()) / (r.abs() + 0.01).powi(2);
+                k += 1.0;
+            }
+            measured.push(m / k);
+            // The render's estimate over the same pixels.
+            let gray: Vec<_> = gv.iter().map(|(y, _)| Some(*y)).collect();
+            let var: Vec<_> = gv
+                .iter()
+                .zip(&near_emitter)
+                .map(|((_, v), &out)| if out { None } else { *v })
+                .collect();
+            let window = [0, 0, PLAN_SIDE, PLAN_SIDE];
+            estimated.push(image_rel_mse(PLAN_SIDE, window, &gray, &var).unwrap());
+            let all: Vec<_> = gv.iter().map(|(_, v)| *v).collect();
+            let whole = film.estimated_rel_mse(window).unwrap();
+            assert!(
+                (whole - image_rel_mse(PLAN_SIDE, window, &gray, &all).unwrap()).abs()
+                    <= 1e-9 * whole
+            );
+            if seed == 0 {
+                // Deterministic for any thread count.
+                let one = fx.render_to_depth(
+                    sampler,
+                    seed,
+                    opts(Goal::ImageError(target), 1),
+                    PLAN_DEPTH,
+                );
+                assert!(one.sums() == film.sums() && one.counts() == film.counts());
+                // A budget is a mean over the image, within one batch per pixel.
+                let budget =
+                    fx.render_to_depth(sampler, seed, opts(Goal::MeanSpp(48.0), 2), PLAN_DEPTH);
+                let mean = budget.counts().iter().sum::<u64>() as f64 / counts.len() as f64;
+                assert!(mean <= 48.0 && mean > 48.0 - b as f64, "{sampler}: {mean}");
+            }
+        }
+        assert!(spread_counts, "{sampler}: every pixel took the same count");
+        let n = measured.len() as f64;
+        let (sm, se) = (measured.iter().sum::<f64>(), estimated.iter().sum::<f64>());
+        let ratio = sm / se;
+        let spread: f64 = measured
+            .iter()
+            .zip(&estimated)
+            .map(|(m, e)| (m - ratio * e).powi(2))
+            .sum();
+        let ratio_se = spread.sqrt() / se;
+        eprintln!(
+            "{sampler}: image relMSE measured / estimated = {ratio:.4} ± {ratio_se:.4}; mean measured {:.3e}, target {:.3e}",
+            sm / n,
+            target * target
+        );
+        assert!(
+            ratio_se < 0.05,
+            "{sampler}: too noisy to check ±0.15 ({ratio_se})"
+        );
+        assert!(
+            (ratio - 1.0).abs() <= 0.15,
+            "{sampler}: {ratio} ± {ratio_se}"
+        );
+        // The plan predicts i.i.d. convergence; low-discrepancy samples converge at least as fast.
+        assert!(
+            sm / n < 1.2 * target * target,
+            "{sampler}: {} vs {}",
+            sm / n,
+            target * target
+        );
     }
 }

@@ -25,6 +25,12 @@ pub(crate) const DEFAULT_SAMPLES: u32 = 1;
 /// Error batches of the Sobol samplers when an error estimate is asked for: 7 degrees of freedom
 /// per pixel.
 pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
+/// Error batches of the Sobol samplers for the image-level planner (`--target-error`,
+/// `--budget-spp`): each split costs the low-discrepancy points some of their advantage (at equal
+/// spp, relMSE of the diffuse Cornell box path-traced to depth 5 at 128², zsobol: 1.09× with 2
+/// batches, 1.29× with 8, against one sequence), and the planner pools its neighbours' estimates
+/// and the image estimate averages all pixels, so 1 degree of freedom per pixel is enough.
+pub(crate) const PLANNED_ERROR_BATCHES: u32 = 2;
 /// Samples every pixel takes before adaptive sampling looks at its error.
 pub(crate) const DEFAULT_MIN_SPP: u32 = 16;
 
@@ -99,13 +105,24 @@ pub(crate) struct RenderArgs {
     #[arg(long = "error-out", value_name = "FILE.exr")]
     pub(crate) error_out: Option<PathBuf>,
     /// Independently scrambled batches per pixel for the Sobol samplers' error estimate
-    /// (default 8 with --error-out or --target-error, else 1: no estimate).
+    /// (default 2 with --target-error or --budget-spp, 8 with --pixel-error or --error-out, else
+    /// 1: no estimate).
     #[arg(long = "error-batches", value_name = "B")]
     pub(crate) error_batches: Option<u32>,
-    /// Adaptive sampling: each pixel stops once its estimated relative standard error is below E
-    /// (or at --max-spp).
+    /// Adaptive sampling to an image relative error E: after a pilot pass of --min-spp, each pixel
+    /// gets samples in proportion to its estimated sigma / (mean + 0.01), so that the image's
+    /// estimated relMSE (of the gray value, over the whole image) is E^2 (pixels stop at
+    /// --max-spp).
     #[arg(long = "target-error", value_name = "E")]
     pub(crate) target_error: Option<f64>,
+    /// Adaptive sampling to a budget: a mean of N samples per pixel, shared out after the pilot
+    /// pass in proportion to each pixel's estimated sigma / (mean + 0.01).
+    #[arg(long = "budget-spp", value_name = "N")]
+    pub(crate) budget_spp: Option<f64>,
+    /// Per-pixel adaptive sampling: each pixel doubles its samples until its own estimated
+    /// relative standard error is below E (or it reaches --max-spp).
+    #[arg(long = "pixel-error", value_name = "E")]
+    pub(crate) pixel_error: Option<f64>,
     /// Adaptive sampling: samples every pixel takes first (default 16, at most --max-spp).
     #[arg(long = "min-spp", value_name = "N")]
     pub(crate) min_spp: Option<u32>,
@@ -244,7 +261,18 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             );
         }
     }
-    let wants_error = a.error_out.is_some() || a.target_error.is_some();
+    let goal = match (a.target_error, a.budget_spp, a.pixel_error) {
+        (None, None, None) => None,
+        (Some(e), None, None) => Some(lumiere::render::Goal::ImageError(e)),
+        (None, Some(n), None) => Some(lumiere::render::Goal::MeanSpp(n)),
+        (None, None, Some(e)) => Some(lumiere::render::Goal::PixelError(e)),
+        _ => bail!("--target-error, --budget-spp and --pixel-error are three kinds of adaptive sampling: give one"),
+    };
+    let wants_error = a.error_out.is_some() || goal.is_some();
+    let planned = matches!(
+        goal,
+        Some(lumiere::render::Goal::ImageError(_) | lumiere::render::Goal::MeanSpp(_))
+    );
     let error_batches = match (a.error_batches, sampler.is_quasi_random()) {
         (Some(0), _) => bail!("--error-batches 0: at least one batch is needed"),
         (Some(b), true) if b > lumiere::film::part::MAX_ERROR_BATCHES => {
@@ -258,26 +286,27 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             eprintln!("warning: --error-batches is ignored with --sampler independent: independent samples' error comes from their sample variance");
             1
         }
+        (None, true) if planned => PLANNED_ERROR_BATCHES,
         (None, true) if wants_error => DEFAULT_ERROR_BATCHES,
         (None, _) => 1,
     };
     if wants_error && sampler.is_quasi_random() && error_batches < 2 {
         bail!("--sampler {sampler} with --error-batches 1 has no sound error estimate (the sample variance of low-discrepancy points overstates it): use --error-batches 2 or more");
     }
-    let adaptive = match a.target_error {
+    let adaptive = match goal {
         None => {
             if a.min_spp.is_some() || a.max_spp.is_some() {
-                bail!("--min-spp and --max-spp set the range of adaptive sampling: give --target-error E too");
+                bail!("--min-spp and --max-spp set the range of adaptive sampling: give --target-error E (or --budget-spp N, --pixel-error E) too");
             }
             None
         }
-        Some(target) => {
+        Some(goal) => {
             if a.sample_range.is_some() {
-                bail!("--sample-range cannot be combined with --target-error: which samples a pixel takes depends on the samples before them, so adaptive renders split by --crop only");
+                bail!("--sample-range cannot be combined with --target-error, --budget-spp or --pixel-error: which samples a pixel takes depends on the samples before them, so adaptive renders split by --crop only");
             }
             let min_spp = a.min_spp.unwrap_or(DEFAULT_MIN_SPP.min(spp));
             Some(lumiere::render::Adaptive {
-                target,
+                goal,
                 min_spp,
                 max_spp: spp,
             })
@@ -399,6 +428,10 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let summary = errors
         .as_ref()
         .map(|e| lumiere::film::summarize(e.iter().copied()));
+    let image_rel_mse = errors
+        .is_some()
+        .then(|| out.film.estimated_rel_mse(window))
+        .flatten();
     let rays = out.stats.rays();
     let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
     if !a.quiet {
@@ -412,6 +445,18 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 s.mean, s.p95, s.max
             );
         }
+        if let Some(e) = image_rel_mse {
+            eprintln!(
+                "estimated image relMSE (gray value): {e:.3e} (relative error {:.3e})",
+                e.sqrt()
+            );
+        }
+    }
+    if let Some(p) = out.plan.filter(|p| p.target_unreachable) {
+        eprintln!(
+            "warning: the target error is out of reach within --max-spp: every pixel with variance took the maximum (predicted image relMSE {:.3e})",
+            p.predicted_rel_mse
+        );
     }
     if out.film.rejected() > 0 {
         eprintln!(
@@ -449,6 +494,8 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             },
             "quantity": "relative standard error of the pixel's gray value (r+g+b)/3: sigma / (|mean| + 0.01)",
             "summary": summary,
+            "image_rel_mse": image_rel_mse,
+            "image_rel_mse_quantity": "estimated relMSE of the gray value over the window: mean of sigma^2 / (|mean of the 3x3 neighbourhood| + 0.01)^2",
         });
         if let Some(ad) = &adaptive {
             let counts: Vec<u64> = lumiere::film::part::window_indices(window, width)
@@ -456,7 +503,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 .collect();
             let total: u64 = counts.iter().sum();
             json["adaptive"] = serde_json::json!({
-                "target_error": ad.target,
+                "goal": match ad.goal {
+                    lumiere::render::Goal::ImageError(e) => serde_json::json!({"image_error": e}),
+                    lumiere::render::Goal::MeanSpp(n) => serde_json::json!({"budget_spp": n}),
+                    lumiere::render::Goal::PixelError(e) => serde_json::json!({"pixel_error": e}),
+                },
+                "plan": out.plan,
                 "min_spp": ad.min_spp,
                 "max_spp": ad.max_spp,
                 "mean_spp": total as f64 / counts.len().max(1) as f64,
