@@ -4,6 +4,7 @@
 pub mod accel;
 pub mod accel_bench;
 pub mod bench;
+pub mod dataset;
 pub mod embree;
 pub mod film;
 pub mod fsutil;

@@ -2,6 +2,7 @@
 //! only parses and dispatches.
 
 pub mod accel;
+pub mod dataset;
 pub mod inspect;
 pub mod render;
 pub mod scene;

@@ -113,6 +113,9 @@ pub(crate) struct RenderArgs {
     /// Fail cleanly when building the BVH needs more memory than this (e.g. 512M, 2G).
     #[arg(long = "max-memory", value_name = "BYTES")]
     pub(crate) max_memory: Option<String>,
+    /// Many views of the scene from one load (--cameras, --orbit, --out-dir, --layers, ...).
+    #[command(flatten)]
+    pub(crate) dataset: super::dataset::DatasetArgs,
 }
 
 /// Refuses an output path whose extension names no format we write.
@@ -133,7 +136,7 @@ pub(crate) fn check_output_format(path: &Path) -> Result<()> {
 
 pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let cancel = split::install_interrupt_handler()?;
-    if a.out.is_empty() {
+    if a.out.is_empty() && !a.dataset.active() {
         bail!("no output: give --out FILE (.png, .exr or .pfm) at least once");
     }
     for o in &a.out {
@@ -175,6 +178,11 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let look_at = v3(&a.look_at, cam.look_at, centre.into(), "--look-at")?;
     let up = v3(&a.up, cam.up, [0.0, 1.0, 0.0], "--up")?;
     let fov = a.fov.or(cam.fov).unwrap_or(40.0);
+    let views = a
+        .dataset
+        .active()
+        .then(|| super::dataset::plan(&a, &loaded, (width, height)))
+        .transpose()?;
     let camera = Camera::look_at(eye, look_at, up, fov, width, height)?;
 
     let spp = a.max_spp.or(a.spp).or(rs.spp).unwrap_or(16);
@@ -320,6 +328,10 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         progress: !a.quiet && std::io::stderr().is_terminal(),
         isa: a.simd,
     };
+    if let Some(plan) = views {
+        let build = build_seconds;
+        return super::dataset::render_views(&a, &loaded, &ctx, &opts, &cancel, plan, build);
+    }
     let out = render(&ctx, &camera, &opts, Some(&cancel))?;
     let render_cpu = cpu_since(render_cpu_start);
     if out.cancelled || is_part {

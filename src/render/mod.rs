@@ -5,6 +5,7 @@
 
 #![forbid(unsafe_code)]
 
+use crate::dataset::{LayerFilm, LayerTile};
 use crate::embree::enable_flush_to_zero;
 use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
@@ -119,6 +120,18 @@ pub fn render(
     opts: &RenderOptions,
     cancel: Option<&AtomicBool>,
 ) -> Result<RenderOutput, RenderError> {
+    render_with_layers(ctx, camera, opts, cancel, None)
+}
+
+/// [`render`], also filling `layers` (sized as the camera's image) with the first-hit layers of
+/// the camera rays it traces (`crate::dataset::layers`).
+pub fn render_with_layers(
+    ctx: &Context,
+    camera: &Camera,
+    opts: &RenderOptions,
+    cancel: Option<&AtomicBool>,
+    mut layers: Option<&mut LayerFilm>,
+) -> Result<RenderOutput, RenderError> {
     let (w, h) = (camera.width(), camera.height());
     let window = opts.crop.unwrap_or([0, 0, w, h]);
     let [x0, y0, x1, y1] = window;
@@ -163,7 +176,16 @@ pub fn render(
     };
     match &opts.adaptive {
         None => {
-            cancelled = pass.run(&pool, &mut film, &mut stats, opts.samples.clone(), None, "");
+            let l = layers.as_deref_mut();
+            cancelled = pass.run(
+                &pool,
+                &mut film,
+                l,
+                &mut stats,
+                opts.samples.clone(),
+                None,
+                "",
+            );
         }
         Some(a) => {
             let mut active = vec![true; w as usize * h as usize];
@@ -173,7 +195,16 @@ pub fn render(
             while next > n && !cancelled {
                 let left = active.iter().filter(|&&x| x).count();
                 let label = format!("pass {pass_index}: {left} pixels, {n}..{next} spp; ");
-                cancelled = pass.run(&pool, &mut film, &mut stats, n..next, Some(&active), &label);
+                let l = layers.as_deref_mut();
+                cancelled = pass.run(
+                    &pool,
+                    &mut film,
+                    l,
+                    &mut stats,
+                    n..next,
+                    Some(&active),
+                    &label,
+                );
                 for (act, e) in active.iter_mut().zip(film.relative_errors()) {
                     // A pixel without an estimate yet keeps sampling.
                     *act = *act && e.is_none_or(|e| e > a.target);
@@ -209,11 +240,14 @@ struct Pass<'a> {
 
 impl Pass<'_> {
     /// Renders samples `samples` of every pixel of the window (of the pixels `active` marks, if
-    /// given: a mask over the whole image) into `film`. Returns whether it was cancelled.
+    /// given: a mask over the whole image) into `film` (and `layers`). Returns whether it was
+    /// cancelled.
+    #[allow(clippy::too_many_arguments)]
     fn run(
         &self,
         pool: &rayon::ThreadPool,
         film: &mut Film,
+        mut layers: Option<&mut LayerFilm>,
         stats: &mut Stats,
         samples: std::ops::Range<u32>,
         active: Option<&[bool]>,
@@ -245,13 +279,19 @@ impl Pass<'_> {
         } else {
             ProgressBar::hidden()
         };
-        let done: Vec<(FilmTile, Stats, bool)> = pool.install(|| {
+        let with_layers = layers.is_some();
+        type Done = (FilmTile, Option<LayerTile>, Stats, bool);
+        let done: Vec<Done> = pool.install(|| {
             tiles
                 .into_par_iter()
                 .map(|mut tile| {
                     let mut stats = Stats::default();
+                    let mut layer_tile = with_layers.then(|| LayerTile::new(tile.bounds()));
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                        return (tile, stats, false);
+                        return (tile, layer_tile, stats, false);
+                    }
+                    if let Some(l) = layer_tile.as_mut().filter(|_| samples.start == 0) {
+                        l.trace_centres(self.ctx, self.camera);
                     }
                     let mask = active.map(|a| (a, width));
                     render_tile(
@@ -262,19 +302,23 @@ impl Pass<'_> {
                         &samples,
                         mask,
                         &mut tile,
+                        layer_tile.as_mut(),
                         &mut stats,
                     );
                     bar.inc(1);
-                    (tile, stats, true)
+                    (tile, layer_tile, stats, true)
                 })
                 .collect()
         });
         bar.finish_and_clear();
         let mut cancelled = false;
-        for (tile, s, rendered) in done {
+        for (tile, layer_tile, s, rendered) in done {
             stats.add(&s);
             if rendered {
                 film.merge_tile(tile);
+                if let (Some(f), Some(t)) = (layers.as_deref_mut(), layer_tile) {
+                    f.merge_tile(t);
+                }
             } else {
                 cancelled = true;
             }
@@ -295,7 +339,7 @@ const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 /// stream keyed by (seed, pixel, sample) and draws from it in the same order as a path traced
 /// alone, and each pixel receives its samples in index order, so the image does not depend on tile
 /// order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
-/// allocated once per tile.
+/// allocated once per tile. With `layers`, each camera sample's first hit is added to them.
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
     ctx: &Context,
@@ -305,6 +349,7 @@ fn render_tile(
     samples: &std::ops::Range<u32>,
     active: Option<(&[bool], usize)>,
     tile: &mut FilmTile,
+    mut layers: Option<&mut LayerTile>,
     stats: &mut Stats,
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
@@ -389,8 +434,16 @@ fn render_tile(
                 .intersect_batch(&rays[r.clone()], &mut hits[r], true);
         }
         let mut n_live = n;
+        let mut camera_vertex = true;
         while n_live > 0 {
             surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
+            if let Some(l) = layers.as_deref_mut().filter(|_| camera_vertex) {
+                for (i, s) in surfaces[..n].iter().enumerate() {
+                    let (x, y) = at(i);
+                    l.add_sample(ctx, x, y, s.as_ref());
+                }
+            }
+            camera_vertex = false;
             // Each live path's vertex, then the numbers and BSDF samples of those that go on, in
             // lanes.
             let mut n_bounce = 0;

@@ -25,6 +25,12 @@ pub struct Camera {
     up: Vec3,
     /// `tan(vfov / 2)`: half the image height at distance 1.
     tan_half_fov: f32,
+    /// Half the image width over half its height at distance 1: `w / h` for square pixels,
+    /// `fy w / (fx h)` for focal lengths `fx`, `fy` in pixels.
+    aspect: f32,
+    /// The principal point's offset from the image centre at distance 1: `((w/2 − cx) / fx,
+    /// (cy − h/2) / fy)`; zero for a centred one.
+    shift: [f32; 2],
     vfov_degrees: f32,
     width: u32,
     height: u32,
@@ -81,10 +87,83 @@ impl Camera {
             right,
             up,
             tan_half_fov: (0.5 * vfov_degrees.to_radians()).tan(),
+            aspect: width as f32 / height as f32,
+            shift: [0.0; 2],
             vfov_degrees,
             width,
             height,
         })
+    }
+
+    /// A pinhole camera from its frame and intrinsics (Hartley & Zisserman §6.1): the eye, the
+    /// unit image axes `right` and `up` and the unit view direction `forward` (orthonormal, with
+    /// `forward × up = right`, as [`Camera::look_at`] builds them), focal lengths `fx`, `fy` and
+    /// principal point `(cx, cy)` in pixels (x right, y down, as in the module doc). The ray
+    /// through `(x, y)` points along `forward + (x − cx)/fx · right + (cy − y)/fy · up`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_frame(
+        eye: Vec3,
+        [right, up, forward]: [Vec3; 3],
+        [fx, fy]: [f32; 2],
+        [cx, cy]: [f32; 2],
+        width: u32,
+        height: u32,
+    ) -> Result<Camera, SceneError> {
+        let bad = |m: String| Err(SceneError::Camera(m));
+        let values = [fx, fy, cx, cy];
+        if !eye.is_finite() || !values.iter().all(|v| v.is_finite()) {
+            return bad(format!(
+                "eye {eye}, focal lengths ({fx}, {fy}) and principal point ({cx}, {cy}) must be finite"
+            ));
+        }
+        if !(fx > 0.0 && fy > 0.0) {
+            return bad(format!("focal lengths ({fx}, {fy}) must be positive"));
+        }
+        if width == 0 || height == 0 {
+            return bad(format!("image size {width}x{height} has no pixels"));
+        }
+        let frame_ok = [right, up, forward]
+            .iter()
+            .all(|v| v.is_finite() && (v.length() - 1.0).abs() < 1e-4)
+            && right.dot(up).abs() < 1e-4
+            && right.dot(forward).abs() < 1e-4
+            && up.dot(forward).abs() < 1e-4
+            && forward.cross(up).dot(right) > 0.0;
+        if !frame_ok {
+            return bad(format!(
+                "right {right}, up {up} and forward {forward} are not a right-handed orthonormal frame"
+            ));
+        }
+        let (w, h) = (width as f32, height as f32);
+        let tan_half_fov = 0.5 * h / fy;
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_half_fov,
+            aspect: 0.5 * w / fx / tan_half_fov,
+            shift: [(0.5 * w - cx) / fx, (cy - 0.5 * h) / fy],
+            vfov_degrees: 2.0 * tan_half_fov.atan().to_degrees(),
+            width,
+            height,
+        })
+    }
+
+    /// Focal lengths `(fx, fy)` in pixels (see [`Camera::from_frame`]).
+    pub fn focal_lengths(&self) -> [f32; 2] {
+        let fy = 0.5 * self.height as f32 / self.tan_half_fov;
+        [
+            0.5 * self.width as f32 / (self.tan_half_fov * self.aspect),
+            fy,
+        ]
+    }
+
+    /// The principal point `(cx, cy)` in pixels (see [`Camera::from_frame`]).
+    pub fn principal_point(&self) -> [f32; 2] {
+        let [fx, fy] = self.focal_lengths();
+        let (w, h) = (self.width as f32, self.height as f32);
+        [0.5 * w - self.shift[0] * fx, 0.5 * h + self.shift[1] * fy]
     }
 
     /// The primary ray through continuous pixel coordinates `(x, y)` (see the module doc), from the
@@ -95,12 +174,13 @@ impl Camera {
     }
 
     /// The unit direction through `(x, y)`, component by component so that the lane kernel
-    /// runs the same operations: forward + sx · right + sy · up, times 1 / its length.
+    /// runs the same operations: forward + sx · right + sy · up, times 1 / its length. (The
+    /// shifts are zero for a centred principal point, and adding zero rounds nothing.)
     #[inline(always)]
     fn direction(&self, x: f32, y: f32) -> [f32; 3] {
         let (w, h) = (self.width as f32, self.height as f32);
-        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov;
-        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * (w / h);
+        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov + self.shift[1];
+        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * self.aspect + self.shift[0];
         let (f, r, u) = (self.forward, self.right, self.up);
         let v = [
             f.x + sx * r.x + sy * u.x,
