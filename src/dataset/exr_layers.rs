@@ -1,6 +1,7 @@
 //! The first-hit layers as one multi-layer OpenEXR file (channels named `layer.X` in one part,
 //! the convention compositors read as layers): floats as 32-bit float channels, ids as 32-bit
-//! unsigned channels. Written atomically (`crate::fsutil`).
+//! unsigned channels, run-length encoded scan lines in increasing order, so that one image always
+//! gives the same bytes. Written atomically (`crate::fsutil`).
 
 #![forbid(unsafe_code)]
 
@@ -84,7 +85,13 @@ pub fn write_layers(
     let layer = Layer::new(
         size,
         LayerAttributes::default(),
-        Encoding::FAST_LOSSLESS,
+        // Scan lines in increasing order: the same image gives the same bytes (tiles in
+        // unspecified order are written as the compressing threads finish them).
+        Encoding {
+            compression: Compression::RLE,
+            blocks: Blocks::ScanLines,
+            line_order: LineOrder::Increasing,
+        },
         AnyChannels::sort(channels),
     );
     let mut bytes = std::io::Cursor::new(Vec::new());
