@@ -91,9 +91,23 @@ fn a_transforms_frame_and_the_toml_camera_render_the_same_image() {
         "cameras.toml",
         &format!("[[camera]]\neye = [278, 273, -800]\nlook_at = [278, 273, 0]\nup = [0, 1, 0]\nfov = {CORNELL_FOV_DEGREES}\nfile_path = \"view\"\n"),
     );
-    let common = ["--size", "96x96", "--spp", "8", "--view-format", "exr", "--quiet"];
+    let common = [
+        "--size",
+        "96x96",
+        "--spp",
+        "8",
+        "--view-format",
+        "exr",
+        "--quiet",
+    ];
     for (cams, dir) in [(&json, "a"), (&toml, "b")] {
-        let mut args = vec!["render", &*cornell().leak(), "--cameras", s(cams), "--out-dir"];
+        let mut args = vec![
+            "render",
+            &*cornell().leak(),
+            "--cameras",
+            s(cams),
+            "--out-dir",
+        ];
         let d = t.path(dir);
         args.push(Box::leak(d.to_str().unwrap().to_string().into_boxed_str()));
         args.extend(common);
@@ -101,10 +115,23 @@ fn a_transforms_frame_and_the_toml_camera_render_the_same_image() {
     }
     let e = rel_mse(&t.path("a/view.exr"), &t.path("b/view.exr"));
     eprintln!("relMSE transforms.json against .toml camera: {e:e}");
-    assert!(e <= 1e-6, "relMSE {e:e} between the transforms.json and the .toml camera");
+    assert!(
+        e <= 1e-6,
+        "relMSE {e:e} between the transforms.json and the .toml camera"
+    );
     // And both are the scene's own camera, rendered the usual way.
     let single = t.path("single.exr");
-    ok(&["render", &cornell(), "--size", "96x96", "--spp", "8", "--out", s(&single), "--quiet"]);
+    ok(&[
+        "render",
+        &cornell(),
+        "--size",
+        "96x96",
+        "--spp",
+        "8",
+        "--out",
+        s(&single),
+        "--quiet",
+    ]);
     let e = rel_mse(&t.path("a/view.exr"), &single);
     eprintln!("relMSE transforms.json against the scene's camera: {e:e}");
     assert!(e <= 1e-6, "relMSE {e:e} against the single-camera render");
@@ -129,7 +156,10 @@ fn transforms_json_round_trips_exactly() {
     assert_eq!(a.views[1].intrinsics.fl_y, 51.5);
     let out = t.path("out.json");
     let outputs = vec![
-        ("./train/r_0.png".to_string(), Some("./train/r_0.layers.exr".to_string())),
+        (
+            "./train/r_0.png".to_string(),
+            Some("./train/r_0.layers.exr".to_string()),
+        ),
         ("./train/r_1.png".to_string(), None),
     ];
     a.write(&out, &outputs).unwrap();
@@ -145,15 +175,30 @@ fn transforms_json_round_trips_exactly() {
     b.write(&again, &outputs).unwrap();
     assert_eq!(std::fs::read(&out).unwrap(), std::fs::read(&again).unwrap());
     let doc: serde_json::Value = serde_json::from_slice(&std::fs::read(&out).unwrap()).unwrap();
-    assert_eq!(doc["frames"][0]["layers_file_path"], "./train/r_0.layers.exr");
+    assert_eq!(
+        doc["frames"][0]["layers_file_path"],
+        "./train/r_0.layers.exr"
+    );
     assert_eq!(doc["k1"], 0);
 }
 
 /// A unit square at `centre`, facing +z (towards a camera on the +z axis).
-fn quad(positions: &mut Vec<Vec3>, indices: &mut Vec<[u32; 3]>, materials: &mut Vec<u32>, centre: Vec3, half: Vec3, m: u32) {
+fn quad(
+    positions: &mut Vec<Vec3>,
+    indices: &mut Vec<[u32; 3]>,
+    materials: &mut Vec<u32>,
+    centre: Vec3,
+    half: Vec3,
+    m: u32,
+) {
     let b = positions.len() as u32;
     let (hx, hy) = (Vec3::new(half.x, 0.0, 0.0), Vec3::new(0.0, half.y, 0.0));
-    positions.extend([centre - hx - hy, centre + hx - hy, centre + hx + hy, centre - hx + hy]);
+    positions.extend([
+        centre - hx - hy,
+        centre + hx - hy,
+        centre + hx + hy,
+        centre - hx + hy,
+    ]);
     indices.extend([[b, b + 1, b + 2], [b, b + 2, b + 3]]);
     materials.extend([m, m]);
 }
@@ -162,7 +207,10 @@ fn quad(positions: &mut Vec<Vec3>, indices: &mut Vec<[u32; 3]>, materials: &mut 
 fn axes_a_marker_at_plus_x_is_on_the_right_and_plus_y_is_up() {
     let t = TempDir::new("dataset", "axes");
     // Emissive markers: red at +X, green at +Y, on the plane z = 0, seen from (0, 0, 5).
-    t.write("m.mtl", "newmtl red\nKd 0 0 0\nKe 1 0 0\nnewmtl green\nKd 0 0 0\nKe 0 1 0\n");
+    t.write(
+        "m.mtl",
+        "newmtl red\nKd 0 0 0\nKe 1 0 0\nnewmtl green\nKd 0 0 0\nKe 0 1 0\n",
+    );
     t.write(
         "m.obj",
         "mtllib m.mtl\nv 1.2 -0.3 0\nv 1.8 -0.3 0\nv 1.8 0.3 0\nv 1.2 0.3 0\nv -0.3 1.2 0\nv 0.3 1.2 0\nv 0.3 1.8 0\nv -0.3 1.8 0\nusemtl red\nf 1 2 3\nf 1 3 4\nusemtl green\nf 5 6 7\nf 5 7 8\n",
@@ -172,7 +220,21 @@ fn axes_a_marker_at_plus_x_is_on_the_right_and_plus_y_is_up() {
         r#"{"camera_angle_x": 1.2, "frames": [{"file_path": "v", "transform_matrix": [[1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]}]}"#,
     );
     let dir = t.path("out");
-    ok(&["render", s(&t.path("m.obj")), "--cameras", s(&cams), "--out-dir", s(&dir), "--size", "64x64", "--spp", "4", "--view-format", "exr", "--quiet"]);
+    ok(&[
+        "render",
+        s(&t.path("m.obj")),
+        "--cameras",
+        s(&cams),
+        "--out-dir",
+        s(&dir),
+        "--size",
+        "64x64",
+        "--spp",
+        "4",
+        "--view-format",
+        "exr",
+        "--quiet",
+    ]);
     let img = read_image(&dir.join("v.exr")).unwrap();
     let px = |x: u32, y: u32| img.data[(y * img.width + x) as usize];
     let (mut red, mut green) = (Vec::new(), Vec::new());
@@ -190,14 +252,27 @@ fn axes_a_marker_at_plus_x_is_on_the_right_and_plus_y_is_up() {
     assert!(!red.is_empty() && !green.is_empty());
     // Red: right of the centre column, about the middle row. Green: above the middle row
     // (row 0 is the top), about the centre column.
-    assert!(red.iter().all(|&(x, y)| x > 40 && (24..40).contains(&y)), "{red:?}");
-    assert!(green.iter().all(|&(x, y)| y < 24 && (24..40).contains(&x)), "{green:?}");
+    assert!(
+        red.iter().all(|&(x, y)| x > 40 && (24..40).contains(&y)),
+        "{red:?}"
+    );
+    assert!(
+        green.iter().all(|&(x, y)| y < 24 && (24..40).contains(&x)),
+        "{green:?}"
+    );
 }
 
 /// The half plane x ≤ 0 of z = 0 (x from −50 to 0, y from −50 to 50), diffuse.
 fn half_plane() -> (Scene, EmbreeTracer) {
     let (mut p, mut i, mut m) = (Vec::new(), Vec::new(), Vec::new());
-    quad(&mut p, &mut i, &mut m, Vec3::new(-25.0, 0.0, 0.0), Vec3::new(25.0, 50.0, 0.0), 0);
+    quad(
+        &mut p,
+        &mut i,
+        &mut m,
+        Vec3::new(-25.0, 0.0, 0.0),
+        Vec3::new(25.0, 50.0, 0.0),
+        0,
+    );
     let mesh = TriangleMesh::new(p, i, None, m).unwrap();
     let mats = vec![Material {
         kd: Vec3::new(0.25, 0.5, 0.75),
@@ -265,10 +340,20 @@ fn depth_distance_normal_and_alpha_against_closed_forms() {
                 assert!((depth - d).abs() <= 1e-5 * d, "({x}, {y}) depth {depth}");
                 let dist = d * (1.0 + sx * sx + sy * sy).sqrt();
                 let got = f64::from(p.distance);
-                assert!((got - dist).abs() <= 1e-5 * dist, "({x}, {y}) distance {got}, want {dist}");
+                assert!(
+                    (got - dist).abs() <= 1e-5 * dist,
+                    "({x}, {y}) distance {got}, want {dist}"
+                );
                 let pos = p.position.as_dvec3();
-                assert!((pos - glam::DVec3::new(d * sx, d * sy, 0.0)).length() <= 1e-5 * dist, "({x}, {y}) position {pos}");
-                assert!((f64::from(p.normal.length()) - 1.0).abs() <= 1e-6, "({x}, {y}) |N| {}", p.normal.length());
+                assert!(
+                    (pos - glam::DVec3::new(d * sx, d * sy, 0.0)).length() <= 1e-5 * dist,
+                    "({x}, {y}) position {pos}"
+                );
+                assert!(
+                    (f64::from(p.normal.length()) - 1.0).abs() <= 1e-6,
+                    "({x}, {y}) |N| {}",
+                    p.normal.length()
+                );
                 assert!((p.normal - Vec3::Z).length() < 1e-6);
                 assert!((p.mean_albedo() - Vec3::new(0.25, 0.5, 0.75)).length() < 1e-6);
                 assert_eq!(p.material, 0);
@@ -282,17 +367,26 @@ fn depth_distance_normal_and_alpha_against_closed_forms() {
         }
     }
     // Exactly half the frame is covered.
-    let mean_alpha: f64 = film.pixels().iter().map(|p| f64::from(p.alpha())).sum::<f64>() / f64::from(w * h);
+    let mean_alpha: f64 = film
+        .pixels()
+        .iter()
+        .map(|p| f64::from(p.alpha()))
+        .sum::<f64>()
+        / f64::from(w * h);
     assert_eq!(mean_alpha, 0.5);
     assert_eq!(hit_pixels, w * h / 2);
 }
 
 #[test]
 fn ids_are_embrees_hits_of_the_pixel_centre_rays_and_stay_u32_in_the_exr() {
-    let path = format!("{}/scenes/cornell-instances.toml", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/scenes/cornell-instances.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let file = SceneFile::load(Path::new(&path)).unwrap();
     let scene = load_scene_file(&file, &file.load_options()).unwrap();
-    let tracer = build_instances(Backend::Embree, &scene.geometry, &EmbreeOptions::default()).unwrap();
+    let tracer =
+        build_instances(Backend::Embree, &scene.geometry, &EmbreeOptions::default()).unwrap();
     let settings = Settings {
         direct: DirectMethod::Area,
         samples: 1,
@@ -319,7 +413,10 @@ fn ids_are_embrees_hits_of_the_pixel_centre_rays_and_stay_u32_in_the_exr() {
             match tracer.intersect(&ray) {
                 Some(hit) => {
                     assert_eq!((p.prim, p.inst), (hit.prim_id, hit.inst_id), "({x}, {y})");
-                    assert_eq!(p.material as usize, scene.material_index_at(hit.inst_id, hit.prim_id));
+                    assert_eq!(
+                        p.material as usize,
+                        scene.material_index_at(hit.inst_id, hit.prim_id)
+                    );
                     insts.insert(hit.inst_id);
                     hits += 1;
                 }
@@ -327,7 +424,10 @@ fn ids_are_embrees_hits_of_the_pixel_centre_rays_and_stay_u32_in_the_exr() {
             }
         }
     }
-    assert!(insts.len() >= 2 && hits > 1000, "instances {insts:?}, {hits} hits");
+    assert!(
+        insts.len() >= 2 && hits > 1000,
+        "instances {insts:?}, {hits} hits"
+    );
     // Through the EXR: ids come back as u32 channels, equal; floats as they were.
     let t = TempDir::new("dataset", "ids");
     let exr = t.path("l.exr");
@@ -340,7 +440,19 @@ fn ids_are_embrees_hits_of_the_pixel_centre_rays_and_stay_u32_in_the_exr() {
     assert_eq!(get("instanceId"), &ChannelData::U32(insts));
     let depth: Vec<f32> = film.pixels().iter().map(|p| p.depth).collect();
     assert_eq!(get("Z"), &ChannelData::F32(depth));
-    for name in ["N.X", "N.Y", "N.Z", "Nunit.X", "Nunit.Y", "Nunit.Z", "A", "distance", "P.X", "albedo.R", "materialId"] {
+    for name in [
+        "N.X",
+        "N.Y",
+        "N.Z",
+        "Nunit.X",
+        "Nunit.Y",
+        "Nunit.Z",
+        "A",
+        "distance",
+        "P.X",
+        "albedo.R",
+        "materialId",
+    ] {
         assert!(channels.iter().any(|(n, _)| n == name), "{name} missing");
     }
 }
@@ -355,7 +467,10 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
             if p.is_dir() {
                 stack.push(p);
             } else {
-                out.push((p.strip_prefix(dir).unwrap().to_path_buf(), std::fs::read(&p).unwrap()));
+                out.push((
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                ));
             }
         }
     }
@@ -364,10 +479,24 @@ fn files(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
 }
 
 fn orbit_args<'a>(dir: &'a str, n: &'a str, extra: &[&'a str]) -> Vec<String> {
-    let mut v: Vec<String> = ["render", &cornell(), "--orbit", n, "--out-dir", dir, "--size", "40x32", "--spp", "4", "--layers", "depth,normal,prim-id,alpha", "--quiet"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    let mut v: Vec<String> = [
+        "render",
+        &cornell(),
+        "--orbit",
+        n,
+        "--out-dir",
+        dir,
+        "--size",
+        "40x32",
+        "--spp",
+        "4",
+        "--layers",
+        "depth,normal,prim-id,alpha",
+        "--quiet",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     v.extend(extra.iter().map(|s| s.to_string()));
     v
 }
@@ -385,15 +514,30 @@ fn frame_shards_merged_by_listing_are_one_run() {
     run(&orbit_args(s(&parts), "5", &["--frames", "0..2"]));
     run(&orbit_args(s(&parts), "5", &["--frames", "2.."]));
     let (a, b) = (files(&one), files(&parts));
-    assert_eq!(a.len(), 5 * 2 + 1, "{:?}", a.iter().map(|f| &f.0).collect::<Vec<_>>());
-    assert_eq!(a.iter().map(|f| &f.0).collect::<Vec<_>>(), b.iter().map(|f| &f.0).collect::<Vec<_>>());
+    assert_eq!(
+        a.len(),
+        5 * 2 + 1,
+        "{:?}",
+        a.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
+    assert_eq!(
+        a.iter().map(|f| &f.0).collect::<Vec<_>>(),
+        b.iter().map(|f| &f.0).collect::<Vec<_>>()
+    );
     for (x, y) in a.iter().zip(&b) {
-        assert!(x.1 == y.1, "{} differs between the shards and one run", x.0.display());
+        assert!(
+            x.1 == y.1,
+            "{} differs between the shards and one run",
+            x.0.display()
+        );
     }
     // The written transforms.json loads back with the images' paths.
     let list = CameraList::read(&one.join("transforms.json"), None, (1, 1)).unwrap();
     assert_eq!(list.views[3].file_path, "r_003.png");
-    assert_eq!((list.views[3].intrinsics.w, list.views[3].intrinsics.h), (40, 32));
+    assert_eq!(
+        (list.views[3].intrinsics.w, list.views[3].intrinsics.h),
+        (40, 32)
+    );
 }
 
 #[test]
@@ -421,7 +565,10 @@ fn resume_after_ctrl_c_finishes_the_set_identical_to_one_run() {
         assert!(start.elapsed().as_secs() < 120, "no view written");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
-    Command::new("sh").args(["-c", &format!("kill -INT {}", child.id())]).status().unwrap();
+    Command::new("sh")
+        .args(["-c", &format!("kill -INT {}", child.id())])
+        .status()
+        .unwrap();
     let status = child.wait().unwrap();
     let written = files(&cut);
     eprintln!("after SIGINT: {status:?}, {} files written", written.len());
@@ -430,9 +577,16 @@ fn resume_after_ctrl_c_finishes_the_set_identical_to_one_run() {
         let reference = files(&one);
         for (name, bytes) in &written {
             let r = reference.iter().find(|(n, _)| n == name);
-            assert!(r.is_some_and(|r| &r.1 == bytes), "{} is not the uninterrupted run's", name.display());
+            assert!(
+                r.is_some_and(|r| &r.1 == bytes),
+                "{} is not the uninterrupted run's",
+                name.display()
+            );
         }
-        assert!(written.len() < reference.len(), "the interrupt came after the last view");
+        assert!(
+            written.len() < reference.len(),
+            "the interrupt came after the last view"
+        );
     } else {
         assert!(status.success(), "{status:?}");
     }
@@ -450,7 +604,9 @@ fn resume_after_ctrl_c_finishes_the_set_identical_to_one_run() {
 /// A transforms.json of one frame with `global` and `frame` spliced into the document and the
 /// frame (each a JSON fragment ending in a comma, or empty).
 fn one_frame(global: &str, frame: &str, matrix: &str) -> String {
-    format!(r#"{{{global} "frames": [{{{frame} "file_path": "v", "transform_matrix": {matrix}}}]}}"#)
+    format!(
+        r#"{{{global} "frames": [{{{frame} "file_path": "v", "transform_matrix": {matrix}}}]}}"#
+    )
 }
 
 const IDENTITY: &str = "[[1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]";
@@ -464,46 +620,191 @@ fn bad_camera_files_and_options_get_clear_errors_and_nothing_written_is_lost() {
     std::fs::write(&keep, b"an earlier view").unwrap();
     let angle = r#""camera_angle_x": 0.8,"#;
     let cases: Vec<(String, Vec<&str>)> = vec![
-        (r#"{"camera_angle_x": 0.8}"#.into(), vec!["frames", "missing"]),
-        (one_frame("", "", IDENTITY), vec!["frame 0", "fl_x", "camera_angle_x"]),
-        (one_frame(r#""camera_angle_x": "wide","#, "", IDENTITY), vec!["camera_angle_x", "\"wide\" is not a number"]),
-        (one_frame(angle, r#""fl_x": [1],"#, IDENTITY), vec!["frame 0", "fl_x", "not a number"]),
-        (format!(r#"{{{angle} "frames": [{{"transform_matrix": {IDENTITY}}}]}}"#), vec!["frame 0", "file_path", "missing"]),
-        (format!(r#"{{{angle} "frames": [{{"file_path": "v"}}]}}"#), vec!["frame 0", "transform_matrix", "missing"]),
-        (one_frame(angle, "", "[[1,0,0,0],[0,1,0,\"x\"],[0,0,1,5],[0,0,0,1]]"), vec!["transform_matrix", "row 1, column 3", "not a number"]),
-        (one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,1,1e999],[0,0,0,1]]"), vec!["not valid JSON"]),
-        (one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,0,5],[0,0,0,1]]"), vec!["frame 0", "transform_matrix", "singular"]),
-        (one_frame(angle, "", "[[1,0.2,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"), vec!["frame 0", "transform_matrix", "shear"]),
-        (one_frame(angle, "", "[[2,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"), vec!["transform_matrix", "uniform scale"]),
-        (one_frame(angle, "", "[[-1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"), vec!["transform_matrix", "mirrors"]),
-        (one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,1,1]]"), vec!["transform_matrix", "last row"]),
-        (one_frame(r#""camera_angle_x": 0,"#, "", IDENTITY), vec!["camera_angle_x", "(0, 180) degrees"]),
-        (one_frame(r#""camera_angle_x": 3.1416,"#, "", IDENTITY), vec!["camera_angle_x", "(0, 180) degrees"]),
-        (one_frame("", r#""fl_x": 0,"#, IDENTITY), vec!["frame 0", "fl_x", "positive"]),
-        (one_frame(angle, r#""w": 64, "h": 48,"#, IDENTITY), vec!["frame 0", "w", "64x48", "--size is 32x32"]),
-        (one_frame(angle, r#""w": 32,"#, IDENTITY), vec!["frame 0", "h", "missing"]),
-        (one_frame(&format!(r#"{angle} "k1": 0.01,"#), "", IDENTITY), vec!["k1", "distortion"]),
-        (one_frame(&format!(r#"{angle} "camera_model": "OPENCV_FISHEYE","#), "", IDENTITY), vec!["camera_model", "OPENCV_FISHEYE", "pinhole"]),
         (
-            format!(r#"{{{angle} "frames": [{{"file_path": "./v", "transform_matrix": {IDENTITY}}}, {{"file_path": "v.png", "transform_matrix": {IDENTITY}}}]}}"#),
+            r#"{"camera_angle_x": 0.8}"#.into(),
+            vec!["frames", "missing"],
+        ),
+        (
+            one_frame("", "", IDENTITY),
+            vec!["frame 0", "fl_x", "camera_angle_x"],
+        ),
+        (
+            one_frame(r#""camera_angle_x": "wide","#, "", IDENTITY),
+            vec!["camera_angle_x", "\"wide\" is not a number"],
+        ),
+        (
+            one_frame(angle, r#""fl_x": [1],"#, IDENTITY),
+            vec!["frame 0", "fl_x", "not a number"],
+        ),
+        (
+            format!(r#"{{{angle} "frames": [{{"transform_matrix": {IDENTITY}}}]}}"#),
+            vec!["frame 0", "file_path", "missing"],
+        ),
+        (
+            format!(r#"{{{angle} "frames": [{{"file_path": "v"}}]}}"#),
+            vec!["frame 0", "transform_matrix", "missing"],
+        ),
+        (
+            one_frame(angle, "", "[[1,0,0,0],[0,1,0,\"x\"],[0,0,1,5],[0,0,0,1]]"),
+            vec!["transform_matrix", "row 1, column 3", "not a number"],
+        ),
+        (
+            one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,1,1e999],[0,0,0,1]]"),
+            vec!["not valid JSON"],
+        ),
+        (
+            one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,0,5],[0,0,0,1]]"),
+            vec!["frame 0", "transform_matrix", "singular"],
+        ),
+        (
+            one_frame(angle, "", "[[1,0.2,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"),
+            vec!["frame 0", "transform_matrix", "shear"],
+        ),
+        (
+            one_frame(angle, "", "[[2,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"),
+            vec!["transform_matrix", "uniform scale"],
+        ),
+        (
+            one_frame(angle, "", "[[-1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,0,1]]"),
+            vec!["transform_matrix", "mirrors"],
+        ),
+        (
+            one_frame(angle, "", "[[1,0,0,0],[0,1,0,0],[0,0,1,5],[0,0,1,1]]"),
+            vec!["transform_matrix", "last row"],
+        ),
+        (
+            one_frame(r#""camera_angle_x": 0,"#, "", IDENTITY),
+            vec!["camera_angle_x", "(0, 180) degrees"],
+        ),
+        (
+            one_frame(r#""camera_angle_x": 3.1416,"#, "", IDENTITY),
+            vec!["camera_angle_x", "(0, 180) degrees"],
+        ),
+        (
+            one_frame("", r#""fl_x": 0,"#, IDENTITY),
+            vec!["frame 0", "fl_x", "positive"],
+        ),
+        (
+            one_frame(angle, r#""w": 64, "h": 48,"#, IDENTITY),
+            vec!["frame 0", "w", "64x48", "--size is 32x32"],
+        ),
+        (
+            one_frame(angle, r#""w": 32,"#, IDENTITY),
+            vec!["frame 0", "h", "missing"],
+        ),
+        (
+            one_frame(&format!(r#"{angle} "k1": 0.01,"#), "", IDENTITY),
+            vec!["k1", "distortion"],
+        ),
+        (
+            one_frame(
+                &format!(r#"{angle} "camera_model": "OPENCV_FISHEYE","#),
+                "",
+                IDENTITY,
+            ),
+            vec!["camera_model", "OPENCV_FISHEYE", "pinhole"],
+        ),
+        (
+            format!(
+                r#"{{{angle} "frames": [{{"file_path": "./v", "transform_matrix": {IDENTITY}}}, {{"file_path": "v.png", "transform_matrix": {IDENTITY}}}]}}"#
+            ),
             vec!["frame 1", "file_path", "as frame 0 does"],
         ),
-        (one_frame(angle, r#""file_path": "../up","#, IDENTITY).replace(r#""file_path": "v", "#, ""), vec!["file_path", "relative path"]),
+        (
+            one_frame(angle, r#""file_path": "../up","#, IDENTITY)
+                .replace(r#""file_path": "v", "#, ""),
+            vec!["file_path", "relative path"],
+        ),
     ];
     for (k, (text, needles)) in cases.iter().enumerate() {
         let name = format!("bad-{k}.json");
         let p = t.write(&name, text);
         let mut n = needles.clone();
         n.push(&name);
-        fails_with(&["render", &cornell(), "--cameras", s(&p), "--out-dir", s(&dir), "--size", "32x32", "--spp", "1", "--quiet"], &n);
+        fails_with(
+            &[
+                "render",
+                &cornell(),
+                "--cameras",
+                s(&p),
+                "--out-dir",
+                s(&dir),
+                "--size",
+                "32x32",
+                "--spp",
+                "1",
+                "--quiet",
+            ],
+            &n,
+        );
     }
     let good = t.write("good.json", &one_frame(angle, "", IDENTITY));
-    fails_with(&["render", &cornell(), "--cameras", s(&good), "--out-dir", s(&dir), "--layers", "depth,speed", "--quiet"], &["--layers", "unknown layer \"speed\"", "prim-id"]);
-    fails_with(&["render", &cornell(), "--cameras", s(&good), "--out-dir", s(&dir), "--layers", "depth,depth", "--quiet"], &["depth is named twice"]);
-    fails_with(&["render", &cornell(), "--cameras", s(&good), "--quiet"], &["--out-dir"]);
-    fails_with(&["render", &cornell(), "--cameras", s(&good), "--out-dir", s(&dir), "--frames", "3..5", "--quiet"], &["--frames", "1 views"]);
-    let toml = t.write("c.toml", "[[camera]]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 190\n");
-    fails_with(&["render", &cornell(), "--cameras", s(&toml), "--out-dir", s(&dir), "--quiet"], &["c.toml", "frame 0", "(0, 180)"]);
+    fails_with(
+        &[
+            "render",
+            &cornell(),
+            "--cameras",
+            s(&good),
+            "--out-dir",
+            s(&dir),
+            "--layers",
+            "depth,speed",
+            "--quiet",
+        ],
+        &["--layers", "unknown layer \"speed\"", "prim-id"],
+    );
+    fails_with(
+        &[
+            "render",
+            &cornell(),
+            "--cameras",
+            s(&good),
+            "--out-dir",
+            s(&dir),
+            "--layers",
+            "depth,depth",
+            "--quiet",
+        ],
+        &["depth is named twice"],
+    );
+    fails_with(
+        &["render", &cornell(), "--cameras", s(&good), "--quiet"],
+        &["--out-dir"],
+    );
+    fails_with(
+        &[
+            "render",
+            &cornell(),
+            "--cameras",
+            s(&good),
+            "--out-dir",
+            s(&dir),
+            "--frames",
+            "3..5",
+            "--quiet",
+        ],
+        &["--frames", "1 views"],
+    );
+    let toml = t.write(
+        "c.toml",
+        "[[camera]]\neye = [0, 0, 5]\nlook_at = [0, 0, 0]\nfov = 190\n",
+    );
+    fails_with(
+        &[
+            "render",
+            &cornell(),
+            "--cameras",
+            s(&toml),
+            "--out-dir",
+            s(&dir),
+            "--quiet",
+        ],
+        &["c.toml", "frame 0", "(0, 180)"],
+    );
     assert_eq!(std::fs::read(&keep).unwrap(), b"an earlier view");
-    assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1, "a failed run wrote into the output directory");
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "a failed run wrote into the output directory"
+    );
 }

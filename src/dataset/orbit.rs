@@ -44,7 +44,7 @@ pub fn orbit_views(
             "an orbit needs at least one view".into(),
         ));
     }
-    if !(o.elevation_degrees.abs() < 90.0) {
+    if o.elevation_degrees.is_nan() || o.elevation_degrees.abs() >= 90.0 {
         return Err(SceneError::Camera(format!(
             "orbit elevation {} degrees is outside (-90, 90)",
             o.elevation_degrees

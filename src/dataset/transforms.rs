@@ -459,7 +459,7 @@ pub fn camera_of(m: &[[f64; 4]; 4], k: &Intrinsics) -> Result<Camera, String> {
     let col = |c: usize| DVec3::new(m[0][c], m[1][c], m[2][c]);
     let (c0, c1, c2, eye) = (col(0), col(1), col(2), col(3));
     let det = c0.dot(c1.cross(c2));
-    if !(det.abs() > 1e-12) {
+    if det.is_nan() || det.abs() <= 1e-12 {
         return Err(format!(
             "the rotation part is singular (determinant {det:e})"
         ));

@@ -1,0 +1,90 @@
+"""Many views of one large mesh: lumiere in one process (`--cameras`), lumiere in one process
+per view (load and build paid per view), and Mitsuba 3 from one load (mitsuba_views.py), in
+interleaved rounds; whole-process wall times, their medians and the ratios of each round.
+
+    python3 benches/peers/views.py MESH.ply [--views 16] [--size 128] [--spp 4] [--threads 2] \
+        [--rounds 3] [--point-light 3,4,5,60,60,60] [--lumiere target/release/lumiere] \
+        [--no-mitsuba] [--work /tmp/lumiere-views]
+
+The views are an orbit that lumiere writes first (`--orbit N`, its transforms.json); every
+runner then renders those views: direct light from the point light (lumiere: `--direct area
+--samples 1 --max-depth 1`; Mitsuba: `direct`, one emitter sample, no BSDF sample), 4 samples per
+pixel, the given threads. Needs Mitsuba (benches/peers/setup.sh) unless --no-mitsuba.
+"""
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def wall(cmd):
+    t0 = time.perf_counter()
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("mesh")
+    ap.add_argument("--views", type=int, default=16)
+    ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--spp", type=int, default=4)
+    ap.add_argument("--threads", type=int, default=2)
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--point-light", default="3,4,5,60,60,60")
+    ap.add_argument("--lumiere", default="target/release/lumiere")
+    ap.add_argument("--no-mitsuba", action="store_true")
+    ap.add_argument("--work", default="/tmp/lumiere-views")
+    a = ap.parse_args()
+
+    settings = ["--point-light", a.point_light, "--size", f"{a.size}x{a.size}",
+                "--spp", str(a.spp), "--direct", "area", "--samples", "1", "--max-depth", "1",
+                "--threads", str(a.threads), "--quiet"]
+    orbit = os.path.join(a.work, "orbit")
+    subprocess.run([a.lumiere, "render", a.mesh, "--orbit", str(a.views), "--out-dir", orbit,
+                    "--spp", "1"] + settings[:-1] + ["--quiet"], check=True)
+    cams = os.path.join(orbit, "transforms.json")
+
+    def one_process():
+        return wall([a.lumiere, "render", a.mesh, "--cameras", cams, "--out-dir",
+                     os.path.join(a.work, "one")] + settings)
+
+    def per_view_processes():
+        t = 0.0
+        for k in range(a.views):
+            t += wall([a.lumiere, "render", a.mesh, "--cameras", cams, "--frames", str(k),
+                       "--out-dir", os.path.join(a.work, "each")] + settings)
+        return t
+
+    def mitsuba():
+        return wall([sys.executable, os.path.join(HERE, "mitsuba_views.py"), a.mesh, cams,
+                     "--point-light", a.point_light, "--spp", str(a.spp),
+                     "--threads", str(a.threads)])
+
+    runners = {"lumiere, one process": one_process,
+               f"lumiere, {a.views} processes": per_view_processes}
+    if not a.no_mitsuba:
+        runners["Mitsuba 3, one process"] = mitsuba
+    times = {name: [] for name in runners}
+    for r in range(a.rounds):
+        for name, run in runners.items():
+            times[name].append(run())
+        row = {name: round(t[-1], 2) for name, t in times.items()}
+        print(f"round {r + 1}: {json.dumps(row)}", flush=True)
+    one = times["lumiere, one process"]
+    print(f"\n{a.views} views of {a.mesh}, {a.size}x{a.size}, {a.spp} spp, {a.threads} threads:")
+    for name, t in times.items():
+        ratios = [x / y for x, y in zip(one, t)]
+        print(f"  {name:28s} median {statistics.median(t):7.2f} s (min {min(t):.2f}, "
+              f"max {max(t):.2f}); one process / this, per round: "
+              + ", ".join(f"{q:.3f}" for q in ratios))
+
+
+if __name__ == "__main__":
+    main()
