@@ -25,8 +25,18 @@ pub fn process_cpu_seconds() -> Option<f64> {
 
 /// Peak resident memory of this process so far, from `/proc/self/status` (`VmHWM`), if known.
 pub fn peak_rss_bytes() -> Option<usize> {
+    status_bytes("VmHWM:")
+}
+
+/// Resident memory of this process now, from `/proc/self/status` (`VmRSS`), if known.
+pub fn rss_bytes() -> Option<usize> {
+    status_bytes("VmRSS:")
+}
+
+/// A `KEY: N kB` line of `/proc/self/status`, in bytes.
+fn status_bytes(key: &str) -> Option<usize> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let line = status.lines().find(|l| l.starts_with(key))?;
     let kib: usize = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
 }

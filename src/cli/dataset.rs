@@ -178,7 +178,9 @@ struct ViewStats {
     render_seconds: f64,
     write_seconds: f64,
     rays: u64,
+    /// Peak (`VmHWM`) and current (`VmRSS`) resident bytes after the view.
     peak_rss_bytes: Option<usize>,
+    rss_bytes: Option<usize>,
 }
 
 /// Renders the plan's views with one scene, BVH and settings (`opts`, whose crop is replaced by
@@ -228,6 +230,7 @@ pub(crate) fn render_views(
                 write_seconds: 0.0,
                 rays: 0,
                 peak_rss_bytes: None,
+                rss_bytes: None,
             });
             continue;
         }
@@ -275,6 +278,7 @@ pub(crate) fn render_views(
             write_seconds: write_start.elapsed().as_secs_f64(),
             rays: out.stats.rays(),
             peak_rss_bytes: procstat::peak_rss_bytes(),
+            rss_bytes: procstat::rss_bytes(),
         });
         bar.inc(1);
     }
