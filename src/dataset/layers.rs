@@ -316,3 +316,25 @@ impl LayerFilm {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn layer_names_parse_and_round_trip() {
+        for l in ALL_LAYERS {
+            assert_eq!(l.name().parse::<LayerKind>(), Ok(l));
+        }
+        assert_eq!(
+            parse_layers("depth, prim-id,alpha"),
+            Ok(vec![LayerKind::Depth, LayerKind::PrimId, LayerKind::Alpha])
+        );
+        let e = parse_layers("depth,speed").unwrap_err();
+        assert!(
+            e.contains("unknown layer \"speed\"") && e.contains("material-id"),
+            "{e}"
+        );
+        assert!(parse_layers("alpha,alpha").unwrap_err().contains("twice"));
+    }
+}

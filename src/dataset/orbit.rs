@@ -77,3 +77,46 @@ pub fn orbit_views(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_fitted_orbit_looks_at_the_centre_and_the_bounding_sphere_touches_the_frame() {
+        let (lo, hi) = (Vec3::new(-1.0, 0.0, 2.0), Vec3::new(3.0, 2.0, 4.0));
+        let o = Orbit {
+            views: 8,
+            elevation_degrees: 30.0,
+            radius: None,
+            fov_degrees: 40.0,
+        };
+        let views = orbit_views(&o, (lo, hi), (64, 48)).unwrap();
+        assert_eq!(views.len(), 8);
+        let centre = 0.5 * (lo + hi);
+        let r = 0.5 * (hi - lo).length();
+        for (i, v) in views.iter().enumerate() {
+            let c = &v.camera;
+            let to_centre = (centre - c.eye()).normalize();
+            assert!((to_centre - c.forward()).length() < 1e-5, "view {i}");
+            // Elevation: the eye is 30 degrees above the centre's horizontal plane.
+            let e = (c.eye() - centre).normalize();
+            assert!((e.y.asin().to_degrees() - 30.0).abs() < 1e-3);
+            // The narrower (vertical) half-angle sees the sphere's edge: sin(half) = r / d.
+            let d = (c.eye() - centre).length();
+            let half = (0.5 * c.vfov_degrees().to_radians()).min(0.5 * 40f32.to_radians());
+            assert!((half.sin() * d - r).abs() < 1e-4 * r, "view {i}: d {d}");
+            assert_eq!(v.file_path, format!("r_{i:03}"));
+        }
+        assert!(orbit_views(
+            &Orbit {
+                elevation_degrees: 90.0,
+                ..o
+            },
+            (lo, hi),
+            (8, 8)
+        )
+        .is_err());
+        assert!(orbit_views(&Orbit { views: 0, ..o }, (lo, hi), (8, 8)).is_err());
+    }
+}

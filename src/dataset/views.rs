@@ -109,3 +109,19 @@ pub fn parse_frames(s: &str, n: usize) -> Result<Range<usize>, String> {
     }
     Ok(r)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_ranges() {
+        assert_eq!(parse_frames("2..5", 10), Ok(2..5));
+        assert_eq!(parse_frames("7..", 10), Ok(7..10));
+        assert_eq!(parse_frames("..3", 10), Ok(0..3));
+        assert_eq!(parse_frames("4", 10), Ok(4..5));
+        for bad in ["5..5", "3..11", "10", "a..b", "-1..2", ""] {
+            assert!(parse_frames(bad, 10).is_err(), "{bad}");
+        }
+    }
+}

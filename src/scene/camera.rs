@@ -406,6 +406,59 @@ mod tests {
     }
 
     #[test]
+    fn from_frame_with_centred_intrinsics_is_look_at_and_reads_them_back() {
+        let a = cornell(64, 48);
+        let fy = 0.5 * 48.0 / (0.5 * CORNELL_FOV.to_radians()).tan();
+        let b = Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [fy, fy],
+            [32.0, 24.0],
+            64,
+            48,
+        )
+        .unwrap();
+        for (x, y) in [(0.0, 0.0), (31.5, 20.25), (64.0, 48.0), (3.0, 40.0)] {
+            let (ra, rb) = (a.generate_ray(x, y), b.generate_ray(x, y));
+            assert!((ra.d - rb.d).length() < 1e-6, "({x}, {y})");
+        }
+        // An off-centre principal point and non-square pixels: the ray through (cx, cy) is the
+        // axis, and one pixel right of it leaves at atan(1 / fx).
+        let c = Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [50.0, 40.0],
+            [20.0, 30.0],
+            64,
+            48,
+        )
+        .unwrap();
+        assert!((c.generate_ray(20.0, 30.0).d - a.forward()).length() < 1e-6);
+        let d = c.generate_ray(21.0, 30.0).d;
+        assert!((d.dot(a.forward()).acos() - (1.0f32 / 50.0).atan()).abs() < 1e-5);
+        assert!(d.dot(a.right()) > 0.0);
+        let up = c.generate_ray(20.0, 29.0).d;
+        assert!((up.dot(a.forward()).acos() - (1.0f32 / 40.0).atan()).abs() < 1e-5);
+        assert!(up.dot(a.up()) > 0.0);
+        let [fx, fy] = c.focal_lengths();
+        let [cx, cy] = c.principal_point();
+        assert!((fx - 50.0).abs() < 1e-3 && (fy - 40.0).abs() < 1e-3);
+        assert!((cx - 20.0).abs() < 1e-3 && (cy - 30.0).abs() < 1e-3);
+        // A frame that is not right-handed and orthonormal is refused.
+        let bad = [a.right(), a.forward(), a.up()];
+        assert!(Camera::from_frame(a.eye(), bad, [50.0, 50.0], [32.0, 24.0], 64, 48).is_err());
+        assert!(Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [0.0, 50.0],
+            [32.0, 24.0],
+            64,
+            48
+        )
+        .is_err());
+    }
+
+    #[test]
     fn lane_directions_are_generate_rays_directions() {
         let cam = Camera::look_at(
             Vec3::new(0.3, 1.0, 3.5),
