@@ -47,8 +47,9 @@ def main():
                 "--spp", str(a.spp), "--direct", "area", "--samples", "1", "--max-depth", "1",
                 "--threads", str(a.threads), "--quiet"]
     orbit = os.path.join(a.work, "orbit")
-    subprocess.run([a.lumiere, "render", a.mesh, "--orbit", str(a.views), "--out-dir", orbit,
-                    "--spp", "1"] + settings[:-1] + ["--quiet"], check=True)
+    # Untimed: writes the orbit's transforms.json (and renders its views once).
+    subprocess.run([a.lumiere, "render", a.mesh, "--orbit", str(a.views), "--out-dir", orbit]
+                   + settings, check=True)
     cams = os.path.join(orbit, "transforms.json")
 
     def one_process():
