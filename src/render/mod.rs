@@ -7,6 +7,7 @@
 
 pub mod plan;
 
+use crate::dataset::{LayerFilm, LayerTile};
 use crate::embree::enable_flush_to_zero;
 use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
@@ -162,6 +163,18 @@ pub fn render(
     opts: &RenderOptions,
     cancel: Option<&AtomicBool>,
 ) -> Result<RenderOutput, RenderError> {
+    render_with_layers(ctx, camera, opts, cancel, None)
+}
+
+/// [`render`], also filling `layers` (sized as the camera's image) with the first-hit layers of
+/// the camera rays it traces (`crate::dataset::layers`).
+pub fn render_with_layers(
+    ctx: &Context,
+    camera: &Camera,
+    opts: &RenderOptions,
+    cancel: Option<&AtomicBool>,
+    mut layers: Option<&mut LayerFilm>,
+) -> Result<RenderOutput, RenderError> {
     let (w, h) = (camera.width(), camera.height());
     let window = opts.crop.unwrap_or([0, 0, w, h]);
     let [x0, y0, x1, y1] = window;
@@ -208,7 +221,8 @@ pub fn render(
     match opts.adaptive.as_ref().map(|a| (a, a.goal)) {
         None => {
             let work = Work::Every(opts.samples.clone());
-            cancelled = pass.run(&pool, &mut film, &mut stats, &work, "");
+            let l = layers.as_deref_mut();
+            cancelled = pass.run(&pool, &mut film, l, &mut stats, &work, "");
         }
         Some((a, Goal::PixelError(target))) => {
             let mut active = vec![true; w as usize * h as usize];
@@ -223,7 +237,8 @@ pub fn render(
                     .map(|&act| if act { n..next } else { 0..0 })
                     .collect();
                 let work = Work::PerPixel(&ranges);
-                cancelled = pass.run(&pool, &mut film, &mut stats, &work, &label);
+                let l = layers.as_deref_mut();
+                cancelled = pass.run(&pool, &mut film, l, &mut stats, &work, &label);
                 for (act, e) in active.iter_mut().zip(film.relative_errors()) {
                     // A pixel without an estimate yet keeps sampling.
                     *act = *act && e.is_none_or(|e| e > target);
@@ -238,13 +253,15 @@ pub fn render(
         }
         Some((a, Goal::ImageError(e))) => {
             let scale = Scale::RelMse(e * e);
+            let l = layers.as_deref_mut();
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, &mut stats, a, scale);
+                planned_passes(&pass, &pool, &mut film, l, &mut stats, a, scale);
         }
         Some((a, Goal::MeanSpp(n))) => {
             let scale = Scale::MeanSpp(n);
+            let l = layers.as_deref_mut();
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, &mut stats, a, scale);
+                planned_passes(&pass, &pool, &mut film, l, &mut stats, a, scale);
         }
     }
     Ok(RenderOutput {
@@ -275,6 +292,7 @@ fn planned_passes(
     pass: &Pass,
     pool: &rayon::ThreadPool,
     film: &mut Film,
+    mut layers: Option<&mut LayerFilm>,
     stats: &mut Stats,
     a: &Adaptive,
     scale: Scale,
@@ -287,7 +305,8 @@ fn planned_passes(
     };
     let all = vec![0..a.min_spp; w as usize * h as usize];
     let label = format!("pass 1 (pilot): {} pixels, {} spp; ", all.len(), a.min_spp);
-    if pilot.run(pool, film, stats, &Work::PerPixel(&all), &label) {
+    let l = layers.as_deref_mut();
+    if pilot.run(pool, film, l, stats, &Work::PerPixel(&all), &label) {
         return (None, true);
     }
     let (gray, var) = film.gray_and_variances();
@@ -325,7 +344,8 @@ fn planned_passes(
     }
     let top = planned.iter().max().copied().unwrap_or(a.min_spp);
     let label = format!("pass 2 (plan): {left} pixels, up to {top} spp; ");
-    let cancelled = left > 0 && pass.run(pool, film, stats, &Work::PerPixel(&ranges), &label);
+    let cancelled =
+        left > 0 && pass.run(pool, film, layers, stats, &Work::PerPixel(&ranges), &label);
     (Some(report), cancelled)
 }
 
@@ -351,6 +371,14 @@ enum Work<'a> {
 }
 
 impl Work<'_> {
+    /// Whether some pixel takes its first sample (index 0) in this pass.
+    fn takes_sample_zero(&self) -> bool {
+        match self {
+            Work::Every(r) => r.start == 0 && !r.is_empty(),
+            Work::PerPixel(ranges) => ranges.iter().any(|r| r.start == 0 && !r.is_empty()),
+        }
+    }
+
     /// The samples of pixel `i` (row-major over the whole image).
     #[inline]
     fn of(&self, i: usize) -> std::ops::Range<u32> {
@@ -362,12 +390,14 @@ impl Work<'_> {
 }
 
 impl Pass<'_> {
-    /// Renders the samples `work` names of the window's pixels into `film`. Returns whether it
-    /// was cancelled.
+    /// Renders the samples `work` names of the window's pixels into `film` (and `layers`, whose
+    /// pixel-centre layers are traced in the pass that takes sample 0). Returns whether it was
+    /// cancelled.
     fn run(
         &self,
         pool: &rayon::ThreadPool,
         film: &mut Film,
+        mut layers: Option<&mut LayerFilm>,
         stats: &mut Stats,
         work: &Work,
         label: &str,
@@ -398,13 +428,20 @@ impl Pass<'_> {
         } else {
             ProgressBar::hidden()
         };
-        let done: Vec<(FilmTile, Stats, bool)> = pool.install(|| {
+        let with_layers = layers.is_some();
+        let first = work.takes_sample_zero();
+        type Done = (FilmTile, Option<LayerTile>, Stats, bool);
+        let done: Vec<Done> = pool.install(|| {
             tiles
                 .into_par_iter()
                 .map(|mut tile| {
                     let mut stats = Stats::default();
+                    let mut layer_tile = with_layers.then(|| LayerTile::new(tile.bounds()));
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                        return (tile, stats, false);
+                        return (tile, layer_tile, stats, false);
+                    }
+                    if let Some(l) = layer_tile.as_mut().filter(|_| first) {
+                        l.trace_centres(self.ctx, self.camera);
                     }
                     render_tile(
                         self.ctx,
@@ -413,19 +450,23 @@ impl Pass<'_> {
                         self.isa,
                         (work, width),
                         &mut tile,
+                        layer_tile.as_mut(),
                         &mut stats,
                     );
                     bar.inc(1);
-                    (tile, stats, true)
+                    (tile, layer_tile, stats, true)
                 })
                 .collect()
         });
         bar.finish_and_clear();
         let mut cancelled = false;
-        for (tile, s, rendered) in done {
+        for (tile, layer_tile, s, rendered) in done {
             stats.add(&s);
             if rendered {
                 film.merge_tile(tile);
+                if let (Some(f), Some(t)) = (layers.as_deref_mut(), layer_tile) {
+                    f.merge_tile(t);
+                }
             } else {
                 cancelled = true;
             }
@@ -446,7 +487,7 @@ const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
 /// stream keyed by (seed, pixel, sample) and draws from it in the same order as a path traced
 /// alone, and each pixel receives its samples in index order, so the image does not depend on tile
 /// order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
-/// allocated once per tile.
+/// allocated once per tile. With `layers`, each camera sample's first hit is added to them.
 #[allow(clippy::too_many_arguments)]
 fn render_tile(
     ctx: &Context,
@@ -455,6 +496,7 @@ fn render_tile(
     isa: Isa,
     (work, width): (&Work, usize),
     tile: &mut FilmTile,
+    mut layers: Option<&mut LayerTile>,
     stats: &mut Stats,
 ) {
     let (x0, y0, x1, y1) = tile.bounds();
@@ -556,8 +598,16 @@ fn render_tile(
                 .intersect_batch(&rays[r.clone()], &mut hits[r], true);
         }
         let mut n_live = n;
+        let mut camera_vertex = true;
         while n_live > 0 {
             surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
+            if let Some(l) = layers.as_deref_mut().filter(|_| camera_vertex) {
+                for (i, s) in surfaces[..n].iter().enumerate() {
+                    let (x, y) = (xs[i], ys[i]);
+                    l.add_sample(ctx, x, y, s.as_ref());
+                }
+            }
+            camera_vertex = false;
             // Each live path's vertex, then the numbers and BSDF samples of those that go on, in
             // lanes.
             let mut n_bounce = 0;

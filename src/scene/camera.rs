@@ -25,6 +25,12 @@ pub struct Camera {
     up: Vec3,
     /// `tan(vfov / 2)`: half the image height at distance 1.
     tan_half_fov: f32,
+    /// Half the image width over half its height at distance 1: `w / h` for square pixels,
+    /// `fy w / (fx h)` for focal lengths `fx`, `fy` in pixels.
+    aspect: f32,
+    /// The principal point's offset from the image centre at distance 1: `((w/2 − cx) / fx,
+    /// (cy − h/2) / fy)`; zero for a centred one.
+    shift: [f32; 2],
     vfov_degrees: f32,
     width: u32,
     height: u32,
@@ -81,10 +87,83 @@ impl Camera {
             right,
             up,
             tan_half_fov: (0.5 * vfov_degrees.to_radians()).tan(),
+            aspect: width as f32 / height as f32,
+            shift: [0.0; 2],
             vfov_degrees,
             width,
             height,
         })
+    }
+
+    /// A pinhole camera from its frame and intrinsics (Hartley & Zisserman §6.1): the eye, the
+    /// unit image axes `right` and `up` and the unit view direction `forward` (orthonormal, with
+    /// `forward × up = right`, as [`Camera::look_at`] builds them), focal lengths `fx`, `fy` and
+    /// principal point `(cx, cy)` in pixels (x right, y down, as in the module doc). The ray
+    /// through `(x, y)` points along `forward + (x − cx)/fx · right + (cy − y)/fy · up`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_frame(
+        eye: Vec3,
+        [right, up, forward]: [Vec3; 3],
+        [fx, fy]: [f32; 2],
+        [cx, cy]: [f32; 2],
+        width: u32,
+        height: u32,
+    ) -> Result<Camera, SceneError> {
+        let bad = |m: String| Err(SceneError::Camera(m));
+        let values = [fx, fy, cx, cy];
+        if !eye.is_finite() || !values.iter().all(|v| v.is_finite()) {
+            return bad(format!(
+                "eye {eye}, focal lengths ({fx}, {fy}) and principal point ({cx}, {cy}) must be finite"
+            ));
+        }
+        if !(fx > 0.0 && fy > 0.0) {
+            return bad(format!("focal lengths ({fx}, {fy}) must be positive"));
+        }
+        if width == 0 || height == 0 {
+            return bad(format!("image size {width}x{height} has no pixels"));
+        }
+        let frame_ok = [right, up, forward]
+            .iter()
+            .all(|v| v.is_finite() && (v.length() - 1.0).abs() < 1e-4)
+            && right.dot(up).abs() < 1e-4
+            && right.dot(forward).abs() < 1e-4
+            && up.dot(forward).abs() < 1e-4
+            && forward.cross(up).dot(right) > 0.0;
+        if !frame_ok {
+            return bad(format!(
+                "right {right}, up {up} and forward {forward} are not a right-handed orthonormal frame"
+            ));
+        }
+        let (w, h) = (width as f32, height as f32);
+        let tan_half_fov = 0.5 * h / fy;
+        Ok(Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_half_fov,
+            aspect: 0.5 * w / fx / tan_half_fov,
+            shift: [(0.5 * w - cx) / fx, (cy - 0.5 * h) / fy],
+            vfov_degrees: 2.0 * tan_half_fov.atan().to_degrees(),
+            width,
+            height,
+        })
+    }
+
+    /// Focal lengths `(fx, fy)` in pixels (see [`Camera::from_frame`]).
+    pub fn focal_lengths(&self) -> [f32; 2] {
+        let fy = 0.5 * self.height as f32 / self.tan_half_fov;
+        [
+            0.5 * self.width as f32 / (self.tan_half_fov * self.aspect),
+            fy,
+        ]
+    }
+
+    /// The principal point `(cx, cy)` in pixels (see [`Camera::from_frame`]).
+    pub fn principal_point(&self) -> [f32; 2] {
+        let [fx, fy] = self.focal_lengths();
+        let (w, h) = (self.width as f32, self.height as f32);
+        [0.5 * w - self.shift[0] * fx, 0.5 * h + self.shift[1] * fy]
     }
 
     /// The primary ray through continuous pixel coordinates `(x, y)` (see the module doc), from the
@@ -95,12 +174,13 @@ impl Camera {
     }
 
     /// The unit direction through `(x, y)`, component by component so that the lane kernel
-    /// runs the same operations: forward + sx · right + sy · up, times 1 / its length.
+    /// runs the same operations: forward + sx · right + sy · up, times 1 / its length. (The
+    /// shifts are zero for a centred principal point, and adding zero rounds nothing.)
     #[inline(always)]
     fn direction(&self, x: f32, y: f32) -> [f32; 3] {
         let (w, h) = (self.width as f32, self.height as f32);
-        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov;
-        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * (w / h);
+        let sy = (1.0 - 2.0 * y / h) * self.tan_half_fov + self.shift[1];
+        let sx = (2.0 * x / w - 1.0) * self.tan_half_fov * self.aspect + self.shift[0];
         let (f, r, u) = (self.forward, self.right, self.up);
         let v = [
             f.x + sx * r.x + sy * u.x,
@@ -323,6 +403,59 @@ mod tests {
             0
         )));
         assert!(Camera::look_at(Vec3::ZERO, Vec3::Z, Vec3::Y, 40.0, 8, 8).is_ok());
+    }
+
+    #[test]
+    fn from_frame_with_centred_intrinsics_is_look_at_and_reads_them_back() {
+        let a = cornell(64, 48);
+        let fy = 0.5 * 48.0 / (0.5 * CORNELL_FOV.to_radians()).tan();
+        let b = Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [fy, fy],
+            [32.0, 24.0],
+            64,
+            48,
+        )
+        .unwrap();
+        for (x, y) in [(0.0, 0.0), (31.5, 20.25), (64.0, 48.0), (3.0, 40.0)] {
+            let (ra, rb) = (a.generate_ray(x, y), b.generate_ray(x, y));
+            assert!((ra.d - rb.d).length() < 1e-6, "({x}, {y})");
+        }
+        // An off-centre principal point and non-square pixels: the ray through (cx, cy) is the
+        // axis, and one pixel right of it leaves at atan(1 / fx).
+        let c = Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [50.0, 40.0],
+            [20.0, 30.0],
+            64,
+            48,
+        )
+        .unwrap();
+        assert!((c.generate_ray(20.0, 30.0).d - a.forward()).length() < 1e-6);
+        let d = c.generate_ray(21.0, 30.0).d;
+        assert!((d.dot(a.forward()).acos() - (1.0f32 / 50.0).atan()).abs() < 1e-5);
+        assert!(d.dot(a.right()) > 0.0);
+        let up = c.generate_ray(20.0, 29.0).d;
+        assert!((up.dot(a.forward()).acos() - (1.0f32 / 40.0).atan()).abs() < 1e-5);
+        assert!(up.dot(a.up()) > 0.0);
+        let [fx, fy] = c.focal_lengths();
+        let [cx, cy] = c.principal_point();
+        assert!((fx - 50.0).abs() < 1e-3 && (fy - 40.0).abs() < 1e-3);
+        assert!((cx - 20.0).abs() < 1e-3 && (cy - 30.0).abs() < 1e-3);
+        // A frame that is not right-handed and orthonormal is refused.
+        let bad = [a.right(), a.forward(), a.up()];
+        assert!(Camera::from_frame(a.eye(), bad, [50.0, 50.0], [32.0, 24.0], 64, 48).is_err());
+        assert!(Camera::from_frame(
+            a.eye(),
+            [a.right(), a.up(), a.forward()],
+            [0.0, 50.0],
+            [32.0, 24.0],
+            64,
+            48
+        )
+        .is_err());
     }
 
     #[test]
