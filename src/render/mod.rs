@@ -253,15 +253,13 @@ pub fn render_with_layers(
         }
         Some((a, Goal::ImageError(e))) => {
             let scale = Scale::RelMse(e * e);
-            let l = layers.as_deref_mut();
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, l, &mut stats, a, scale);
+                planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
         }
         Some((a, Goal::MeanSpp(n))) => {
             let scale = Scale::MeanSpp(n);
-            let l = layers.as_deref_mut();
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, l, &mut stats, a, scale);
+                planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
         }
     }
     Ok(RenderOutput {
