@@ -3,6 +3,7 @@
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+#[macro_use]
 mod cli;
 mod split;
 

@@ -89,3 +89,28 @@ fn compare_json_zeros_one_percent_and_size_mismatch() {
         "{err}"
     );
 }
+
+/// Standard output closed before anything is written (a pipe into `head` that has finished):
+/// the process ends quietly with the SIGPIPE status 141 instead of panicking in `println!`.
+#[test]
+fn a_closed_standard_output_ends_the_process_quietly() {
+    let d = dir();
+    let a = d.join("pipe-a.exr");
+    write_image(&a, &ramp(8, 8, 1.0), 0.0).unwrap();
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    for args in [
+        &["compare", a.to_str().unwrap(), a.to_str().unwrap()][..],
+        &["version"],
+    ] {
+        let out = Command::new(env!("CARGO_BIN_EXE_lumiere"))
+            .args(args)
+            .stdout(writer.try_clone().unwrap())
+            .stderr(std::process::Stdio::piped())
+            .output()
+            .unwrap();
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(141), "{args:?}: {e}");
+        assert!(!e.contains("panicked"), "{args:?}: {e}");
+    }
+}

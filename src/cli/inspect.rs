@@ -39,9 +39,9 @@ pub(crate) fn cmd_compare(a: CompareArgs) -> Result<()> {
     let reference = lumiere::film::read_image(&a.reference)?;
     let m = compare_with(&img, &reference, &CompareOptions::default())?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&m)?);
+        outln!("{}", serde_json::to_string_pretty(&m)?);
     } else {
-        println!("{m}");
+        outln!("{m}");
     }
     if let Some(d) = &a.diff {
         write_image(d, &diff_image(&img, &reference)?, 0.0)?;
@@ -61,10 +61,10 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
     };
     let build = start.elapsed().as_secs_f64();
     let build_cpu = cpu_since(build_cpu_start);
-    println!("scene:      {}", a.scene.scene.display());
-    println!("triangles:  {}", s.triangle_count());
+    outln!("scene:      {}", a.scene.scene.display());
+    outln!("triangles:  {}", s.triangle_count());
     if s.geometry.as_single().is_none() {
-        println!(
+        outln!(
             "instances:  {} of {} meshes, {} triangles placed",
             s.geometry.instances.len(),
             s.geometry.meshes.len(),
@@ -73,29 +73,31 @@ pub(crate) fn cmd_info(a: InfoArgs) -> Result<()> {
     }
     let vertices: usize = s.geometry.meshes.iter().map(|m| m.vertex_count()).sum();
     let mesh_bytes: usize = s.geometry.meshes.iter().map(|m| m.heap_bytes()).sum();
-    println!("vertices:   {vertices}");
-    println!("materials:  {}", s.materials.len());
-    println!(
+    outln!("vertices:   {vertices}");
+    outln!("materials:  {}", s.materials.len());
+    outln!(
         "emitters:   {} triangles, {} point lights",
         s.emitters.len(),
         s.point_lights.len()
     );
-    println!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
-    println!("mesh bytes: {mesh_bytes}");
-    println!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
-    println!(
+    outln!("bounds:     {:?} .. {:?}", s.bounds_min, s.bounds_max);
+    outln!("mesh bytes: {mesh_bytes}");
+    outln!("bvh bytes:  {} ({})", tracer.memory_bytes(), tracer.name());
+    outln!(
         "bvh build:  quality {:?}, compact {}, robust {}",
-        options.quality, options.flags.compact, options.flags.robust
+        options.quality,
+        options.flags.compact,
+        options.flags.robust
     );
     let cpu = |c: Option<f64>| c.map_or(String::new(), |c| format!(" ({c:.2} CPU s)"));
-    println!(
+    outln!(
         "load:       {:.3} s{}",
         loaded.seconds,
         cpu(loaded.cpu_seconds)
     );
-    println!("build:      {build:.3} s{}", cpu(build_cpu));
+    outln!("build:      {build:.3} s{}", cpu(build_cpu));
     if let Some(peak) = procstat::peak_rss_bytes() {
-        println!("peak rss:   {peak} bytes");
+        outln!("peak rss:   {peak} bytes");
     }
     Ok(())
 }

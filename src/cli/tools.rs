@@ -95,15 +95,15 @@ pub(crate) fn cmd_merge(a: MergeArgs) -> Result<()> {
 
 /// `lumiere version`: this build's version, the Embree it links and its packet width.
 pub(crate) fn cmd_version() -> Result<()> {
-    println!(
+    outln!(
         "lumiere {} (Embree {})",
         env!("CARGO_PKG_VERSION"),
         lumiere::embree::version()
     );
     match lumiere::embree::Device::new() {
-        Ok(d) if d.native_ray16() => println!("ray packets: 16 wide (native)"),
-        Ok(_) => println!("ray packets: 8 wide"),
-        Err(e) => println!("ray packets: unknown ({e})"),
+        Ok(d) if d.native_ray16() => outln!("ray packets: 16 wide (native)"),
+        Ok(_) => outln!("ray packets: 8 wide"),
+        Err(e) => outln!("ray packets: unknown ({e})"),
     }
     Ok(())
 }
