@@ -33,7 +33,7 @@
 #![forbid(unsafe_code)]
 
 use super::leaves::{check_size, finite_triangles, prepare, BvhError, LeafTri};
-use super::watertight::ShearedRay;
+use super::watertight::{ShearedRay, TriHit};
 use super::Tracer;
 use crate::geometry::{Hit, Ray, TriangleMesh};
 use ::obvhs::cwbvh::CwBvh;
@@ -181,36 +181,64 @@ impl ObvhsTracer {
     }
 }
 
+/// The closest-hit callback of obvhs's traversals (`ray_traverse` of the CWBVH and of the BVH2):
+/// offered a leaf, it tests the triangle within the range so far and returns the hit's `t`, to
+/// which the traversal shrinks its range (infinity for a miss).
+pub(super) struct ClosestLeaf {
+    best: Option<(TriHit, usize)>,
+    tfar: f32,
+}
+
+impl ClosestLeaf {
+    pub(super) fn new(tfar: f32) -> Self {
+        Self { best: None, tfar }
+    }
+
+    #[inline(always)]
+    pub(super) fn offer(&mut self, leaves: &[LeafTri], sheared: &ShearedRay, leaf: usize) -> f32 {
+        match leaves[leaf].intersect(sheared, self.tfar) {
+            // Equal t: keep the first found, as the closest-hit contract allows either.
+            Some(h) if self.best.is_none() || h.t < self.tfar => {
+                self.best = Some((h, leaf));
+                self.tfar = h.t;
+                h.t
+            }
+            _ => f32::INFINITY,
+        }
+    }
+
+    pub(super) fn hit(self, leaves: &[LeafTri]) -> Option<Hit> {
+        self.best.map(|(h, leaf)| leaves[leaf].hit(h))
+    }
+}
+
+/// The any-hit callback of obvhs's `ray_traverse_miss`, which stops at the first value below
+/// tmax: a hit of `leaf` within `tfar` is reported as −∞.
+#[inline(always)]
+pub(super) fn occluder_t(leaf: &LeafTri, sheared: &ShearedRay, tfar: f32) -> f32 {
+    match leaf.intersect(sheared, tfar) {
+        Some(_) => f32::NEG_INFINITY,
+        None => f32::INFINITY,
+    }
+}
+
 impl Tracer for ObvhsTracer {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let (bvh, sheared) = self.prepare(ray)?;
-        let mut best = None;
-        let mut tfar = ray.tfar;
+        let mut closest = ClosestLeaf::new(ray.tfar);
         let mut ray_hit = ::obvhs::ray::RayHit::none();
         bvh.ray_traverse(obvhs_ray(ray), &mut ray_hit, |_, leaf| {
-            match self.leaves[leaf].intersect(&sheared, tfar) {
-                // Equal t: keep the first found, as the closest-hit contract allows either.
-                Some(h) if best.is_none() || h.t < tfar => {
-                    best = Some((h, leaf));
-                    tfar = h.t;
-                    h.t
-                }
-                _ => f32::INFINITY,
-            }
+            closest.offer(&self.leaves, &sheared, leaf)
         });
-        best.map(|(h, leaf)| self.leaves[leaf].hit(h))
+        closest.hit(&self.leaves)
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
         let Some((bvh, sheared)) = self.prepare(ray) else {
             return false;
         };
-        // `ray_traverse_miss` stops at the first value below tmax: report hits as -inf.
         !bvh.ray_traverse_miss(obvhs_ray(ray), |_, leaf| {
-            match self.leaves[leaf].intersect(&sheared, ray.tfar) {
-                Some(_) => f32::NEG_INFINITY,
-                None => f32::INFINITY,
-            }
+            occluder_t(&self.leaves[leaf], &sheared, ray.tfar)
         })
     }
 

@@ -12,7 +12,7 @@
 #![forbid(unsafe_code)]
 
 use super::leaves::{check_size, finite_triangles, prepare, BvhError, LeafTri};
-use super::obvhs::{obvhs_ray, obvhs_triangles, BvhQuality};
+use super::obvhs::{obvhs_ray, obvhs_triangles, occluder_t, BvhQuality, ClosestLeaf};
 use super::watertight::ShearedRay;
 use super::Tracer;
 use crate::geometry::{Hit, Ray, TriangleMesh};
@@ -82,33 +82,20 @@ impl ObvhsBvh2Tracer {
 impl Tracer for ObvhsBvh2Tracer {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
         let (bvh, sheared) = self.prepare(ray)?;
-        let mut best = None;
-        let mut tfar = ray.tfar;
+        let mut closest = ClosestLeaf::new(ray.tfar);
         let mut ray_hit = ::obvhs::ray::RayHit::none();
         bvh.ray_traverse(obvhs_ray(ray), &mut ray_hit, |_, leaf| {
-            match self.leaves[leaf].intersect(&sheared, tfar) {
-                // Equal t: keep the first found, as the closest-hit contract allows either.
-                Some(h) if best.is_none() || h.t < tfar => {
-                    best = Some((h, leaf));
-                    tfar = h.t;
-                    h.t
-                }
-                _ => f32::INFINITY,
-            }
+            closest.offer(&self.leaves, &sheared, leaf)
         });
-        best.map(|(h, leaf)| self.leaves[leaf].hit(h))
+        closest.hit(&self.leaves)
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
         let Some((bvh, sheared)) = self.prepare(ray) else {
             return false;
         };
-        // `ray_traverse_miss` stops at the first value below tmax: report hits as -inf.
         !bvh.ray_traverse_miss(obvhs_ray(ray), |_, leaf| {
-            match self.leaves[leaf].intersect(&sheared, ray.tfar) {
-                Some(_) => f32::NEG_INFINITY,
-                None => f32::INFINITY,
-            }
+            occluder_t(&self.leaves[leaf], &sheared, ray.tfar)
         })
     }
 
