@@ -1,9 +1,12 @@
 //! How far the renderer is from Embree's limit.
 //!
-//! 1. Capture the renderer's own rays: a single-threaded Cornell box render through
-//!    [`RecordingTracer`] records every camera, shadow and bounce query in issue order.
-//! 2. Time (a) a bare loop of Embree queries over exactly those rays and (b) the renderer doing
-//!    the same render (same seed, so the same rays); the ratio (b)/(a) is the renderer's overhead
+//! 1. Capture the renderer's own rays: a single-threaded Cornell box render (512², 4 spp, large
+//!    enough that per-render set-up does not weigh on it) through [`RecordingTracer`] records
+//!    every camera, shadow and bounce query in issue order, each in its form (a packet with its
+//!    coherence hint, or a single ray).
+//! 2. Time (a) a bare loop of Embree queries over exactly those queries, in the same forms
+//!    ([`floor::replay`], what `lumiere render --floor` times), and (b) the renderer doing the
+//!    same render (same seed, so the same rays); the ratio (b)/(a) is the renderer's overhead
 //!    over pure traversal: camera set-up, sampling, shading, light selection, film.
 //! 3. Time single-ray queries against 8-wide packets (`intersect_batch` / `occluded_batch`) on a
 //!    coherent set (camera rays in tile order, shadow rays in issue order) and an incoherent one
@@ -14,18 +17,21 @@
 
 use criterion::{Criterion, Throughput};
 use lumiere::accel::{EmbreeOptions, EmbreeTracer, Tracer};
-use lumiere::bench::{load_bench_scene, BenchScene, CapturedRays, RecordingTracer};
+use lumiere::bench::{floor, load_bench_scene, BenchScene, CapturedRays, Queries, RecordingTracer};
 use lumiere::geometry::{Hit, Ray};
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render, RenderOptions, TILE_SIZE};
+use lumiere::render::{render, RenderOptions};
 use lumiere::sampling::{OnbKind, Rng};
 use std::hint::black_box;
 use std::path::Path;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// Image size of the captured renders: 16,384 camera rays and up to 16 shadow or bounce rays per hit.
-const SIZE: u32 = 128;
+/// Image size of the captured renders.
+const SIZE: u32 = 512;
+/// Camera samples per pixel: with [`SIZE`], 1,048,576 camera rays and up to 16 shadow or bounce
+/// rays per hit.
+const SPP: u32 = 4;
 /// Light points (area) or directions (cosine) per shading point.
 const SAMPLES: u32 = 16;
 /// Timed passes per summary-table entry (the median is printed).
@@ -35,6 +41,8 @@ struct Workload {
     name: &'static str,
     direct: DirectMethod,
     samples: u32,
+    /// The queries as issued, and their rays by kind.
+    queries: Queries,
     rays: CapturedRays,
 }
 
@@ -60,8 +68,8 @@ fn settings(direct: DirectMethod, samples: u32) -> Settings {
 fn render_once(fx: &Fixture, tracer: &dyn Tracer, direct: DirectMethod, samples: u32) -> f64 {
     let ctx = Context::new(&fx.bs.scene, tracer, settings(direct, samples));
     let opts = RenderOptions {
-        samples: 0..1,
-        spp: 1,
+        samples: 0..SPP,
+        spp: SPP,
         crop: None,
         threads: Some(1),
         progress: false,
@@ -96,11 +104,13 @@ impl Fixture {
         ] {
             let rec = RecordingTracer::new(&fx.tracer, fx.bs.camera.eye());
             render_once(&fx, &rec, direct, samples);
+            let queries = rec.into_queries();
             fx.work.push(Workload {
                 name,
                 direct,
                 samples,
-                rays: rec.into_rays(),
+                rays: queries.by_kind(fx.bs.camera.eye()),
+                queries,
             });
         }
         fx
@@ -108,26 +118,10 @@ impl Fixture {
 }
 
 /// The bare loop: every captured query straight to Embree, single-threaded, in issue order and
-/// in the query forms the renderer uses: camera rays as coherent packets of a tile row
-/// (`TILE_SIZE` rays), shadow rays as packets in the order they were queued, direction rays as
-/// packets of one shading point's (at most [`SAMPLES`]; the capture does not keep the batch
-/// boundaries, so the bare loop takes them [`SAMPLES`] at a time in issue order).
-fn bare(tracer: &EmbreeTracer, rays: &CapturedRays) -> usize {
-    let mut n = 0;
-    let row = TILE_SIZE as usize;
-    let mut hits = vec![None; row];
-    for r in rays.camera.chunks(row) {
-        tracer.intersect_batch(black_box(r), &mut hits[..r.len()], true);
-        n += hits[..r.len()].iter().filter(|h| h.is_some()).count();
-    }
-    let mut hits = vec![None; SAMPLES as usize];
-    for r in rays.bounce.chunks(SAMPLES as usize) {
-        tracer.intersect_batch(black_box(r), &mut hits[..r.len()], false);
-        n += hits[..r.len()].iter().filter(|h| h.is_some()).count();
-    }
-    let mut occ = vec![false; rays.shadow.len()];
-    tracer.occluded_batch(black_box(&rays.shadow), &mut occ, true);
-    n + occ.iter().filter(|&&o| o).count()
+/// in the form the renderer issued it (camera rows and shadow queues as packets with their
+/// coherence hints, single rays as single queries).
+fn bare(tracer: &EmbreeTracer, queries: &Queries) -> usize {
+    floor::replay_serial(black_box(tracer), black_box(queries))
 }
 
 fn shuffled(rays: &[Ray]) -> Vec<Ray> {
@@ -221,7 +215,7 @@ fn criterion_benches(c: &mut Criterion, fx: &Fixture) {
     for w in &fx.work {
         let mut g = c.benchmark_group(format!("limit/{}x{}", w.direct, w.samples));
         g.throughput(Throughput::Elements(w.rays.len() as u64));
-        g.bench_function("bare-embree", |b| b.iter(|| bare(&fx.tracer, &w.rays)));
+        g.bench_function("bare-embree", |b| b.iter(|| bare(&fx.tracer, &w.queries)));
         g.bench_function("renderer", |b| {
             b.iter(|| render_once(fx, &fx.tracer, w.direct, w.samples))
         });
@@ -243,13 +237,13 @@ fn criterion_benches(c: &mut Criterion, fx: &Fixture) {
 }
 
 fn print_tables(fx: &Fixture) {
-    println!("\n## Renderer against a bare Embree loop over its own rays ({SIZE}x{SIZE}, 1 spp, 1 thread, medians of {REPEATS})\n");
+    println!("\n## Renderer against a bare Embree loop over its own rays ({SIZE}x{SIZE}, {SPP} spp, 1 thread, medians of {REPEATS})\n");
     println!("| workload | camera | bounce | shadow | bare Embree (s) | Mrays/s | renderer (s) | Mrays/s | overhead ratio |");
     println!("|---|---|---|---|---|---|---|---|---|");
     for w in &fx.work {
         let n = w.rays.len() as f64;
         let tb = median_seconds(|| {
-            black_box(bare(&fx.tracer, &w.rays));
+            black_box(bare(&fx.tracer, &w.queries));
         });
         // The renderer's own clock (render loop only), the same one `lumiere bench` uses.
         let mut tr: Vec<f64> = (0..REPEATS)
@@ -299,8 +293,8 @@ fn main() {
     let fx = Fixture::new();
     // Sanity: the replay answers as the render did (hit counts are deterministic).
     assert_eq!(
-        bare(&fx.tracer, &fx.work[0].rays),
-        bare(&fx.tracer, &fx.work[0].rays)
+        bare(&fx.tracer, &fx.work[0].queries),
+        bare(&fx.tracer, &fx.work[0].queries)
     );
     // No criterion HTML plots: plotters' ab_glyph feature (the bench plots' text) is unified into
     // criterion's plotters, which then finds no registered font and panics on its first label.

@@ -117,3 +117,85 @@ fn list_values_may_start_with_a_minus_sign() {
     assert!(e.contains("--crop \"-1,0,8,8\""), "{e}");
     assert!(!png.exists());
 }
+
+/// `--floor` replays the render's own queries: with no more samples than it captures, it replays
+/// exactly the render's rays (path tracing: camera, shadow and bounce rays), and it scales its
+/// time to the render's samples; adaptive renders are refused.
+#[test]
+fn the_floor_replays_the_renders_own_rays() {
+    let dir = TempDir::new("cli-options", "floor");
+    let (png, json) = (dir.path("f.png"), dir.path("f.json"));
+    let render = |spp: &str, threads: &str| -> serde_json::Value {
+        let o = lumiere(&[
+            "render",
+            SCENE,
+            "--size",
+            "16x16",
+            "--spp",
+            spp,
+            "--threads",
+            threads,
+            "--direct",
+            "mis",
+            "--max-depth",
+            "4",
+            "--floor",
+            "-q",
+            "--out",
+            png.to_str().unwrap(),
+            "--stats",
+            json.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
+    };
+    for (spp, threads) in [("4", "1"), ("3", "2")] {
+        let v = render(spp, threads);
+        let f = &v["floor"];
+        assert_eq!(f["rays"], v["rays"], "spp {spp}: {v}");
+        assert_eq!(f["captured_samples"].as_u64(), spp.parse().ok());
+        assert!(
+            v["seconds"]["floor"].as_f64().is_some_and(|s| s > 0.0),
+            "{v}"
+        );
+    }
+    let v = render("12", "2");
+    let f = &v["floor"];
+    assert_eq!(
+        (&f["captured_samples"], &f["render_samples"]),
+        (&4.into(), &12.into())
+    );
+    let mut replays: Vec<f64> = f["replays"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    replays.sort_by(f64::total_cmp);
+    let scaled = v["seconds"]["floor"].as_f64().unwrap();
+    let median = replays[replays.len() / 2];
+    assert!(
+        (scaled / median - 3.0).abs() < 1e-9,
+        "{scaled} against {median}"
+    );
+    let o = lumiere(&[
+        "render",
+        SCENE,
+        "--size",
+        "8x8",
+        "--floor",
+        "--target-error",
+        "0.1",
+        "--max-spp",
+        "32",
+        "-q",
+        "--out",
+        png.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("--floor measures a uniform render"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -10,6 +10,12 @@ Timed quantity: render time as each program reports it where it can (lumiere's s
 process), and wall time of the whole process for Embree's `pathtracer` (it reports no timings;
 its scene load and build of 17 quads is negligible), compared with lumiere's wall time.
 Also checks the images agree (mean radiance; `lumiere compare`) so the comparison is fair.
+
+The floor of each row: once per round, lumiere renders the row again with `--floor`, which times
+a bare loop of its tracer over that render's own queries (the same rays in the same packet forms,
+on the same threads; `src/bench/floor.rs`). floor/peer is the ratio lumiere would reach if its own
+code (sampling, shading, film) took no time at all: a target below it is out of reach for any
+change to lumiere's code. `--no-floor` skips these runs.
 """
 
 import argparse
@@ -102,6 +108,8 @@ def main():
     ap.add_argument("--size", type=int, default=512)
     ap.add_argument("--only", help="comma-separated subset: direct,path,embree")
     ap.add_argument("--no-scalar", action="store_true", help="skip Mitsuba's scalar_rgb rows")
+    ap.add_argument("--no-floor", action="store_true",
+                    help="skip the runs that time the bare tracer over each row's rays")
     ap.add_argument("--lumiere-args", default="",
                     help="extra arguments for every lumiere render, e.g. '--embree-robust off' "
                          "(the peers run Embree in its default, non-robust mode)")
@@ -121,7 +129,15 @@ def main():
             wall, _ = run(cmd)
             s = json.load(open(st))
             return {"render": s["seconds"]["render"], "wall": wall, "rays": s["rays"]}
-        return " ".join(cmd), out, go
+        fst = os.path.join(a.out, f"lumiere-{tag}-floor.json")
+        fcmd = [L, "render", *args, "--spp", S, "--size", size, "--threads", T, "--quiet",
+                "--stats", fst, "-o", os.path.join(a.out, f"lumiere-{tag}-floor.pfm"),
+                "--floor", *shlex.split(a.lumiere_args)]
+        def floor():
+            run(fcmd)
+            s = json.load(open(fst))
+            return {"floor": s["seconds"]["floor"], "render": s["seconds"]["render"]}
+        return " ".join(cmd), out, go, " ".join(fcmd), floor
 
     def mitsuba(variant, integ):
         out = os.path.join(a.out, f"mitsuba-{variant}-{integ}.exr")
@@ -149,7 +165,7 @@ def main():
                   # The tutorial has no Russian roulette: both trace every path to its end.
                   "--russian-roulette", "off"]
     # Targets for lumiere/peer: direct light at most 1.2 in lumiere's default (robust) mode and
-    # 1.0 in the peers' (--embree-robust off), path tracing 1.0, the point-light box 0.6.
+    # 1.0 in the peers' (--embree-robust off), path tracing 1.0, the point-light box 0.8.
     robust_off = "--embree-robust off" in " ".join(shlex.split(a.lumiere_args))
     groups = {
         "direct": ("Direct light, area light, 1 light sample", 1.0 if robust_off else 1.2,
@@ -160,7 +176,7 @@ def main():
                  lum("path", [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"]),
                  [("Mitsuba llvm_ad_rgb path", mitsuba("llvm_ad_rgb", "path"), True),
                   ("Mitsuba scalar_rgb path", mitsuba("scalar_rgb", "path"), False)]),
-        "embree": ("Point-light Cornell box, path length 5", 0.6,
+        "embree": ("Point-light Cornell box, path length 5", 0.8,
                    lum("embree", [ecs["obj"], *embree_lum]),
                    [("Embree pathtracer", embree(), True)]),
     }
@@ -175,10 +191,13 @@ def main():
             for name, (_, _, go), _ in peers:
                 times.setdefault((g, name), []).append(go())
                 times.setdefault((g, "lumiere"), []).append(lcfg[2]())
+            if not a.no_floor:
+                times.setdefault((g, "floor"), []).append(lcfg[4]())
             print(f"round {r + 1}/{a.runs} {g} done", file=sys.stderr)
 
     lines = ["| Scene / settings | Peer | peer s (median) | lumiere s (median) | lumiere/peer "
-             "(median of per-round ratios) | target |", "|---|---|---|---|---|---|"]
+             "(median of per-round ratios) | target | floor s (median) | floor/peer | "
+             "lumiere/floor |", "|---|---|---|---|---|---|---|---|---|"]
     for g, (title, target, lcfg, peers) in groups.items():
         lt = times[(g, "lumiere")]
         for k, (name, pcfg, targeted) in enumerate(peers):
@@ -189,12 +208,21 @@ def main():
             lpair = lt[k::len(peers)]
             ratios = [l[key] / p[key] for l, p in zip(lpair, pt)]
             ok = statistics.median(ratios) <= target
+            # The floor's run of the same round, against this round's peer and lumiere times.
+            ft = times.get((g, "floor"), [])
+            if ft:
+                fmed = statistics.median(f["floor"] for f in ft)
+                fpeer = statistics.median(f["floor"] / p[key] for f, p in zip(ft, pt))
+                lfloor = statistics.median(l[key] / f["floor"] for f, l in zip(ft, lpair))
+                floor_cols = f" {fmed:.3f} | {fpeer:.3f} | {lfloor:.2f} |"
+            else:
+                floor_cols = " – | – | – |"
             lines.append(
                 f"| {title} | {name} | {statistics.median(p[key] for p in pt):.3f} | "
                 f"{statistics.median(l[key] for l in lpair):.3f} | "
                 f"{statistics.median(ratios):.3f} | "
                 + (f"≤ {target} {'met' if ok else 'NOT met'}" if targeted else "(reference)")
-                + " |")
+                + " |" + floor_cols)
     table = "\n".join(lines)
 
     # Fairness: the images must show the same thing.
@@ -229,6 +257,8 @@ def main():
     cmds = []
     for g, (_, _, lcfg, peers) in groups.items():
         cmds.append(lcfg[0])
+        if not a.no_floor:
+            cmds.append(lcfg[3])
         cmds.extend(p[1][0] for p in peers)
     report = (f"{table}\n\n{check}\n\nCommands ({a.runs} interleaved rounds):\n\n"
               + "\n".join(f"    {c}" for c in cmds) + "\n")

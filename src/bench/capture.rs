@@ -1,8 +1,11 @@
-//! A [`Tracer`] that records every query the renderer makes before passing it on, so a bench can
-//! replay exactly the renderer's rays against bare Embree (`benches/limit.rs`). Closest-hit
-//! queries from the camera position are camera rays; other closest-hit queries are bounce
-//! (direction-sampling) rays; occlusion queries are shadow rays. Recording takes a lock per ray:
-//! capture once, untimed, then time the replay.
+//! A [`Tracer`] that records every query the renderer makes before passing it on, so that a bench
+//! can replay exactly the renderer's rays against the bare tracer (`benches/limit.rs`,
+//! `lumiere render --floor`). It records each query as the renderer issued it: a single ray, or a
+//! batch (a packet of camera rays, of shadow rays, ...) with its coherence hint, and passes
+//! batches on as batches, so the render under recording traces in the same packet forms as
+//! without it. Closest-hit queries from the camera position are camera rays; other closest-hit
+//! queries are bounce (direction-sampling) rays; occlusion queries are shadow rays. Recording
+//! takes a lock per query: capture once, untimed, then time the replay.
 
 use crate::accel::Tracer;
 use crate::geometry::{Hit, Ray};
@@ -27,11 +30,66 @@ impl CapturedRays {
     }
 }
 
+/// One query as the renderer issued it: `len` rays of [`Queries::rays`] from `start`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Query {
+    pub start: usize,
+    pub len: usize,
+    /// Occlusion (any hit) rather than closest hit.
+    pub occlusion: bool,
+    /// A batch query (`*_batch`) rather than one ray.
+    pub batch: bool,
+    /// The batch's coherence hint.
+    pub coherent: bool,
+}
+
+/// Every query of a render, in issue order (per thread; the threads' queries interleave).
+#[derive(Clone, Debug, Default)]
+pub struct Queries {
+    pub rays: Vec<Ray>,
+    pub queries: Vec<Query>,
+}
+
+impl Queries {
+    /// The rays of query `q`.
+    pub fn rays_of(&self, q: &Query) -> &[Ray] {
+        &self.rays[q.start..q.start + q.len]
+    }
+
+    /// The rays by kind (closest-hit rays from `eye` are camera rays), in issue order.
+    pub fn by_kind(&self, eye: Vec3) -> CapturedRays {
+        let mut c = CapturedRays::default();
+        for q in &self.queries {
+            for r in self.rays_of(q) {
+                if q.occlusion {
+                    c.shadow.push(*r);
+                } else if r.o == eye {
+                    c.camera.push(*r);
+                } else {
+                    c.bounce.push(*r);
+                }
+            }
+        }
+        c
+    }
+
+    fn push(&mut self, rays: &[Ray], occlusion: bool, batch: bool, coherent: bool) {
+        self.queries.push(Query {
+            start: self.rays.len(),
+            len: rays.len(),
+            occlusion,
+            batch,
+            coherent,
+        });
+        self.rays.extend_from_slice(rays);
+    }
+}
+
 /// Wraps a tracer and records its queries.
 pub struct RecordingTracer<'a> {
     inner: &'a dyn Tracer,
     eye: Vec3,
-    rays: Mutex<CapturedRays>,
+    queries: Mutex<Queries>,
 }
 
 impl<'a> RecordingTracer<'a> {
@@ -40,36 +98,46 @@ impl<'a> RecordingTracer<'a> {
         Self {
             inner,
             eye,
-            rays: Mutex::new(CapturedRays::default()),
+            queries: Mutex::new(Queries::default()),
         }
     }
 
-    /// The rays recorded so far.
+    /// The rays recorded, by kind.
     pub fn into_rays(self) -> CapturedRays {
-        self.rays.into_inner().unwrap_or_else(|e| e.into_inner())
+        let eye = self.eye;
+        self.into_queries().by_kind(eye)
     }
 
-    fn record(&self, f: impl FnOnce(&mut CapturedRays)) {
-        let mut g = self.rays.lock().unwrap_or_else(|e| e.into_inner());
-        f(&mut g);
+    /// The queries recorded, as they were issued.
+    pub fn into_queries(self) -> Queries {
+        self.queries.into_inner().unwrap_or_else(|e| e.into_inner())
+    }
+
+    fn record(&self, rays: &[Ray], occlusion: bool, batch: bool, coherent: bool) {
+        let mut g = self.queries.lock().unwrap_or_else(|e| e.into_inner());
+        g.push(rays, occlusion, batch, coherent);
     }
 }
 
 impl Tracer for RecordingTracer<'_> {
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
-        self.record(|c| {
-            if ray.o == self.eye {
-                c.camera.push(*ray)
-            } else {
-                c.bounce.push(*ray)
-            }
-        });
+        self.record(std::slice::from_ref(ray), false, false, false);
         self.inner.intersect(ray)
     }
 
     fn occluded(&self, ray: &Ray) -> bool {
-        self.record(|c| c.shadow.push(*ray));
+        self.record(std::slice::from_ref(ray), true, false, false);
         self.inner.occluded(ray)
+    }
+
+    fn intersect_batch(&self, rays: &[Ray], hits: &mut [Option<Hit>], coherent: bool) {
+        self.record(rays, false, true, coherent);
+        self.inner.intersect_batch(rays, hits, coherent);
+    }
+
+    fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
+        self.record(rays, true, true, coherent);
+        self.inner.occluded_batch(rays, occluded, coherent);
     }
 
     fn name(&self) -> String {
@@ -105,9 +173,38 @@ mod tests {
         assert!(t.occluded(&other));
         let mut hits = [None; 2];
         t.intersect_batch(&[other, other], &mut hits, false);
+        let mut occ = [false; 3];
+        t.occluded_batch(&[other, cam, other], &mut occ, true);
+        assert_eq!(occ, [true; 3], "the inner tracer's answers");
         let r = t.into_rays();
-        assert_eq!((r.camera.len(), r.bounce.len(), r.shadow.len()), (1, 3, 1));
+        assert_eq!((r.camera.len(), r.bounce.len(), r.shadow.len()), (1, 3, 4));
         assert_eq!(r.camera[0], cam);
-        assert_eq!(r.len(), 5);
+        assert_eq!(r.len(), 8);
+    }
+
+    #[test]
+    fn keeps_each_query_with_its_form() {
+        let t = RecordingTracer::new(&Nothing, Vec3::ZERO);
+        let a = Ray::new(Vec3::ONE, Vec3::X);
+        let b = Ray::new(Vec3::ONE, Vec3::Y);
+        t.occluded(&a);
+        t.intersect_batch(&[a, b, a], &mut [None; 3], true);
+        t.occluded_batch(&[b], &mut [false], false);
+        let q = t.into_queries();
+        let forms: Vec<_> = q
+            .queries
+            .iter()
+            .map(|q| (q.len, q.occlusion, q.batch, q.coherent))
+            .collect();
+        assert_eq!(
+            forms,
+            [
+                (1, true, false, false),
+                (3, false, true, true),
+                (1, true, true, false)
+            ]
+        );
+        assert_eq!(q.rays_of(&q.queries[1]), &[a, b, a]);
+        assert_eq!(q.rays.len(), 5);
     }
 }

@@ -29,15 +29,17 @@
 pub mod capture;
 mod config;
 mod csv;
+pub mod floor;
 pub mod font;
 pub mod plot;
 mod run;
 pub mod sheet;
 pub mod summary;
 
-pub use self::capture::{CapturedRays, RecordingTracer};
+pub use self::capture::{CapturedRays, Queries, Query, RecordingTracer};
 pub use self::config::{BenchArgs, BenchConfig, Preset, ReferenceSpec};
 pub use self::csv::{read_csv, write_csv, Row, CSV_HEADER};
+pub use self::floor::Floor;
 pub use self::run::{load_bench_scene, run, run_config, BenchOutput, BenchScene};
 pub use self::summary::{time_to_error, Curve, CurvePoint};
 

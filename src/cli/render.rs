@@ -129,6 +129,11 @@ pub(crate) struct RenderArgs {
     /// Adaptive sampling: the most samples a pixel takes (default: --spp).
     #[arg(long = "max-spp", value_name = "N")]
     pub(crate) max_spp: Option<u32>,
+    /// After the render, time the tracer alone over the render's own queries (captured from its
+    /// first 4 samples, replayed in the same packet forms on the same threads) and report that
+    /// floor in --stats as seconds.floor, scaled to the render's samples.
+    #[arg(long)]
+    pub(crate) floor: bool,
     /// Fail cleanly when building the BVH needs more memory than this (e.g. 512M, 2G).
     #[arg(long = "max-memory", value_name = "BYTES")]
     pub(crate) max_memory: Option<String>,
@@ -359,12 +364,20 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         progress: !a.quiet && std::io::stderr().is_terminal(),
         isa: a.simd,
     };
+    if a.floor && (views.is_some() || adaptive.is_some()) {
+        bail!("--floor measures a uniform render of one view: it cannot be combined with adaptive sampling or many views");
+    }
     if let Some(plan) = views {
         let build = build_seconds;
         return super::dataset::render_views(&a, &loaded, &ctx, &opts, &cancel, plan, build);
     }
     let out = render(&ctx, &camera, &opts, Some(&cancel))?;
     let render_cpu = cpu_since(render_cpu_start);
+    let floor = if a.floor && !out.cancelled {
+        Some(lumiere::bench::floor::measure(&ctx, &camera, &opts)?)
+    } else {
+        None
+    };
     if out.cancelled || is_part {
         let settings = format!(
             "{width}x{height} eye={eye:?} look_at={look_at:?} up={up:?} fov={fov:?} \
@@ -464,6 +477,15 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             );
         }
     }
+    if let Some(f) = floor.as_ref().filter(|_| !a.quiet) {
+        eprintln!(
+            "floor: the bare tracer takes {:.3} s for these samples' queries ({:.1} % of the render; {} rays of {} samples replayed)",
+            f.seconds,
+            100.0 * f.seconds / out.seconds.max(1e-9),
+            f.rays,
+            f.captured_samples
+        );
+    }
     if let Some(p) = out.plan.filter(|p| p.target_unreachable) {
         eprintln!(
             "warning: the target error is out of reach within --max-spp: every pixel with variance took the maximum (predicted image relMSE {:.3e})",
@@ -498,6 +520,10 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             out.film.rejected(),
             (width, height, spp),
         );
+        if let Some(f) = &floor {
+            json["seconds"]["floor"] = serde_json::json!(f.seconds);
+            json["floor"] = serde_json::to_value(f)?;
+        }
         let model = out.film.model();
         json["error"] = serde_json::json!({
             "model": match model {
