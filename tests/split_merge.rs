@@ -318,10 +318,27 @@ fn adaptive_renders_split_by_window_merge_exactly_and_refuse_sample_ranges() {
     let dir = TempDir::new("split-merge", "adaptive");
     // The image-level planner (its pilot pass covers the whole image in every part) and the
     // per-pixel one.
-    for goal in ["--target-error", "--pixel-error"] {
-        let adaptive = [goal, "0.05", "--min-spp", "8", "--max-spp", "32"];
+    // The last runs the planner's passes (4 -> 16 -> 64 -> 256 spp at most, 5 passes with the
+    // last re-plan's counts below 4× the counts before it), each pass before the last over the
+    // whole image also in a crop render.
+    for (goal, e, min, max) in [
+        ("--target-error", "0.05", "8", "32"),
+        ("--pixel-error", "0.05", "8", "32"),
+        ("--target-error", "0.3", "4", "256"),
+    ] {
+        let adaptive = [goal, e, "--min-spp", min, "--max-spp", max];
         let full = dir.path("full.exr");
-        render(&full, &adaptive);
+        let stats = dir.path("full.json");
+        render(
+            &full,
+            &[&adaptive[..], &["--stats", stats.to_str().unwrap()]].concat(),
+        );
+        if max == "256" {
+            let s: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap();
+            let passes = s["adaptive"]["plan"]["passes"].as_u64().unwrap();
+            assert!(passes >= 3, "{passes} passes: no re-plan was tested");
+        }
         let mut parts = Vec::new();
         for (i, w) in WINDOWS.iter().enumerate() {
             let p = dir.path(&format!("a-{i}.exr"));

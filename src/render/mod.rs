@@ -53,9 +53,9 @@ pub struct RenderOptions {
 /// What adaptive sampling aims at.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Goal {
-    /// The image's estimated relative error: the pilot pass plans each pixel's samples by
-    /// [`plan`]'s eq. (1) so that the image's relMSE (of the gray value, over the whole image) is
-    /// predicted to be at most E².
+    /// The image's estimated relative error: after the pilot pass, passes planned by [`plan`]'s
+    /// eq. (1), each from all the samples before it, so that the image's relMSE (of the gray
+    /// value, over the whole image) is predicted to be at most E².
     ImageError(f64),
     /// A mean of N samples per pixel over the image, shared out by [`plan`]'s eq. (1).
     MeanSpp(f64),
@@ -65,10 +65,10 @@ pub enum Goal {
 }
 
 /// Adaptive sampling: every pixel takes `min_spp` samples (the pilot pass), then more, up to
-/// `max_spp`, as [`Goal`] says. The plan depends on the pilot over the whole image and on each
+/// `max_spp`, as [`Goal`] says. The plan depends on passes over the whole image and on each
 /// pixel's own samples only, so the result does not depend on thread count or tile order, and
-/// crop-split renders merge to the full render (a crop render runs the pilot over the whole
-/// image). Sample indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's
+/// crop-split renders merge to the full render (a crop render runs the pilot, and the planner's
+/// passes before its last, over the whole image). Sample indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's
 /// `spp`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adaptive {
@@ -116,16 +116,22 @@ impl Adaptive {
     }
 }
 
-/// What the planner of [`Goal::ImageError`] and [`Goal::MeanSpp`] decided after the pilot pass.
+/// What the planner of [`Goal::ImageError`] and [`Goal::MeanSpp`] decided at its last re-plan.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct PlanReport {
-    /// The scale λ of eq. (1): n_i = λ r_i.
+    /// The scale λ of eq. (1): n_i = λ r_i (0 when sampling uniformly).
     pub lambda: f64,
-    /// The image relMSE the plan predicts (i.i.d. scaling of the pilot's estimates).
+    /// The image relMSE the plan predicts (i.i.d. scaling of the estimates it read).
     pub predicted_rel_mse: f64,
     /// Whether the target could not be reached within `max_spp` (every pixel then takes
     /// `max_spp`, except those without variance).
     pub target_unreachable: bool,
+    /// Passes rendered, the pilot included.
+    pub passes: u32,
+    /// The estimated gain of the plan over equal counts ([`plan::gain`]).
+    pub gain: f64,
+    /// Whether the last plan gave every pixel the same count ([`plan::UNIFORM_ABOVE_GAIN`]).
+    pub uniform: bool,
 }
 
 /// A finished (or cancelled) render.
@@ -252,12 +258,12 @@ pub fn render_with_layers(
             }
         }
         Some((a, Goal::ImageError(e))) => {
-            let scale = Scale::RelMse(e * e);
+            let scale = plan::Scale::RelMse(e * e);
             (plan_report, cancelled) =
                 planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
         }
         Some((a, Goal::MeanSpp(n))) => {
-            let scale = Scale::MeanSpp(n);
+            let scale = plan::Scale::MeanSpp(n);
             (plan_report, cancelled) =
                 planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
         }
@@ -272,20 +278,14 @@ pub fn render_with_layers(
     })
 }
 
-/// What the planner's scale λ is chosen for.
-#[derive(Clone, Copy, Debug)]
-enum Scale {
-    /// A predicted image relMSE.
-    RelMse(f64),
-    /// A mean sample count per pixel.
-    MeanSpp(f64),
-}
-
-/// Adaptive sampling that plans ([`Goal::ImageError`], [`Goal::MeanSpp`]): the pilot pass of
-/// `min_spp` samples over the whole image (also for a crop, so that every part plans as the whole
-/// render), the counts of [`plan`] from its pooled estimates, then one pass that takes each pixel
-/// of the window to its count.
-/// Returns the plan (`None` if cancelled in the pilot) and whether the render was cancelled.
+/// Adaptive sampling that plans ([`Goal::ImageError`], [`Goal::MeanSpp`]) in passes: the pilot
+/// pass of `min_spp` samples, then re-plans, each from the pooled estimates of all the samples so
+/// far ([`plan::step`]), each followed by a pass that takes every pixel towards its planned count,
+/// by at most [`plan::GROWTH`]× its count, until a re-plan's counts are reached in one pass: that
+/// pass is the last. Every pass but the last covers the whole image (also for a crop), so every
+/// re-plan reads the same film and every part plans as the whole render; the last pass covers the
+/// window.
+/// Returns the last plan (`None` if cancelled in the pilot) and whether the render was cancelled.
 fn planned_passes(
     pass: &Pass,
     pool: &rayon::ThreadPool,
@@ -293,58 +293,67 @@ fn planned_passes(
     mut layers: Option<&mut LayerFilm>,
     stats: &mut Stats,
     a: &Adaptive,
-    scale: Scale,
+    scale: plan::Scale,
 ) -> (Option<PlanReport>, bool) {
     let (w, h) = (film.width(), film.height());
     let model = film.model();
-    let pilot = Pass {
+    let whole = Pass {
         window: [0, 0, w, h],
         ..*pass
     };
     let all = vec![0..a.min_spp; w as usize * h as usize];
     let label = format!("pass 1 (pilot): {} pixels, {} spp; ", all.len(), a.min_spp);
     let l = layers.as_deref_mut();
-    if pilot.run(pool, film, l, stats, &Work::PerPixel(&all), &label) {
+    if whole.run(pool, film, l, stats, &Work::PerPixel(&all), &label) {
         return (None, true);
     }
-    let (gray, var) = film.gray_and_variances();
-    let q = plan::pooled_relative_variance(w, h, &gray, &var, film.counts());
-    let (lambda, target_unreachable) = match scale {
-        Scale::RelMse(t) => match plan::scale_for_rel_mse(&q, t, a.min_spp, a.max_spp, model) {
-            Some(l) => (l, false),
-            // Every pixel with variance at max_spp.
-            None => (f64::MAX, true),
-        },
-        Scale::MeanSpp(n) => (
-            plan::scale_for_mean_spp(&q, n, a.min_spp, a.max_spp, model),
-            false,
-        ),
-    };
-    let planned = plan::allocate(&q, lambda, a.min_spp, a.max_spp, model);
-    let report = PlanReport {
-        lambda,
-        predicted_rel_mse: plan::predicted_rel_mse(&q, &planned),
-        target_unreachable,
-    };
-    // One pass for the rest of the plan: passes in steps would add a wait for the slowest
-    // thread after each step and leave the pixels' counts unchanged.
-    let [x0, y0, x1, y1] = pass.window;
-    let mut ranges = vec![0..0; all.len()];
-    let mut left = 0;
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let i = y as usize * w as usize + x as usize;
-            if planned[i] > a.min_spp {
-                ranges[i] = a.min_spp..planned[i];
-                left += 1;
+    let mut taken = vec![a.min_spp; all.len()];
+    let mut index = 2;
+    loop {
+        let (gray, var) = film.gray_and_variances();
+        let q = plan::pooled_relative_variance(w, h, &gray, &var, film.counts());
+        let step = plan::step(&q, &taken, scale, a.min_spp, a.max_spp, model);
+        let this = if step.last { pass } else { &whole };
+        let [x0, y0, x1, y1] = this.window;
+        let mut ranges = vec![0..0; all.len()];
+        let mut left = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = y as usize * w as usize + x as usize;
+                if step.next[i] > taken[i] {
+                    ranges[i] = taken[i]..step.next[i];
+                    left += 1;
+                }
             }
         }
+        let top = step.next.iter().max().copied().unwrap_or(a.min_spp);
+        let kind = match (step.last, step.uniform) {
+            (true, true) => "last, uniform",
+            (true, false) => "last",
+            (false, true) => "uniform",
+            (false, false) => "plan",
+        };
+        let label = format!("pass {index} ({kind}): {left} pixels, up to {top} spp; ");
+        let report = PlanReport {
+            lambda: step.lambda,
+            predicted_rel_mse: step.predicted_rel_mse,
+            target_unreachable: step.unreachable,
+            // The pass counts where any pixel of the image grows (a crop reports as the whole).
+            passes: if step.next != taken { index } else { index - 1 },
+            gain: step.gain,
+            uniform: step.uniform,
+        };
+        let l = layers.as_deref_mut();
+        if left > 0 && this.run(pool, film, l, stats, &Work::PerPixel(&ranges), &label) {
+            return (Some(report), true);
+        }
+        if step.last || step.next == taken {
+            return (Some(report), false);
+        }
+        // Not the last pass: it covered the whole image.
+        taken = step.next;
+        index += 1;
     }
-    let top = planned.iter().max().copied().unwrap_or(a.min_spp);
-    let label = format!("pass 2 (plan): {left} pixels, up to {top} spp; ");
-    let cancelled =
-        left > 0 && pass.run(pool, film, layers, stats, &Work::PerPixel(&ranges), &label);
-    (Some(report), cancelled)
 }
 
 /// What one pass over the window's tiles needs.

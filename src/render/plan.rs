@@ -20,8 +20,15 @@
 //! its own mean reads as a bright, converged pixel). The scale λ then follows from the
 //! goal: an image relMSE of E² ([`scale_for_rel_mse`]) or a mean sample count
 //! ([`scale_for_mean_spp`]), with n_i clamped to [min_spp, max_spp] and rounded up to whole error
-//! batches. Every quantity comes from the pilot over the whole image, so a crop-split render
-//! plans exactly as the full one does.
+//! batches.
+//!
+//! The plan is made again after every pass, from all the samples so far ([`step`]): a pass takes a
+//! pixel at most [`GROWTH`]× further than it is, so that no count is decided from fewer than a
+//! quarter of the samples it asks for, and the pass in which every pixel reaches its planned count
+//! is the last. Where the estimates promise little ([`gain`] at least [`UNIFORM_ABOVE_GAIN`]) every
+//! pixel takes the same count ([`uniform`]). Every re-plan reads the film of the whole image, so a
+//! crop-split render, whose passes before the last cover the whole image, plans exactly as the
+//! full one does.
 
 use crate::film::variance::neighbourhood_median;
 use crate::film::ErrorModel;
@@ -85,19 +92,22 @@ pub fn pooled_relative_variance(
 }
 
 /// The sample counts of eq. (1) for scale `lambda`: n_i = λ r_i clamped to
-/// [`min_spp`, `max_spp`]. For i.i.d. samples rounded up; for batches of low-discrepancy samples
-/// rounded to the nearest power of two, then up to a whole number of batches (so that every batch
-/// holds the same number of samples), never above `max_spp`.
+/// [`min_spp`, `max_spp`], and at least `taken[i]`, the samples pixel i has already taken (a
+/// sample cannot be given back). For i.i.d. samples rounded up; for batches of low-discrepancy
+/// samples rounded to the nearest power of two, then up to a whole number of batches (so that
+/// every batch holds the same number of samples), never above `max_spp`.
 pub fn allocate(
     relative_variance: &[f64],
     lambda: f64,
+    taken: &[u32],
     min_spp: u32,
     max_spp: u32,
     model: ErrorModel,
 ) -> Vec<u32> {
     relative_variance
         .iter()
-        .map(|&q| count_for(q, lambda, min_spp, max_spp, model))
+        .zip(taken)
+        .map(|(&q, &t)| count_for(q, lambda, min_spp, max_spp, model).max(t))
         .collect()
 }
 
@@ -132,17 +142,18 @@ pub fn predicted_rel_mse(relative_variance: &[f64], counts: &[u32]) -> f64 {
         / p
 }
 
-/// The smallest scale λ whose clamped allocation is predicted to reach image relMSE
-/// `target_rel_mse`; `None` when even `max_spp` everywhere does not.
+/// The smallest scale λ whose clamped allocation (above the counts `taken`) is predicted to reach
+/// image relMSE `target_rel_mse`; `None` when even `max_spp` everywhere does not.
 pub fn scale_for_rel_mse(
     relative_variance: &[f64],
+    taken: &[u32],
     target_rel_mse: f64,
     min_spp: u32,
     max_spp: u32,
     model: ErrorModel,
 ) -> Option<f64> {
     let at = |lambda: f64| {
-        let counts = allocate(relative_variance, lambda, min_spp, max_spp, model);
+        let counts = allocate(relative_variance, lambda, taken, min_spp, max_spp, model);
         predicted_rel_mse(relative_variance, &counts)
     };
     let lambda_max = lambda_saturating(relative_variance, max_spp);
@@ -165,10 +176,11 @@ pub fn scale_for_rel_mse(
     Some(hi.exp())
 }
 
-/// The largest scale λ whose clamped allocation takes at most `mean_spp` samples per pixel on
-/// average (the allocation's mean grows with λ from `min_spp` to `max_spp`).
+/// The largest scale λ whose clamped allocation (above the counts `taken`) takes at most
+/// `mean_spp` samples per pixel on average (the allocation's mean grows with λ up to `max_spp`).
 pub fn scale_for_mean_spp(
     relative_variance: &[f64],
+    taken: &[u32],
     mean_spp: f64,
     min_spp: u32,
     max_spp: u32,
@@ -176,7 +188,7 @@ pub fn scale_for_mean_spp(
 ) -> f64 {
     let p = relative_variance.len().max(1) as f64;
     let mean = |lambda: f64| {
-        allocate(relative_variance, lambda, min_spp, max_spp, model)
+        allocate(relative_variance, lambda, taken, min_spp, max_spp, model)
             .iter()
             .map(|&n| f64::from(n))
             .sum::<f64>()
@@ -198,6 +210,162 @@ pub fn scale_for_mean_spp(
         }
     }
     lo.exp()
+}
+
+/// What the scale of a plan is chosen for.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Scale {
+    /// A predicted image relMSE.
+    RelMse(f64),
+    /// A mean sample count per pixel.
+    MeanSpp(f64),
+}
+
+/// The estimated gain of eq. (1) over uniform sampling: the samples the allocation n_i ∝ r_i needs
+/// for an image relMSE, over those of equal counts, (Σ r_i)² / (P Σ r_i²) ≤ 1 (Cauchy–Schwarz;
+/// 1 when every r_i is the same). 1 for an image without variance.
+pub fn gain(relative_variance: &[f64]) -> f64 {
+    let p = relative_variance.len() as f64;
+    let sum_q: f64 = relative_variance.iter().map(|q| q.max(0.0)).sum();
+    let sum_r: f64 = relative_variance.iter().map(|q| q.max(0.0).sqrt()).sum();
+    if sum_q > 0.0 {
+        (sum_r * sum_r / (p * sum_q)).min(1.0)
+    } else {
+        1.0
+    }
+}
+
+/// Equal counts: every pixel at max(`taken[i]`, N) with N a whole number of batches in
+/// [`min_spp`, `max_spp`], the smallest whose predicted image relMSE meets the target or the
+/// largest within the mean budget. The second value says whether a relMSE target was out of reach
+/// (then N = `max_spp`).
+pub fn uniform(
+    relative_variance: &[f64],
+    taken: &[u32],
+    scale: Scale,
+    min_spp: u32,
+    max_spp: u32,
+    model: ErrorModel,
+) -> (Vec<u32>, bool) {
+    let unit = match model {
+        ErrorModel::Iid => 1,
+        ErrorModel::Batches(b) => b.max(1),
+    };
+    let p = taken.len().max(1) as f64;
+    let counts = |n: u32| -> Vec<u32> { taken.iter().map(|&t| t.max(n)).collect() };
+    // Candidates k · unit for k in lo..=hi, every one within [min_spp, max_spp].
+    let (lo, hi) = (min_spp.div_ceil(unit), max_spp / unit);
+    let (mut lo, mut hi) = (lo, hi.max(lo));
+    match scale {
+        Scale::RelMse(target) => {
+            let meets = |k: u32| predicted_rel_mse(relative_variance, &counts(k * unit)) <= target;
+            if !meets(hi) {
+                return (counts(hi * unit), true);
+            }
+            // The smallest k that meets the target: the relMSE falls as k grows.
+            while lo < hi {
+                let mid = lo + (hi - lo) / 2;
+                if meets(mid) {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            (counts(hi * unit), false)
+        }
+        Scale::MeanSpp(mean) => {
+            let fits =
+                |k: u32| counts(k * unit).iter().map(|&n| f64::from(n)).sum::<f64>() / p <= mean;
+            // The largest k within the budget (the smallest if none is).
+            while lo < hi {
+                let mid = hi - (hi - lo) / 2;
+                if fits(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid - 1;
+                }
+            }
+            (counts(lo * unit), false)
+        }
+    }
+}
+
+/// The estimated gain at or above which a re-plan samples uniformly: where eq. (1) is predicted
+/// to save less than a tenth of the samples, the estimates' noise, the error batches and the
+/// rounding of counts cost more than it saves.
+pub const UNIFORM_ABOVE_GAIN: f64 = 0.9;
+
+/// The most a pixel's count grows in a pass that is not the last: each re-plan reads r_i from at
+/// least a quarter of the samples it plans for.
+pub const GROWTH: u32 = 4;
+
+/// One re-plan of the passes: from the pooled estimates `relative_variance` and the counts
+/// `taken` so far, the counts the goal asks for (`planned`) and the counts the next pass takes
+/// each pixel to (`next`: `planned`, at most [`GROWTH`] × `taken`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    pub planned: Vec<u32>,
+    pub next: Vec<u32>,
+    /// Whether `next` is `planned` everywhere: the next pass is the last.
+    pub last: bool,
+    /// The scale λ of eq. (1) (0 when sampling uniformly).
+    pub lambda: f64,
+    /// The image relMSE `planned` is predicted to reach.
+    pub predicted_rel_mse: f64,
+    /// Whether a relMSE target is out of reach within `max_spp`.
+    pub unreachable: bool,
+    /// [`gain`] of the estimates.
+    pub gain: f64,
+    /// Whether the plan samples uniformly ([`UNIFORM_ABOVE_GAIN`]).
+    pub uniform: bool,
+}
+
+/// The re-plan of [`Step`]: eq. (1) for `scale`, or equal counts where the estimated [`gain`] is at
+/// least [`UNIFORM_ABOVE_GAIN`].
+pub fn step(
+    relative_variance: &[f64],
+    taken: &[u32],
+    scale: Scale,
+    min_spp: u32,
+    max_spp: u32,
+    model: ErrorModel,
+) -> Step {
+    let g = gain(relative_variance);
+    let uniform_counts = g >= UNIFORM_ABOVE_GAIN;
+    let q = relative_variance;
+    let (lambda, planned, unreachable) = if uniform_counts {
+        let (c, u) = uniform(q, taken, scale, min_spp, max_spp, model);
+        (0.0, c, u)
+    } else {
+        let (lambda, unreachable) = match scale {
+            Scale::RelMse(t) => match scale_for_rel_mse(q, taken, t, min_spp, max_spp, model) {
+                Some(l) => (l, false),
+                // Every pixel with variance at max_spp.
+                None => (f64::MAX, true),
+            },
+            Scale::MeanSpp(n) => (
+                scale_for_mean_spp(q, taken, n, min_spp, max_spp, model),
+                false,
+            ),
+        };
+        let c = allocate(q, lambda, taken, min_spp, max_spp, model);
+        (lambda, c, unreachable)
+    };
+    let next: Vec<u32> = planned
+        .iter()
+        .zip(taken)
+        .map(|(&n, &t)| n.min(t.max(1).saturating_mul(GROWTH)).max(t))
+        .collect();
+    Step {
+        last: next == planned,
+        predicted_rel_mse: predicted_rel_mse(q, &planned),
+        planned,
+        next,
+        lambda,
+        unreachable,
+        gain: g,
+        uniform: uniform_counts,
+    }
 }
 
 /// A λ at which every pixel with a non-zero r_i reaches `max_spp`.
@@ -258,13 +426,19 @@ mod tests {
         let model = ErrorModel::Batches(4);
         // r = 0, 1, 2, 3, 100 at λ = 10: 0, 10, 20, 30, 1000 -> powers of two in [8, 64].
         let q = [0.0, 1.0, 4.0, 9.0, 10_000.0];
-        assert_eq!(allocate(&q, 10.0, 8, 64, model), vec![8, 8, 16, 32, 64]);
+        assert_eq!(
+            allocate(&q, 10.0, &[0; 5], 8, 64, model),
+            vec![8, 8, 16, 32, 64]
+        );
         // Powers of two that are no whole number of batches are rounded up to one (12 -> 16 ->
         // 18 with 6 batches, at most max spp).
         let six = ErrorModel::Batches(6);
-        assert_eq!(allocate(&q, 10.0, 12, 60, six), vec![12, 12, 18, 36, 60]);
         assert_eq!(
-            allocate(&q, 10.0, 8, 64, ErrorModel::Iid),
+            allocate(&q, 10.0, &[0; 5], 12, 60, six),
+            vec![12, 12, 18, 36, 60]
+        );
+        assert_eq!(
+            allocate(&q, 10.0, &[0; 5], 8, 64, ErrorModel::Iid),
             vec![8, 10, 20, 30, 64]
         );
     }
@@ -277,8 +451,9 @@ mod tests {
             .collect();
         let target = 1e-3;
         let (min, max) = (1, 1 << 20);
-        let lambda = scale_for_rel_mse(&q, target, min, max, ErrorModel::Iid).unwrap();
-        let counts = allocate(&q, lambda, min, max, ErrorModel::Iid);
+        let none = vec![0; q.len()];
+        let lambda = scale_for_rel_mse(&q, &none, target, min, max, ErrorModel::Iid).unwrap();
+        let counts = allocate(&q, lambda, &none, min, max, ErrorModel::Iid);
         let e = predicted_rel_mse(&q, &counts);
         assert!(e <= target && e > 0.99 * target, "{e}");
         // Eq. (1): N = P r̄² / relMSE, against Σ r_i² / E² for equal per-pixel errors E² = target.
@@ -294,17 +469,114 @@ mod tests {
     fn an_unreachable_target_is_reported_and_a_budget_is_kept() {
         let q = vec![1.0; 100];
         let model = ErrorModel::Batches(2);
-        assert_eq!(scale_for_rel_mse(&q, 1e-3, 2, 64, model), None);
+        let none = [0; 100];
+        assert_eq!(scale_for_rel_mse(&q, &none, 1e-3, 2, 64, model), None);
         let mut q: Vec<f64> = (0..100).map(|i| f64::from(i + 1)).collect();
         q[0] = 0.0;
         for budget in [4.0, 10.0, 33.0] {
-            let lambda = scale_for_mean_spp(&q, budget, 2, 64, model);
-            let counts = allocate(&q, lambda, 2, 64, model);
+            let lambda = scale_for_mean_spp(&q, &none, budget, 2, 64, model);
+            let counts = allocate(&q, lambda, &none, 2, 64, model);
             let mean = counts.iter().map(|&n| f64::from(n)).sum::<f64>() / 100.0;
             assert!(mean <= budget && mean > budget - 0.1, "{budget}: {mean}");
         }
         // A budget beyond max_spp everywhere gives max_spp where there is variance.
-        let lambda = scale_for_mean_spp(&q, 1000.0, 2, 64, model);
-        assert_eq!(allocate(&q, lambda, 2, 64, model)[1..], vec![64; 99][..]);
+        let lambda = scale_for_mean_spp(&q, &none, 1000.0, 2, 64, model);
+        assert_eq!(
+            allocate(&q, lambda, &none, 2, 64, model)[1..],
+            vec![64; 99][..]
+        );
+    }
+
+    #[test]
+    fn counts_already_taken_are_kept_and_count_in_the_prediction() {
+        let model = ErrorModel::Batches(2);
+        let q = [1.0, 1.0, 100.0];
+        // λ = 8: 8, 8, 80 -> 8, 8, 64; the first pixel has already taken 32.
+        assert_eq!(
+            allocate(&q, 8.0, &[32, 4, 4], 4, 256, model),
+            vec![32, 8, 64]
+        );
+        // The smallest λ for relMSE 1: with 32 samples taken by pixel 0 the others need fewer.
+        let t = 1.0 / 3.0 * (1.0 / 32.0 + 1.0 / 8.0 + 100.0 / 64.0) + 1e-12;
+        let taken = [32, 4, 4];
+        let lambda = scale_for_rel_mse(&q, &taken, t, 4, 256, model).unwrap();
+        let counts = allocate(&q, lambda, &taken, 4, 256, model);
+        assert!(predicted_rel_mse(&q, &counts) <= t, "{counts:?}");
+        assert_eq!(counts, vec![32, 8, 64]);
+    }
+
+    #[test]
+    fn the_gain_is_that_of_cauchy_schwarz() {
+        assert_eq!(gain(&[2.0; 10]), 1.0);
+        assert_eq!(gain(&[0.0; 3]), 1.0);
+        // r = 1 and 3: (1 + 3)² / (2 (1 + 9)) = 0.8.
+        assert!((gain(&[1.0, 9.0]) - 0.8).abs() < 1e-12);
+    }
+
+    #[test]
+    fn uniform_counts_meet_the_target_or_the_budget_in_whole_batches() {
+        let model = ErrorModel::Batches(4);
+        let q = vec![1.0; 10];
+        // relMSE 1/N ≤ 0.03 needs N ≥ 33.3: 36 in batches of 4.
+        let (c, out) = uniform(&q, &[16; 10], Scale::RelMse(0.03), 16, 256, model);
+        assert_eq!((c, out), (vec![36; 10], false));
+        let (c, out) = uniform(&q, &[16; 10], Scale::RelMse(1e-3), 16, 256, model);
+        assert_eq!((c, out), (vec![256; 10], true));
+        // A budget of 50 on average with one pixel at 128 already: 9 N + 128 ≤ 500 -> N = 40.
+        let mut taken = vec![16; 10];
+        taken[0] = 128;
+        let (c, _) = uniform(&q, &taken, Scale::MeanSpp(50.0), 16, 256, model);
+        assert_eq!(c[0], 128);
+        assert_eq!(c[1..], vec![40; 9][..]);
+    }
+
+    #[test]
+    fn a_step_grows_counts_by_at_most_the_growth_factor_and_then_is_the_last() {
+        let model = ErrorModel::Batches(2);
+        // r from 1 to 10: a spread that eq. (1) pays for (gain 0.63); counts 64..1024.
+        let q: Vec<f64> = (0..100)
+            .map(|i| 10f64.powf(f64::from(i) / 99.0).powi(2))
+            .collect();
+        let mut taken = vec![16; 100];
+        let target = 0.05;
+        let mut steps = 0;
+        loop {
+            let s = step(&q, &taken, Scale::RelMse(target), 16, 4096, model);
+            assert!(!s.uniform && s.gain < UNIFORM_ABOVE_GAIN, "{}", s.gain);
+            assert!(s.predicted_rel_mse <= target);
+            for ((&n, &t), &p) in s.next.iter().zip(&taken).zip(&s.planned) {
+                assert!(n >= t && n <= GROWTH * t && n <= p && n % 2 == 0);
+            }
+            steps += 1;
+            if s.last {
+                assert_eq!(s.next, s.planned);
+                break;
+            }
+            assert!(s.next != taken);
+            taken = s.next;
+        }
+        // 16 -> 64 -> 256 -> 1024 -> 4096 at most.
+        assert!((2..=4).contains(&steps), "{steps}");
+        // Even noise: equal counts, in passes too (relMSE 1/N at most 0.0101 needs 100, more than
+        // 4 × 16).
+        let s = step(
+            &[1.0; 100],
+            &[16; 100],
+            Scale::RelMse(0.0101),
+            16,
+            4096,
+            model,
+        );
+        assert!(
+            s.uniform && !s.last && s.next == vec![64; 100],
+            "{:?}",
+            &s.next[..3]
+        );
+        let s = step(&[1.0; 100], &s.next, Scale::RelMse(0.0101), 16, 4096, model);
+        assert!(
+            s.uniform && s.last && s.planned == vec![100; 100],
+            "{:?}",
+            &s.planned[..3]
+        );
     }
 }
