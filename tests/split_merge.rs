@@ -317,10 +317,9 @@ fn crop_and_sample_range_are_validated() {
 fn adaptive_renders_split_by_window_merge_exactly_and_refuse_sample_ranges() {
     let dir = TempDir::new("split-merge", "adaptive");
     // The image-level planner (its pilot pass covers the whole image in every part) and the
-    // per-pixel one.
-    // The last runs the planner's passes (4 -> 16 -> 64 -> 256 spp at most, 5 passes with the
-    // last re-plan's counts below 4× the counts before it), each pass before the last over the
-    // whole image also in a crop render.
+    // per-pixel one. The third runs the planner's passes (4 -> 16 -> 64 -> 256 spp at most, 5
+    // passes with the last re-plan's counts below 4× the counts before it), each pass before the
+    // last over the whole image also in a crop render.
     for (goal, e, min, max) in [
         ("--target-error", "0.05", "8", "32"),
         ("--pixel-error", "0.05", "8", "32"),

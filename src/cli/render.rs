@@ -109,14 +109,15 @@ pub(crate) struct RenderArgs {
     /// 1: no estimate).
     #[arg(long = "error-batches", value_name = "B")]
     pub(crate) error_batches: Option<u32>,
-    /// Adaptive sampling to an image relative error E: after a pilot pass of --min-spp, each pixel
-    /// gets samples in proportion to its estimated sigma / (mean + 0.01), so that the image's
-    /// estimated relMSE (of the gray value, over the whole image) is E^2 (pixels stop at
-    /// --max-spp).
+    /// Adaptive sampling to an image relative error E: after a pilot pass of --min-spp, passes
+    /// that give each pixel samples in proportion to its estimated sigma / (mean + 0.01), planned
+    /// again from all the samples after each pass, until the image's estimated relMSE (of the
+    /// gray value, over the whole image) is E^2 (pixels stop at --max-spp; where that allocation
+    /// promises to save under a tenth of the samples, every pixel takes the same count).
     #[arg(long = "target-error", value_name = "E")]
     pub(crate) target_error: Option<f64>,
-    /// Adaptive sampling to a budget: a mean of N samples per pixel, shared out after the pilot
-    /// pass in proportion to each pixel's estimated sigma / (mean + 0.01).
+    /// Adaptive sampling to a budget: a mean of N samples per pixel, shared out in passes after
+    /// the pilot in proportion to each pixel's estimated sigma / (mean + 0.01).
     #[arg(long = "budget-spp", value_name = "N")]
     pub(crate) budget_spp: Option<f64>,
     /// Per-pixel adaptive sampling: each pixel doubles its samples until its own estimated
