@@ -68,8 +68,8 @@ pub enum Goal {
 /// `max_spp`, as [`Goal`] says. The plan depends on passes over the whole image and on each
 /// pixel's own samples only, so the result does not depend on thread count or tile order, and
 /// crop-split renders merge to the full render (a crop render runs the pilot, and the planner's
-/// passes before its last, over the whole image). Sample indices run 0..max_spp: the sampler is laid out for `max_spp` (the render's
-/// `spp`).
+/// passes before its last, over the whole image). Sample indices run 0..max_spp: the sampler is
+/// laid out for `max_spp` (the render's `spp`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Adaptive {
     pub goal: Goal,
@@ -119,7 +119,8 @@ impl Adaptive {
 /// What the planner of [`Goal::ImageError`] and [`Goal::MeanSpp`] decided at its last re-plan.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct PlanReport {
-    /// The scale λ of eq. (1): n_i = λ r_i (0 when sampling uniformly).
+    /// The scale λ of eq. (1): n_i = λ r_i (0 when sampling uniformly; the search's floor, 1e-12,
+    /// when the counts already taken meet the goal).
     pub lambda: f64,
     /// The image relMSE the plan predicts (i.i.d. scaling of the estimates it read).
     pub predicted_rel_mse: f64,
