@@ -19,7 +19,7 @@ use lumiere::dataset::{layers::parse_layers, CameraList, LayerFilm, LayerKind};
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, Stats};
 use lumiere::procstat;
-use lumiere::render::{render_with_layers, RenderOptions};
+use lumiere::render::{render_in, RenderOptions, Workspace};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,7 +49,7 @@ pub(crate) struct DatasetArgs {
     #[arg(long = "out-dir", value_name = "DIR")]
     pub(crate) out_dir: Option<PathBuf>,
     /// First-hit layers, any of depth,distance,normal,albedo,position,prim-id,instance-id,
-    /// material-id,alpha: one NAME.layers.exr per view.
+    /// material-id,alpha (or all): one NAME.layers.exr per view.
     #[arg(long, value_name = "LIST")]
     pub(crate) layers: Option<String>,
     /// Render views A..B of the list only (0-based, B excluded; also A.., ..B, K).
@@ -214,6 +214,9 @@ pub(crate) fn render_views(
     let mut opts = opts.clone();
     opts.crop = None;
     opts.progress = false;
+    // One set of worker threads, one film and one layer film for every view: each render
+    // clears and refills them.
+    let mut ws = Workspace::new(opts.threads)?;
     let mut layer_film = LayerFilm::new(0, 0);
     let mut per_view = Vec::new();
     let mut totals = Stats::default();
@@ -242,7 +245,8 @@ pub(crate) fn render_views(
         let cam = &view.camera;
         let wants_layers = !plan.layers.is_empty();
         layer_film.reset(cam.width(), cam.height());
-        let out = render_with_layers(
+        let out = render_in(
+            &mut ws,
             ctx,
             cam,
             &opts,
@@ -260,13 +264,13 @@ pub(crate) fn render_views(
             create_parent(&path)?;
             write_layers(&path, &layer_film, &plan.layers)?;
         }
-        write_image(&rgb, &out.film.to_image(), a.exposure)
+        write_image(&rgb, &ws.film.to_image(), a.exposure)
             .with_context(|| format!("writing {}", rgb.display()))?;
-        if out.film.rejected() > 0 {
+        if ws.film.rejected() > 0 {
             bar.suspend(|| {
                 eprintln!(
                     "warning: view {k}: the film rejected {} non-finite or negative samples",
-                    out.film.rejected()
+                    ws.film.rejected()
                 )
             });
         }

@@ -104,8 +104,11 @@ impl FromStr for LayerKind {
     }
 }
 
-/// Parses `--layers depth,normal,...`: known names, each once.
+/// Parses `--layers depth,normal,...`: known names, each once; `all` alone is every layer.
 pub fn parse_layers(s: &str) -> Result<Vec<LayerKind>, String> {
+    if s.trim() == "all" {
+        return Ok(ALL_LAYERS.to_vec());
+    }
     let mut out: Vec<LayerKind> = Vec::new();
     for name in s.split(',').map(str::trim) {
         let l: LayerKind = name.parse().map_err(|e| format!("--layers {s:?}: {e}"))?;
@@ -336,5 +339,9 @@ mod tests {
             "{e}"
         );
         assert!(parse_layers("alpha,alpha").unwrap_err().contains("twice"));
+        assert_eq!(parse_layers("all"), Ok(ALL_LAYERS.to_vec()));
+        assert!(parse_layers("all,depth")
+            .unwrap_err()
+            .contains("unknown layer \"all\""));
     }
 }

@@ -128,6 +128,22 @@ impl Film {
         }
     }
 
+    /// Empties the film for the next render of `width × height` pixels under `model`, as
+    /// [`Film::with_model`] would make it, but in the buffers it already has: a run of views of
+    /// one size allocates (and page-faults) its film once.
+    pub fn reset(&mut self, width: u32, height: u32, model: ErrorModel) {
+        let n = pixel_count(width, height);
+        (self.width, self.height, self.model) = (width, height, model);
+        // clear + resize writes every element, so no value of the previous render survives.
+        self.sums.clear();
+        self.sums.resize(n, DVec3::ZERO);
+        self.counts.clear();
+        self.counts.resize(n, 0);
+        self.moments.clear();
+        self.moments.resize(n * model.stride(), 0.0);
+        (self.rejected, self.out_of_bounds) = (0, 0);
+    }
+
     /// A film from raw buffers (e.g. read back from a split render); sizes must match. Without
     /// error statistics: the film's model is one batch, which gives no error estimate.
     pub fn from_raw(
@@ -483,6 +499,21 @@ mod tests {
         assert_eq!(im.get(1, 0), Vec3::ZERO);
         assert_eq!(film.counts(), &[2, 0, 0, 1]);
         assert_eq!(film.total_samples(), 3);
+    }
+
+    #[test]
+    fn reset_empties_the_film_in_its_own_buffers() {
+        let model = ErrorModel::Batches(4);
+        let mut film = Film::with_model(8, 4, model);
+        film.add_sample_in_batch(1, 2, Vec3::new(1.0, 2.0, 3.0), 3);
+        film.add_sample(0, 0, Vec3::new(f32::NAN, 0.0, 0.0));
+        film.add_sample(99, 0, Vec3::ONE);
+        let sums = film.sums().as_ptr();
+        film.reset(4, 8, model);
+        assert_eq!(film, Film::with_model(4, 8, model));
+        assert_eq!(film.sums().as_ptr(), sums, "the same allocation");
+        film.reset(2, 3, ErrorModel::Iid);
+        assert_eq!(film, Film::with_model(2, 3, ErrorModel::Iid));
     }
 
     #[test]

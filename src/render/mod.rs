@@ -140,6 +140,17 @@ pub struct RenderOutput {
     pub plan: Option<PlanReport>,
 }
 
+/// A render into a [`Workspace`]'s film: what [`RenderOutput`] says besides the film.
+pub struct RenderSummary {
+    pub stats: Stats,
+    pub seconds: f64,
+    pub threads: usize,
+    /// Whether the render was stopped early through the cancel flag.
+    pub cancelled: bool,
+    /// The plan of the adaptive pilot pass, for goals that plan.
+    pub plan: Option<PlanReport>,
+}
+
 /// Why a render could not start.
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -151,6 +162,38 @@ pub enum RenderError {
     Sampler(#[from] SamplerError),
     #[error("adaptive sampling: {0}")]
     Adaptive(String),
+}
+
+/// What consecutive renders in one process keep: the worker threads (started once, with
+/// FTZ/DAZ set) and the film, whose buffers each render clears and refills, so that many views
+/// neither start threads nor allocate and page-fault a film per view.
+pub struct Workspace {
+    pool: rayon::ThreadPool,
+    /// The `threads` the pool was built for ([`RenderOptions::threads`]).
+    threads: Option<usize>,
+    /// The last render's film.
+    pub film: Film,
+}
+
+impl Workspace {
+    /// Starts the worker threads: `threads` of them, all cores when `None`.
+    pub fn new(threads: Option<usize>) -> Result<Workspace, RenderError> {
+        Ok(Workspace {
+            pool: thread_pool(threads)?,
+            threads,
+            film: Film::new(0, 0),
+        })
+    }
+}
+
+/// The render's worker threads, each with FTZ/DAZ set as Embree recommends.
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderError> {
+    let n = threads.unwrap_or(0);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .start_handler(|_| enable_flush_to_zero())
+        .build()
+        .map_err(|e| RenderError::ThreadPool(n, e.to_string()))
 }
 
 /// Renders `ctx` through `camera`. Stops between tiles when `cancel` becomes true.
@@ -173,8 +216,30 @@ pub fn render_with_layers(
     camera: &Camera,
     opts: &RenderOptions,
     cancel: Option<&AtomicBool>,
-    mut layers: Option<&mut LayerFilm>,
+    layers: Option<&mut LayerFilm>,
 ) -> Result<RenderOutput, RenderError> {
+    let mut ws = Workspace::new(opts.threads)?;
+    let r = render_in(&mut ws, ctx, camera, opts, cancel, layers)?;
+    Ok(RenderOutput {
+        film: ws.film,
+        stats: r.stats,
+        seconds: r.seconds,
+        threads: r.threads,
+        cancelled: r.cancelled,
+        plan: r.plan,
+    })
+}
+
+/// [`render_with_layers`] with `ws`'s threads into `ws.film` (cleared first; the threads are
+/// started again only if `opts.threads` differs from the workspace's).
+pub fn render_in(
+    ws: &mut Workspace,
+    ctx: &Context,
+    camera: &Camera,
+    opts: &RenderOptions,
+    cancel: Option<&AtomicBool>,
+    mut layers: Option<&mut LayerFilm>,
+) -> Result<RenderSummary, RenderError> {
     let (w, h) = (camera.width(), camera.height());
     let window = opts.crop.unwrap_or([0, 0, w, h]);
     let [x0, y0, x1, y1] = window;
@@ -198,13 +263,12 @@ pub fn render_with_layers(
     if let Some(a) = &opts.adaptive {
         a.check(model)?;
     }
-    let threads = opts.threads.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| enable_flush_to_zero())
-        .build()
-        .map_err(|e| RenderError::ThreadPool(threads, e.to_string()))?;
-    let mut film = Film::with_model(w, h, model);
+    if ws.threads != opts.threads {
+        (ws.pool, ws.threads) = (thread_pool(opts.threads)?, opts.threads);
+    }
+    let pool = &ws.pool;
+    let film = &mut ws.film;
+    film.reset(w, h, model);
     let mut stats = Stats::default();
     let mut cancelled = false;
     let start = Instant::now();
@@ -222,7 +286,7 @@ pub fn render_with_layers(
         None => {
             let work = Work::Every(opts.samples.clone());
             let l = layers.as_deref_mut();
-            cancelled = pass.run(&pool, &mut film, l, &mut stats, &work, "");
+            cancelled = pass.run(pool, film, l, &mut stats, &work, "");
         }
         Some((a, Goal::PixelError(target))) => {
             let mut active = vec![true; w as usize * h as usize];
@@ -238,7 +302,7 @@ pub fn render_with_layers(
                     .collect();
                 let work = Work::PerPixel(&ranges);
                 let l = layers.as_deref_mut();
-                cancelled = pass.run(&pool, &mut film, l, &mut stats, &work, &label);
+                cancelled = pass.run(pool, film, l, &mut stats, &work, &label);
                 for (act, e) in active.iter_mut().zip(film.relative_errors()) {
                     // A pixel without an estimate yet keeps sampling.
                     *act = *act && e.is_none_or(|e| e > target);
@@ -254,16 +318,15 @@ pub fn render_with_layers(
         Some((a, Goal::ImageError(e))) => {
             let scale = Scale::RelMse(e * e);
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
+                planned_passes(&pass, pool, film, layers, &mut stats, a, scale);
         }
         Some((a, Goal::MeanSpp(n))) => {
             let scale = Scale::MeanSpp(n);
             (plan_report, cancelled) =
-                planned_passes(&pass, &pool, &mut film, layers, &mut stats, a, scale);
+                planned_passes(&pass, pool, film, layers, &mut stats, a, scale);
         }
     }
-    Ok(RenderOutput {
-        film,
+    Ok(RenderSummary {
         stats,
         seconds: start.elapsed().as_secs_f64(),
         threads: pool.current_num_threads(),
