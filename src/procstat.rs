@@ -23,6 +23,24 @@ pub fn process_cpu_seconds() -> Option<f64> {
     Some((utime + stime) as f64 / 100.0)
 }
 
+/// CPU time of this process's live threads, in seconds, summed over
+/// `/proc/self/task/*/schedstat` (nanoseconds, where [`process_cpu_seconds`] counts 10 ms
+/// ticks). Threads that have ended are not counted, so the difference of two reads is the CPU
+/// time spent between them when no thread ended in between (a render's worker threads that
+/// live across views).
+pub fn live_threads_cpu_seconds() -> Option<f64> {
+    let mut ns = 0u64;
+    for task in std::fs::read_dir("/proc/self/task").ok()? {
+        let Ok(task) = task else { continue };
+        // A thread that ended since the listing has no file any more: it counts as nothing.
+        let Ok(s) = std::fs::read_to_string(task.path().join("schedstat")) else {
+            continue;
+        };
+        ns += s.split_whitespace().next()?.parse::<u64>().ok()?;
+    }
+    Some(ns as f64 * 1e-9)
+}
+
 /// Peak resident memory of this process so far, from `/proc/self/status` (`VmHWM`), if known.
 pub fn peak_rss_bytes() -> Option<usize> {
     status_bytes("VmHWM:")
@@ -59,5 +77,27 @@ mod tests {
         }
         let b = process_cpu_seconds().unwrap();
         assert!(b >= a + 0.03, "{a} {b}");
+    }
+
+    #[test]
+    fn live_threads_cpu_time_counts_another_thread() {
+        let a = live_threads_cpu_seconds().unwrap();
+        // A second thread spins until its own CPU clock has counted 20 ms, then waits to be
+        // read before it ends.
+        let (done, read) = (std::sync::mpsc::channel(), std::sync::mpsc::channel::<()>());
+        let t = std::thread::spawn(move || {
+            let t0 = thread_cpu_seconds().unwrap();
+            let mut x = 0u64;
+            while thread_cpu_seconds().unwrap() < t0 + 0.02 {
+                x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
+            }
+            done.0.send(()).unwrap();
+            read.1.recv().unwrap();
+        });
+        done.1.recv().unwrap();
+        let b = live_threads_cpu_seconds().unwrap();
+        read.0.send(()).unwrap();
+        t.join().unwrap();
+        assert!(b >= a + 0.02, "{a} {b}");
     }
 }

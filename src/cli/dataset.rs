@@ -178,6 +178,8 @@ struct ViewStats {
     file: String,
     skipped: bool,
     render_seconds: f64,
+    /// CPU seconds of the render's threads over the view's render (all threads).
+    cpu_seconds: Option<f64>,
     write_seconds: f64,
     rays: u64,
     /// Peak (`VmHWM`) and current (`VmRSS`) resident bytes after the view.
@@ -232,6 +234,7 @@ pub(crate) fn render_views(
                 file: files.rgb.clone(),
                 skipped: true,
                 render_seconds: 0.0,
+                cpu_seconds: None,
                 write_seconds: 0.0,
                 rays: 0,
                 peak_rss_bytes: None,
@@ -245,6 +248,7 @@ pub(crate) fn render_views(
         let cam = &view.camera;
         let wants_layers = !plan.layers.is_empty();
         layer_film.reset(cam.width(), cam.height());
+        let cpu_start = procstat::live_threads_cpu_seconds();
         let out = render_in(
             &mut ws,
             ctx,
@@ -253,6 +257,9 @@ pub(crate) fn render_views(
             Some(cancel),
             wants_layers.then_some(&mut layer_film),
         )?;
+        let cpu_seconds = procstat::live_threads_cpu_seconds()
+            .zip(cpu_start)
+            .map(|(b, a)| b - a);
         if out.cancelled {
             return Err(interrupted(rendered, skipped, &plan, k));
         }
@@ -281,6 +288,7 @@ pub(crate) fn render_views(
             file: files.rgb.clone(),
             skipped: false,
             render_seconds: out.seconds,
+            cpu_seconds,
             write_seconds: write_start.elapsed().as_secs_f64(),
             rays: out.stats.rays(),
             peak_rss_bytes: procstat::peak_rss_bytes(),
@@ -306,6 +314,7 @@ pub(crate) fn render_views(
     }
     if let Some(path) = &a.stats {
         let render_total: f64 = per_view.iter().map(|v| v.render_seconds).sum();
+        let render_cpu: f64 = per_view.iter().filter_map(|v| v.cpu_seconds).sum();
         let json = serde_json::json!({
             "scene": a.scene.scene.display().to_string(),
             "cameras": plan.list.source.display().to_string(),
@@ -319,6 +328,7 @@ pub(crate) fn render_views(
                 "build": build_seconds,
                 "views": views_seconds,
                 "render": render_total,
+                "render_cpu": render_cpu,
             },
             "rays": totals.rays(),
             "peak_rss_bytes": procstat::peak_rss_bytes(),
