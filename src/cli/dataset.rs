@@ -247,7 +247,9 @@ pub(crate) fn render_views(
         }
         let cam = &view.camera;
         let wants_layers = !plan.layers.is_empty();
-        layer_film.reset(cam.width(), cam.height());
+        if wants_layers {
+            layer_film.reset(cam.width(), cam.height());
+        }
         let cpu_start = procstat::live_threads_cpu_seconds();
         let out = render_in(
             &mut ws,
