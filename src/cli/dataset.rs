@@ -19,7 +19,7 @@ use lumiere::dataset::{layers::parse_layers, CameraList, LayerFilm, LayerKind};
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, Stats};
 use lumiere::procstat;
-use lumiere::render::{render_with_layers, RenderOptions};
+use lumiere::render::{render_in, RenderOptions, Workspace};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -49,7 +49,7 @@ pub(crate) struct DatasetArgs {
     #[arg(long = "out-dir", value_name = "DIR")]
     pub(crate) out_dir: Option<PathBuf>,
     /// First-hit layers, any of depth,distance,normal,albedo,position,prim-id,instance-id,
-    /// material-id,alpha: one NAME.layers.exr per view.
+    /// material-id,alpha (or all): one NAME.layers.exr per view.
     #[arg(long, value_name = "LIST")]
     pub(crate) layers: Option<String>,
     /// Render views A..B of the list only (0-based, B excluded; also A.., ..B, K).
@@ -178,6 +178,8 @@ struct ViewStats {
     file: String,
     skipped: bool,
     render_seconds: f64,
+    /// CPU seconds of the render's threads over the view's render (all threads).
+    cpu_seconds: Option<f64>,
     write_seconds: f64,
     rays: u64,
     /// Peak (`VmHWM`) and current (`VmRSS`) resident bytes after the view.
@@ -214,6 +216,9 @@ pub(crate) fn render_views(
     let mut opts = opts.clone();
     opts.crop = None;
     opts.progress = false;
+    // One set of worker threads, one film and one layer film for every view: each render
+    // clears and refills them.
+    let mut ws = Workspace::new(opts.threads)?;
     let mut layer_film = LayerFilm::new(0, 0);
     let mut per_view = Vec::new();
     let mut totals = Stats::default();
@@ -229,6 +234,7 @@ pub(crate) fn render_views(
                 file: files.rgb.clone(),
                 skipped: true,
                 render_seconds: 0.0,
+                cpu_seconds: None,
                 write_seconds: 0.0,
                 rays: 0,
                 peak_rss_bytes: None,
@@ -241,14 +247,21 @@ pub(crate) fn render_views(
         }
         let cam = &view.camera;
         let wants_layers = !plan.layers.is_empty();
-        layer_film.reset(cam.width(), cam.height());
-        let out = render_with_layers(
+        if wants_layers {
+            layer_film.reset(cam.width(), cam.height());
+        }
+        let cpu_start = procstat::live_threads_cpu_seconds();
+        let out = render_in(
+            &mut ws,
             ctx,
             cam,
             &opts,
             Some(cancel),
             wants_layers.then_some(&mut layer_film),
         )?;
+        let cpu_seconds = procstat::live_threads_cpu_seconds()
+            .zip(cpu_start)
+            .map(|(b, a)| b - a);
         if out.cancelled {
             return Err(interrupted(rendered, skipped, &plan, k));
         }
@@ -260,13 +273,13 @@ pub(crate) fn render_views(
             create_parent(&path)?;
             write_layers(&path, &layer_film, &plan.layers)?;
         }
-        write_image(&rgb, &out.film.to_image(), a.exposure)
+        write_image(&rgb, &ws.film.to_image(), a.exposure)
             .with_context(|| format!("writing {}", rgb.display()))?;
-        if out.film.rejected() > 0 {
+        if ws.film.rejected() > 0 {
             bar.suspend(|| {
                 eprintln!(
                     "warning: view {k}: the film rejected {} non-finite or negative samples",
-                    out.film.rejected()
+                    ws.film.rejected()
                 )
             });
         }
@@ -277,6 +290,7 @@ pub(crate) fn render_views(
             file: files.rgb.clone(),
             skipped: false,
             render_seconds: out.seconds,
+            cpu_seconds,
             write_seconds: write_start.elapsed().as_secs_f64(),
             rays: out.stats.rays(),
             peak_rss_bytes: procstat::peak_rss_bytes(),
@@ -302,6 +316,7 @@ pub(crate) fn render_views(
     }
     if let Some(path) = &a.stats {
         let render_total: f64 = per_view.iter().map(|v| v.render_seconds).sum();
+        let render_cpu: f64 = per_view.iter().filter_map(|v| v.cpu_seconds).sum();
         let json = serde_json::json!({
             "scene": a.scene.scene.display().to_string(),
             "cameras": plan.list.source.display().to_string(),
@@ -315,6 +330,7 @@ pub(crate) fn render_views(
                 "build": build_seconds,
                 "views": views_seconds,
                 "render": render_total,
+                "render_cpu": render_cpu,
             },
             "rays": totals.rays(),
             "peak_rss_bytes": procstat::peak_rss_bytes(),
