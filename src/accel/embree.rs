@@ -8,7 +8,7 @@
 //! geometry id is the instance's index, so a hit's instance is Embree's `instID[0]`, or its
 //! `geomID` for a directly attached mesh.
 
-use super::Tracer;
+use super::{HitLanes, RayLanes, Tracer};
 use crate::embree::{self as rtc, BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
 use crate::geometry::{Hit, Instances, Ray, TriangleMesh, NO_INSTANCE};
 use std::sync::Arc;
@@ -177,12 +177,14 @@ impl EmbreeTracer {
 /// Whether Embree accepts `ray` (its `RayK::valid`): origin and direction components within
 /// `FLT_LARGE` (1.844e18), `tnear` and `tfar` not NaN. Debian's Embree asserts this in its packet
 /// kernels and aborts the process on an invalid ray, so such rays never reach it: they miss, as
-/// they do in every other backend.
+/// they do in every other backend. Each component is compared on its own: a NaN component fails
+/// its comparison (a maximum over the components would skip it, as `f32::max` ignores NaN).
 #[inline(always)]
 fn embree_valid(ray: &Ray) -> bool {
     const FLT_LARGE: f32 = 1.844e18;
-    ray.o.abs().max_element() <= FLT_LARGE
-        && ray.d.abs().max_element() <= FLT_LARGE
+    let large = glam::Vec3::splat(FLT_LARGE);
+    ray.o.abs().cmple(large).all()
+        && ray.d.abs().cmple(large).all()
         && !ray.tnear.is_nan()
         && !ray.tfar.is_nan()
 }
@@ -204,6 +206,50 @@ fn valid_rays(rays: &[Ray]) -> std::borrow::Cow<'_, [Ray]> {
             .map(|r| if embree_valid(r) { *r } else { EMPTY_RAY })
             .collect()
     }
+}
+
+/// A packet query through Embree from lanes: each active lane whose ray Embree accepts
+/// ([`embree_valid`]) is written into the packet and marked valid, the others stay inactive and
+/// miss, as [`Tracer::intersect`] makes them miss; the hits are read back with the renderer's ids.
+macro_rules! packet_query {
+    ($t:expr, $rays:expr, $active:expr, $hits:expr, $coherent:expr, $packet:ident, $valid:ident, $f:ident) => {{
+        let (rays, hits) = ($rays, $hits);
+        let mut p = rtc::$packet::default();
+        let mut on = *$active;
+        for (l, on) in on.iter_mut().enumerate() {
+            let r = rays.get(l);
+            *on = *on && embree_valid(&r);
+            if *on {
+                p.set_ray(l, r.o, r.d, r.tnear, r.tfar);
+            }
+        }
+        $t.scene
+            .$f(&mut p, &rtc::$valid::from_active(&on), $coherent);
+        for (l, &on) in on.iter().enumerate() {
+            hits.set(l, if on { p.hit(l).map(renderer_ids) } else { None });
+        }
+    }};
+}
+
+/// An occlusion packet query through Embree from lanes, as [`packet_query`].
+macro_rules! occluded_query {
+    ($t:expr, $rays:expr, $active:expr, $out:expr, $coherent:expr, $packet:ident, $valid:ident, $f:ident) => {{
+        let (rays, out) = ($rays, $out);
+        let mut p = rtc::$packet::default();
+        let mut on = *$active;
+        for (l, on) in on.iter_mut().enumerate() {
+            let r = rays.get(l);
+            *on = *on && embree_valid(&r);
+            if *on {
+                p.set_ray(l, r.o, r.d, r.tnear, r.tfar);
+            }
+        }
+        $t.scene
+            .$f(&mut p, &rtc::$valid::from_active(&on), $coherent);
+        for (l, &on) in on.iter().enumerate() {
+            out[l] = on && p.occluded(l);
+        }
+    }};
 }
 
 impl Tracer for EmbreeTracer {
@@ -231,6 +277,82 @@ impl Tracer for EmbreeTracer {
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
         self.scene
             .occluded_batch(&valid_rays(rays), occluded, coherent)
+    }
+
+    fn intersect_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        hits: &mut HitLanes<8>,
+        coherent: bool,
+    ) {
+        packet_query!(
+            self,
+            rays,
+            active,
+            hits,
+            coherent,
+            RayHitPacket8,
+            Valid8,
+            intersect_packet8
+        );
+    }
+
+    fn intersect_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        hits: &mut HitLanes<16>,
+        coherent: bool,
+    ) {
+        packet_query!(
+            self,
+            rays,
+            active,
+            hits,
+            coherent,
+            RayHitPacket16,
+            Valid16,
+            intersect_packet16
+        );
+    }
+
+    fn occluded_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        occluded: &mut [bool; 8],
+        coherent: bool,
+    ) {
+        occluded_query!(
+            self,
+            rays,
+            active,
+            occluded,
+            coherent,
+            RayPacket8,
+            Valid8,
+            occluded_packet8
+        );
+    }
+
+    fn occluded_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        occluded: &mut [bool; 16],
+        coherent: bool,
+    ) {
+        occluded_query!(
+            self,
+            rays,
+            active,
+            occluded,
+            coherent,
+            RayPacket16,
+            Valid16,
+            occluded_packet16
+        );
     }
 
     fn memory_bytes(&self) -> Option<usize> {

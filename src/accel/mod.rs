@@ -14,6 +14,7 @@ pub mod instanced;
 pub mod leaves;
 pub mod obvhs;
 pub mod obvhs_bvh2;
+pub mod packet;
 pub mod parry;
 pub mod watertight;
 
@@ -24,6 +25,7 @@ pub use self::instanced::InstancedBvhTracer;
 pub use self::leaves::BvhError;
 pub use self::obvhs::{BvhQuality, ObvhsTracer};
 pub use self::obvhs_bvh2::ObvhsBvh2Tracer;
+pub use self::packet::{HitLanes, PacketQuery, RayLanes, Width};
 pub use self::parry::{ParryBuild, ParryTracer};
 
 use crate::geometry::{Hit, Instances, Ray, TriangleMesh};
@@ -171,6 +173,56 @@ pub trait Tracer: Send + Sync {
         for (r, o) in rays.iter().zip(occluded.iter_mut()) {
             *o = self.occluded(r);
         }
+    }
+
+    /// Closest hits of the active lanes of a packet of 8 rays ([`packet`]); inactive lanes
+    /// miss. The default answers lane by lane through [`Tracer::intersect`].
+    fn intersect_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        hits: &mut HitLanes<8>,
+        coherent: bool,
+    ) {
+        let _ = coherent;
+        packet::intersect_lanes(self, rays, active, hits);
+    }
+
+    /// [`Tracer::intersect_packet8`] for 16 rays.
+    fn intersect_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        hits: &mut HitLanes<16>,
+        coherent: bool,
+    ) {
+        let _ = coherent;
+        packet::intersect_lanes(self, rays, active, hits);
+    }
+
+    /// Occlusion of the active lanes of a packet of 8 rays; inactive lanes are not occluded.
+    /// The default answers lane by lane through [`Tracer::occluded`].
+    fn occluded_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        occluded: &mut [bool; 8],
+        coherent: bool,
+    ) {
+        let _ = coherent;
+        packet::occluded_lanes(self, rays, active, occluded);
+    }
+
+    /// [`Tracer::occluded_packet8`] for 16 rays.
+    fn occluded_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        occluded: &mut [bool; 16],
+        coherent: bool,
+    ) {
+        let _ = coherent;
+        packet::occluded_lanes(self, rays, active, occluded);
     }
 
     /// Bytes of the acceleration structure (without the mesh), where the backend knows them.

@@ -12,11 +12,13 @@
 mod device;
 mod error;
 mod ftz;
+mod packet;
 mod scene;
 
 pub use device::Device;
 pub use error::{Error, ErrorCode};
 pub use ftz::{enable_flush_to_zero, flush_to_zero_enabled};
+pub use packet::{RayHitPacket16, RayHitPacket8, RayPacket16, RayPacket8, Valid16, Valid8};
 pub use scene::{BuildQuality, Scene, SceneBuilder, SceneFlags, TriangleSource, MAX_GEOMETRY_ID};
 
 /// The Embree version the bindings were generated from, e.g. `"3.13.5"`.

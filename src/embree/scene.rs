@@ -4,6 +4,7 @@
 
 use super::device::Device;
 use super::error::Error;
+use super::packet::{RayHitPacket16, RayHitPacket8, RayPacket16, RayPacket8, Valid16, Valid8};
 use crate::geometry::{Hit, Ray, TriangleMesh};
 use embree_sys as sys;
 use glam::{Affine3A, Vec3};
@@ -447,20 +448,10 @@ fn empty_hit() -> sys::RTCHit {
     }
 }
 
-/// Lane masks for a packet of 8: -1 for active lanes, 0 for inactive (Embree's `valid` array).
-#[repr(C, align(32))]
-struct Valid8([i32; 8]);
-
-/// Lane masks for a packet of 16 (64-byte aligned, as `rtcIntersect16` requires).
-#[repr(C, align(64))]
-struct Valid16([i32; 16]);
-
 macro_rules! valid_first {
-    ($ty:ident, $w:expr, $n:expr) => {{
-        let mut v = [0; $w];
-        v[..$n].fill(-1);
-        $ty(v)
-    }};
+    ($ty:ident, $w:expr, $n:expr) => {
+        $ty::first($n)
+    };
 }
 
 macro_rules! fill_packet {
@@ -773,6 +764,101 @@ impl Scene {
             occluded_packets!(self, rays, occluded, coherent, 16, RTCRay16, Valid16, occluded16);
         } else {
             occluded_packets!(self, rays, occluded, coherent, 8, RTCRay8, Valid8, occluded8);
+        }
+    }
+
+    /// The closest hits of the active lanes of `p` (`valid`), through `rtcIntersect8`.
+    /// `coherent` sets Embree's COHERENT flag (rays of a pixel block), else INCOHERENT.
+    #[inline]
+    pub fn intersect_packet8(&self, p: &mut RayHitPacket8, valid: &Valid8, coherent: bool) {
+        if valid.is_empty() {
+            return;
+        }
+        // SAFETY: committed scene; `Valid8` and `RTCRayHit8` are 32-byte aligned by their
+        // representation; inactive lanes are ignored.
+        unsafe { call::intersect8(&valid.0, self.handle.0, &mut p.0, coherent) };
+    }
+
+    /// Occlusion of the active lanes of `p` (`valid`), through `rtcOccluded8`.
+    #[inline]
+    pub fn occluded_packet8(&self, p: &mut RayPacket8, valid: &Valid8, coherent: bool) {
+        if valid.is_empty() {
+            return;
+        }
+        // SAFETY: committed scene; `Valid8` and `RTCRay8` are 32-byte aligned by their
+        // representation; inactive lanes are ignored.
+        unsafe { call::occluded8(&valid.0, self.handle.0, &mut p.0, coherent) };
+    }
+
+    /// Whether [`Scene::intersect_packet16`] and [`Scene::occluded_packet16`] use Embree's
+    /// 16-wide kernels on this scene ([`Scene::packet_width`] is 16); where they do not, they
+    /// trace the lanes as two packets of 8.
+    pub fn uses_packet16(&self) -> bool {
+        self.packet_width == 16
+    }
+
+    /// The closest hits of the active lanes of `p` (`valid`), through `rtcIntersect16` where
+    /// [`Scene::uses_packet16`], else as two packets of 8.
+    #[inline]
+    pub fn intersect_packet16(&self, p: &mut RayHitPacket16, valid: &Valid16, coherent: bool) {
+        if valid.is_empty() {
+            return;
+        }
+        if self.uses_packet16() {
+            // SAFETY: committed scene; `Valid16` and `RTCRayHit16` are 64-byte aligned by
+            // their representation; inactive lanes are ignored.
+            unsafe { call::intersect16(&valid.0, self.handle.0, &mut p.0, coherent) };
+            return;
+        }
+        for half in 0..2 {
+            let mut q = RayHitPacket8::default();
+            let lanes = 8 * half..8 * half + 8;
+            let v = Valid8(std::array::from_fn(|l| valid.0[8 * half + l]));
+            let r = &p.0.ray;
+            for (l, k) in lanes.clone().enumerate() {
+                let o = Vec3::new(r.org_x[k], r.org_y[k], r.org_z[k]);
+                let d = Vec3::new(r.dir_x[k], r.dir_y[k], r.dir_z[k]);
+                q.set_ray(l, o, d, r.tnear[k], r.tfar[k]);
+            }
+            self.intersect_packet8(&mut q, &v, coherent);
+            for (l, k) in lanes.enumerate() {
+                let (h, qh) = (&mut p.0.hit, &q.0.hit);
+                p.0.ray.tfar[k] = q.0.ray.tfar[l];
+                (h.u[k], h.v[k]) = (qh.u[l], qh.v[l]);
+                (h.Ng_x[k], h.Ng_y[k], h.Ng_z[k]) = (qh.Ng_x[l], qh.Ng_y[l], qh.Ng_z[l]);
+                (h.geomID[k], h.primID[k]) = (qh.geomID[l], qh.primID[l]);
+                h.instID[0][k] = qh.instID[0][l];
+            }
+        }
+    }
+
+    /// Occlusion of the active lanes of `p` (`valid`), through `rtcOccluded16` where
+    /// [`Scene::uses_packet16`], else as two packets of 8.
+    #[inline]
+    pub fn occluded_packet16(&self, p: &mut RayPacket16, valid: &Valid16, coherent: bool) {
+        if valid.is_empty() {
+            return;
+        }
+        if self.uses_packet16() {
+            // SAFETY: committed scene; `Valid16` and `RTCRay16` are 64-byte aligned by their
+            // representation; inactive lanes are ignored.
+            unsafe { call::occluded16(&valid.0, self.handle.0, &mut p.0, coherent) };
+            return;
+        }
+        for half in 0..2 {
+            let mut q = RayPacket8::default();
+            let lanes = 8 * half..8 * half + 8;
+            let v = Valid8(std::array::from_fn(|l| valid.0[8 * half + l]));
+            let r = &p.0;
+            for (l, k) in lanes.clone().enumerate() {
+                let o = Vec3::new(r.org_x[k], r.org_y[k], r.org_z[k]);
+                let d = Vec3::new(r.dir_x[k], r.dir_y[k], r.dir_z[k]);
+                q.set_ray(l, o, d, r.tnear[k], r.tfar[k]);
+            }
+            self.occluded_packet8(&mut q, &v, coherent);
+            for (l, k) in lanes.enumerate() {
+                p.0.tfar[k] = q.0.tfar[l];
+            }
         }
     }
 
