@@ -14,6 +14,8 @@
 //! rate on the Sobol jitter kernel); `wide` picks its instruction set when compiling, which a
 //! binary for every x86-64 cannot use.
 
+pub mod lanes;
+
 use std::fmt;
 use std::str::FromStr;
 

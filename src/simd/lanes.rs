@@ -1,0 +1,390 @@
+//! Lane types for code written once over W lanes: [`F32s`], [`U32s`], their comparisons'
+//! [`Mask`] and the vector [`V3s`] (x, y, z lanes apart, structure of arrays). Every operation
+//! is an `#[inline(always)]` loop over `[f32; W]` (or `[u32; W]`, `[bool; W]`) with no branch,
+//! so that inside a function compiled for an instruction set by [`super::Isa::run`] LLVM turns
+//! each loop into vector instructions (one AVX-512 register for W = 16, one AVX2 register for
+//! W = 8), and W = 1 is plain scalar code. Each lane computes the IEEE operation the scalar code
+//! would, so results do not depend on W or on the instruction set (`mul_add` is the one
+//! exception: fused where the target has FMA, as `f32::mul_add` is everywhere).
+
+// Loops over lane indices are the form these kernels are written in (one index into several
+// arrays of lanes), the form LLVM vectorizes.
+#![allow(clippy::needless_range_loop)]
+
+use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
+
+/// W lanes of `f32`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F32s<const W: usize>(pub [f32; W]);
+
+/// W lanes of `u32`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct U32s<const W: usize>(pub [u32; W]);
+
+/// W lanes of `bool`: what a comparison gives and what [`F32s::select`] takes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Mask<const W: usize>(pub [bool; W]);
+
+/// W three-vectors, by component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3s<const W: usize> {
+    pub x: F32s<W>,
+    pub y: F32s<W>,
+    pub z: F32s<W>,
+}
+
+/// `[$a[l] op $b[l]; W]` as a loop the vectorizer sees.
+macro_rules! zip_lanes {
+    ($w:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let (a, b) = (&$a, &$b);
+        let mut out = [Default::default(); $w];
+        for l in 0..$w {
+            let ($x, $y) = (a[l], b[l]);
+            out[l] = $e;
+        }
+        out
+    }};
+}
+
+/// `[f($a[l]); W]`.
+macro_rules! map_lanes {
+    ($w:expr, $a:expr, |$x:ident| $e:expr) => {{
+        let a = &$a;
+        let mut out = [Default::default(); $w];
+        for l in 0..$w {
+            let $x = a[l];
+            out[l] = $e;
+        }
+        out
+    }};
+}
+
+macro_rules! binary_ops {
+    ($ty:ident, $($trait:ident $f:ident $op:tt),*) => {$(
+        impl<const W: usize> $trait for $ty<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn $f(self, o: Self) -> Self {
+                Self(zip_lanes!(W, self.0, o.0, |a, b| a $op b))
+            }
+        }
+    )*};
+}
+binary_ops!(F32s, Add add +, Sub sub -, Mul mul *, Div div /);
+binary_ops!(U32s, BitAnd bitand &, BitOr bitor |);
+binary_ops!(Mask, BitAnd bitand &, BitOr bitor |);
+
+impl<const W: usize> Neg for F32s<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| -a))
+    }
+}
+
+impl<const W: usize> Not for Mask<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn not(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| !a))
+    }
+}
+
+impl<const W: usize> F32s<W> {
+    #[inline(always)]
+    pub fn splat(v: f32) -> Self {
+        Self([v; W])
+    }
+
+    /// `mask[l] ? a[l] : b[l]`.
+    #[inline(always)]
+    pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
+        let mut out = [0.0; W];
+        for l in 0..W {
+            out[l] = if mask.0[l] { a.0[l] } else { b.0[l] };
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn min(self, o: Self) -> Self {
+        Self(zip_lanes!(W, self.0, o.0, |a, b| a.min(b)))
+    }
+
+    #[inline(always)]
+    pub fn max(self, o: Self) -> Self {
+        Self(zip_lanes!(W, self.0, o.0, |a, b| a.max(b)))
+    }
+
+    #[inline(always)]
+    pub fn sqrt(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| a.sqrt()))
+    }
+
+    #[inline(always)]
+    pub fn abs(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| a.abs()))
+    }
+
+    /// `self · a + b`, fused (one rounding).
+    #[inline(always)]
+    pub fn mul_add(self, a: Self, b: Self) -> Self {
+        let mut out = [0.0; W];
+        for l in 0..W {
+            out[l] = self.0[l].mul_add(a.0[l], b.0[l]);
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn lt(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a < b))
+    }
+
+    #[inline(always)]
+    pub fn le(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a <= b))
+    }
+
+    #[inline(always)]
+    pub fn gt(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a > b))
+    }
+
+    #[inline(always)]
+    pub fn ge(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a >= b))
+    }
+
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a == b))
+    }
+}
+
+impl<const W: usize> U32s<W> {
+    #[inline(always)]
+    pub fn splat(v: u32) -> Self {
+        Self([v; W])
+    }
+
+    /// Lane-wise wrapping addition.
+    #[inline(always)]
+    pub fn wrapping_add(self, o: Self) -> Self {
+        Self(zip_lanes!(W, self.0, o.0, |a, b| a.wrapping_add(b)))
+    }
+
+    /// `mask[l] ? a[l] : b[l]`.
+    #[inline(always)]
+    pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
+        let mut out = [0; W];
+        for l in 0..W {
+            out[l] = if mask.0[l] { a.0[l] } else { b.0[l] };
+        }
+        Self(out)
+    }
+
+    #[inline(always)]
+    pub fn eq(self, o: Self) -> Mask<W> {
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| a == b))
+    }
+}
+
+impl<const W: usize> Mask<W> {
+    #[inline(always)]
+    pub fn splat(v: bool) -> Self {
+        Self([v; W])
+    }
+
+    /// Whether some lane is set.
+    #[inline(always)]
+    pub fn any(self) -> bool {
+        self.0.iter().fold(false, |a, &b| a | b)
+    }
+
+    /// Whether every lane is set.
+    #[inline(always)]
+    pub fn all(self) -> bool {
+        self.0.iter().fold(true, |a, &b| a & b)
+    }
+}
+
+impl<const W: usize> V3s<W> {
+    #[inline(always)]
+    pub fn new(x: F32s<W>, y: F32s<W>, z: F32s<W>) -> Self {
+        Self { x, y, z }
+    }
+
+    /// Every lane `v`.
+    #[inline(always)]
+    pub fn splat(v: glam::Vec3) -> Self {
+        Self::new(F32s::splat(v.x), F32s::splat(v.y), F32s::splat(v.z))
+    }
+
+    /// Lane `l` as a vector.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> glam::Vec3 {
+        glam::Vec3::new(self.x.0[l], self.y.0[l], self.z.0[l])
+    }
+
+    /// Stores `v` in lane `l`.
+    #[inline(always)]
+    pub fn set_lane(&mut self, l: usize, v: glam::Vec3) {
+        (self.x.0[l], self.y.0[l], self.z.0[l]) = (v.x, v.y, v.z);
+    }
+
+    /// The dot product, summed x, y, z in order (glam's order).
+    #[inline(always)]
+    pub fn dot(self, o: Self) -> F32s<W> {
+        self.x * o.x + self.y * o.y + self.z * o.z
+    }
+
+    /// Each component times the lane's scale.
+    #[inline(always)]
+    pub fn scale(self, s: F32s<W>) -> Self {
+        Self::new(self.x * s, self.y * s, self.z * s)
+    }
+
+    /// The largest component of each lane (glam's `max_element`: `x.max(y).max(z)`).
+    #[inline(always)]
+    pub fn max_element(self) -> F32s<W> {
+        self.x.max(self.y).max(self.z)
+    }
+
+    /// `mask[l] ? a[l] : b[l]`.
+    #[inline(always)]
+    pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
+        Self::new(
+            F32s::select(mask, a.x, b.x),
+            F32s::select(mask, a.y, b.y),
+            F32s::select(mask, a.z, b.z),
+        )
+    }
+}
+
+impl<const W: usize> Default for V3s<W> {
+    fn default() -> Self {
+        Self::splat(glam::Vec3::ZERO)
+    }
+}
+
+impl<const W: usize> Add for V3s<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, o: Self) -> Self {
+        Self::new(self.x + o.x, self.y + o.y, self.z + o.z)
+    }
+}
+
+impl<const W: usize> Sub for V3s<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, o: Self) -> Self {
+        Self::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    }
+}
+
+/// Component-wise product.
+impl<const W: usize> Mul for V3s<W> {
+    type Output = Self;
+    #[inline(always)]
+    fn mul(self, o: Self) -> Self {
+        Self::new(self.x * o.x, self.y * o.y, self.z * o.z)
+    }
+}
+
+/// A small kernel for checking the generated code: `out[l] = sqrt(max(a · b + c, 0))` over
+/// chunks of W lanes, compiled for the instruction set [`super::Isa::run`] picks. With W = 16
+/// under AVX-512 its loop is `zmm` code (see `docs/performance.md`).
+pub struct Demo<'a, const W: usize> {
+    pub a: &'a [f32],
+    pub b: &'a [f32],
+    pub c: &'a [f32],
+    pub out: &'a mut [f32],
+}
+
+impl<const W: usize> pulp::WithSimd for Demo<'_, W> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let chunks = self
+            .a
+            .chunks_exact(W)
+            .zip(self.b.chunks_exact(W))
+            .zip(self.c.chunks_exact(W))
+            .zip(self.out.chunks_exact_mut(W));
+        // A copy, not `std::array::from_fn`: that one stayed a call out of the kernel.
+        let load = |s: &[f32]| {
+            let mut v = F32s::<W>::splat(0.0);
+            v.0.copy_from_slice(s);
+            v
+        };
+        for (((a, b), c), out) in chunks {
+            let v = load(a)
+                .mul_add(load(b), load(c))
+                .max(F32s::splat(0.0))
+                .sqrt();
+            out.copy_from_slice(&v.0);
+        }
+    }
+}
+
+/// Runs [`Demo`] with 16 lanes under `isa` (`a`, `b`, `c` and `out` of one length, a multiple
+/// of 16).
+#[inline(never)]
+pub fn demo16(isa: super::Isa, a: &[f32], b: &[f32], c: &[f32], out: &mut [f32]) {
+    isa.run(Demo::<16> { a, b, c, out });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lanes_compute_what_scalars_compute() {
+        let a = F32s::<8>([1.0, -2.0, 3.5, 0.0, f32::NAN, 4.0, -0.5, 9.0]);
+        let b = F32s::<8>::splat(2.0);
+        let s = a * b + a - b / a;
+        for l in 0..8 {
+            let (x, y) = (a.0[l], b.0[l]);
+            let want = x * y + x - y / x;
+            assert!(s.0[l] == want || (s.0[l].is_nan() && want.is_nan()));
+        }
+        let m = a.gt(F32s::splat(0.5));
+        assert_eq!(m.0, [true, false, true, false, false, true, false, true]);
+        assert!(m.any() && !m.all() && (m | !m).all());
+        let sel = F32s::select(m, a, b);
+        assert_eq!(sel.0[1], 2.0);
+        assert_eq!(sel.0[2], 3.5);
+        assert_eq!(a.max(b).0[0], 2.0);
+        assert_eq!(a.min(b).0[0], 1.0);
+        assert_eq!(F32s::<1>([9.0]).sqrt().0, [3.0]);
+        assert_eq!(a.mul_add(b, b).0[2], 9.0);
+        let v = V3s::<8>::splat(glam::Vec3::new(1.0, 2.0, 3.0));
+        assert_eq!(v.dot(v).0[4], 14.0);
+        assert_eq!((v - v + v * v).lane(3), glam::Vec3::new(1.0, 4.0, 9.0));
+        assert_eq!(v.max_element().0[0], 3.0);
+        let u = U32s::<4>([1, 2, 3, u32::MAX]).wrapping_add(U32s::splat(1));
+        assert_eq!(u.0, [2, 3, 4, 0]);
+    }
+
+    #[test]
+    fn demo_kernel_is_the_scalar_formula_on_every_isa() {
+        let n = 64;
+        let a: Vec<f32> = (0..n).map(|i| i as f32 * 0.37 - 3.0).collect();
+        let b: Vec<f32> = (0..n).map(|i| (i as f32).sin()).collect();
+        let c: Vec<f32> = (0..n).map(|i| (i as f32).cos()).collect();
+        for isa in [Some(super::super::Isa::Scalar), super::super::Isa::avx2()]
+            .into_iter()
+            .chain([super::super::Isa::avx512()])
+            .flatten()
+        {
+            let mut out = vec![0.0; n];
+            demo16(isa, &a, &b, &c, &mut out);
+            for i in 0..n {
+                assert_eq!(out[i], a[i].mul_add(b[i], c[i]).max(0.0).sqrt(), "{isa}");
+            }
+        }
+    }
+}
