@@ -94,6 +94,10 @@ pub(crate) struct RenderArgs {
     /// scalar (no lane kernels). The image does not depend on it.
     #[arg(long, value_name = "ISA", default_value = "auto")]
     pub(crate) simd: lumiere::simd::Isa,
+    /// Path loop: staged (the tile's paths a stage at a time, default) or fused (W paths from
+    /// the camera ray to the film in one function). The image does not depend on it.
+    #[arg(long = "loop", value_name = "LOOP", default_value = "staged")]
+    pub(crate) path_loop: lumiere::render::PathLoop,
     /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
     #[arg(long, allow_hyphen_values = true, value_name = "X0,Y0,X1,Y1")]
     pub(crate) crop: Option<String>,
@@ -358,6 +362,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
         isa: a.simd,
+        path_loop: a.path_loop,
     };
     if let Some(plan) = views {
         let build = build_seconds;
@@ -498,6 +503,11 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             out.film.rejected(),
             (width, height, spp),
         );
+        json["path_loop"] = serde_json::json!({
+            "asked": a.path_loop.name(),
+            "used": out.path_loop.0.name(),
+            "fallback_reason": out.path_loop.1,
+        });
         let model = out.film.model();
         json["error"] = serde_json::json!({
             "model": match model {

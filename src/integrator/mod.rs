@@ -10,6 +10,7 @@ mod bsdf;
 pub mod bsdf_lanes;
 mod context;
 pub mod direct;
+pub mod fused;
 mod light_sampler;
 mod method;
 pub mod path;

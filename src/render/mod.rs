@@ -13,7 +13,7 @@ use crate::film::{ErrorModel, Film, FilmTile};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::shadow::ShadowQueue;
 use crate::integrator::path::Path;
-use crate::integrator::{bsdf_lanes, surface, Bounce, BsdfSample, Context, Stats, Surface};
+use crate::integrator::{bsdf_lanes, fused, surface, Bounce, BsdfSample, Context, Stats, Surface};
 use crate::sampling::{resolve_2d, Pending2d, SampleStream, Sampler, SamplerError};
 use crate::scene::Camera;
 use crate::simd::Isa;
@@ -48,6 +48,59 @@ pub struct RenderOptions {
     /// The instruction set of the lane kernels (default: the widest this CPU has). Images do
     /// not depend on it.
     pub isa: Isa,
+    /// Which path loop renders the tiles.
+    pub path_loop: PathLoop,
+}
+
+/// The path loop that renders a tile: the staged wavefront of [`render_tile`], or the fused loop
+/// of [`crate::integrator::fused`] (W paths in one function, from the camera ray to the film).
+/// Both give the same image up to float rounding.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PathLoop {
+    #[default]
+    Staged,
+    Fused,
+}
+
+impl PathLoop {
+    pub fn name(self) -> &'static str {
+        match self {
+            PathLoop::Staged => "staged",
+            PathLoop::Fused => "fused",
+        }
+    }
+
+    /// The loop that renders with `layers` (first-hit layers of a dataset render), and why it
+    /// differs from the one asked for: the fused loop does not fill layers yet.
+    pub fn resolve(self, layers: bool) -> (PathLoop, Option<&'static str>) {
+        match self {
+            PathLoop::Fused if layers => (
+                PathLoop::Staged,
+                Some("the fused loop does not fill first-hit layers yet: staged loop used"),
+            ),
+            other => (other, None),
+        }
+    }
+}
+
+impl std::str::FromStr for PathLoop {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<PathLoop, String> {
+        match s {
+            "staged" => Ok(PathLoop::Staged),
+            "fused" => Ok(PathLoop::Fused),
+            other => Err(format!(
+                "unknown path loop {other:?}: expected staged or fused"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for PathLoop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
 }
 
 /// What adaptive sampling aims at.
@@ -138,6 +191,8 @@ pub struct RenderOutput {
     pub cancelled: bool,
     /// The plan of the adaptive pilot pass, for goals that plan.
     pub plan: Option<PlanReport>,
+    /// The path loop that rendered, and why it is not the one asked for (if it is not).
+    pub path_loop: (PathLoop, Option<&'static str>),
 }
 
 /// Why a render could not start.
@@ -208,11 +263,13 @@ pub fn render_with_layers(
     let mut stats = Stats::default();
     let mut cancelled = false;
     let start = Instant::now();
+    let path_loop = opts.path_loop.resolve(layers.is_some());
     let pass = Pass {
         ctx,
         camera,
         sampler: &sampler,
         isa: opts.isa,
+        path_loop: path_loop.0,
         window,
         progress: opts.progress,
         cancel,
@@ -269,6 +326,7 @@ pub fn render_with_layers(
         threads: pool.current_num_threads(),
         cancelled,
         plan: plan_report,
+        path_loop,
     })
 }
 
@@ -354,6 +412,7 @@ struct Pass<'a> {
     camera: &'a Camera,
     sampler: &'a Sampler,
     isa: Isa,
+    path_loop: PathLoop,
     window: [u32; 4],
     progress: bool,
     cancel: Option<&'a AtomicBool>,
@@ -441,16 +500,33 @@ impl Pass<'_> {
                     if let Some(l) = layer_tile.as_mut().filter(|_| first) {
                         l.trace_centres(self.ctx, self.camera);
                     }
-                    render_tile(
-                        self.ctx,
-                        self.camera,
-                        self.sampler,
-                        self.isa,
-                        (work, width),
-                        &mut tile,
-                        layer_tile.as_mut(),
-                        &mut stats,
-                    );
+                    if self.path_loop == PathLoop::Fused && layer_tile.is_none() {
+                        let samples = |x: u32, y: u32| work.of(y as usize * width + x as usize);
+                        let (ctx, camera, sampler) = (self.ctx, self.camera, self.sampler);
+                        let t = &mut tile;
+                        match fused::width(self.isa) {
+                            16 => fused::render_tile::<16>(
+                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                            ),
+                            8 => fused::render_tile::<8>(
+                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                            ),
+                            _ => fused::render_tile::<1>(
+                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                            ),
+                        }
+                    } else {
+                        render_tile(
+                            self.ctx,
+                            self.camera,
+                            self.sampler,
+                            self.isa,
+                            (work, width),
+                            &mut tile,
+                            layer_tile.as_mut(),
+                            &mut stats,
+                        );
+                    }
                     bar.inc(1);
                     (tile, layer_tile, stats, true)
                 })
