@@ -5,14 +5,16 @@
 //! the active mask) stays in local variables of that function from the camera ray to the film;
 //! a lane whose path ended is masked, not compacted. Each bounce is one packet closest-hit query
 //! ([`PacketQuery::intersect`], COHERENT for the camera rays of a pixel block, INCOHERENT after)
-//! and one packet occlusion query per W light samples.
+//! and packet occlusion queries of W rays for the light samples ([`LaneSink`]).
 //!
 //! Per lane the vertex runs the one-sample code of the staged loop ([`Path::shade`], the BSDF
 //! sample, [`Path::bounce`]), with each lane's random numbers drawn from its own stream in the
 //! same order as there, so the image equals the staged loop's up to float rounding (the
 //! integration tests compare them). What runs in lanes so far: the camera rays
-//! ([`Sampler::pixel_jitters`], [`Camera::ray_directions`]) and the BSDF samples' numbers
-//! ([`resolve_2d`]); the rest of a vertex runs lane by lane.
+//! ([`Sampler::pixel_jitters`], [`Camera::ray_directions`]), the shading points' set-up
+//! ([`surface::set_up`]), the light samples (resolved across the packet's paths by the staged
+//! loop's lane kernels, see [`LaneSink`]), the BSDF samples' numbers ([`resolve_2d`]) and the
+//! BSDF samples ([`bsdf_lanes::sample`]); the rest of a vertex runs lane by lane.
 //!
 //! [`Sampler::pixel_jitters`]: crate::sampling::Sampler::pixel_jitters
 
@@ -21,9 +23,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::bounce::Bounce;
-use super::direct::shadow::ShadowSink;
+use super::direct::shadow::ShadowQueue;
 use super::path::Path;
-use super::{Context, Stats, Surface};
+use super::{bsdf_lanes, surface, BsdfSample, Context, Stats, Surface};
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::film::FilmTile;
 use crate::geometry::Ray;
@@ -76,6 +78,7 @@ pub fn render_tile<const W: usize>(
 {
     let (x0, y0, x1, y1) = tile.bounds();
     let (bw, bh) = block(W);
+    let mut sink = LaneSink::<W>::new(isa, ctx);
     for by in (y0..y1).step_by(bh as usize) {
         for bx in (x0..x1).step_by(bw as usize) {
             let mut ranges: [(u32, u32, std::ops::Range<u32>); W] =
@@ -106,7 +109,8 @@ pub fn render_tile<const W: usize>(
                 if p.n == 0 {
                     continue;
                 }
-                let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, stats);
+                let io = (&mut sink, &mut *stats);
+                let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
                 for k in 0..p.n {
                     tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));
                 }
@@ -116,14 +120,14 @@ pub fn render_tile<const W: usize>(
 }
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`), traced by the fused
-/// loop inside a function compiled for `isa`.
+/// loop inside a function compiled for `isa`, with the occlusion tests through `sink`.
 pub fn trace_packet<const W: usize>(
     isa: Isa,
     ctx: &Context,
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    stats: &mut Stats,
+    (sink, stats): (&mut LaneSink<W>, &mut Stats),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -134,20 +138,22 @@ where
         camera,
         sampler,
         packet,
+        sink,
         stats,
     })
 }
 
-struct Fused<'a, const W: usize> {
+struct Fused<'a, 'b, const W: usize> {
     isa: Isa,
     ctx: &'a Context<'a>,
     camera: &'a Camera,
     sampler: &'a Sampler,
     packet: &'a Packet<W>,
+    sink: &'a mut LaneSink<'b, W>,
     stats: &'a mut Stats,
 }
 
-impl<const W: usize> pulp::WithSimd for Fused<'_, W>
+impl<const W: usize> pulp::WithSimd for Fused<'_, '_, W>
 where
     Width<W>: PacketQuery<W>,
 {
@@ -161,9 +167,10 @@ where
             camera,
             sampler,
             packet,
+            sink,
             stats,
         } = self;
-        fused(isa, ctx, camera, sampler, packet, stats)
+        fused(isa, ctx, camera, sampler, packet, (sink, stats))
     }
 }
 
@@ -175,7 +182,7 @@ fn fused<const W: usize>(
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    stats: &mut Stats,
+    (sink, stats): (&mut LaneSink<W>, &mut Stats),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -190,23 +197,43 @@ where
     let mut hits = HitLanes::<W>::default();
     Width::<W>::intersect(tracer, &rays, &active, &mut hits, true);
     let mut paths = [Path::default(); W];
-    let mut sink = LaneSink::<W>::new(isa, tracer);
+    sink.radiance = [Vec3::ZERO; W];
     let mut bounces = [Bounce::default(); W];
     let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
     let mut numbers = [Vec2::ZERO; W];
     let mut bouncing = [0u8; W];
+    let mut ray_of = [Ray::new(Vec3::ZERO, Vec3::Z); W];
+    let mut hit_of = [None; W];
+    let mut surfaces: [Option<Surface>; W] = [None; W];
+    let mut live = [0u16; W];
+    let mut drawn: [Option<BsdfSample>; W] = [None; W];
     while active.iter().any(|&a| a) {
         // The vertex of each live lane: emission, direct light (its shadow rays to the sink),
         // and the request for the BSDF sample's numbers of those that go on.
-        let mut m = 0;
+        // The shading points of the live lanes, set up in lanes ([`surface::set_up`]).
+        let mut n_live = 0;
         for k in 0..W {
-            if !active[k] {
-                continue;
+            if active[k] {
+                (ray_of[k], hit_of[k]) = (rays.get(k), hits.get(k));
+                live[n_live] = k as u16;
+                n_live += 1;
             }
-            let ray = rays.get(k);
-            let surface = hits.get(k).map(|h| Surface::new(ctx.scene, &ray, &h));
-            sink.slot = k;
-            let shaded = paths[k].shade(ctx, &ray, surface, &mut streams[k], stats, &mut sink);
+        }
+        surface::set_up(
+            isa,
+            ctx.scene,
+            &ray_of,
+            &hit_of,
+            &live[..n_live],
+            &mut surfaces,
+        );
+        let mut m = 0;
+        for &k in &live[..n_live] {
+            let k = k as usize;
+            let (ray, surface) = (ray_of[k], surfaces[k]);
+            sink.queue.slot = k as u32;
+            let q = &mut sink.queue;
+            let shaded = paths[k].shade(ctx, &ray, surface, &mut streams[k], stats, q);
             match shaded {
                 Some((b, u)) => {
                     (bounces[m], pending[m], bouncing[m]) = (b, u, k as u8);
@@ -217,16 +244,17 @@ where
         }
         resolve_2d(isa, &pending[..m], &mut numbers[..m]);
         for j in 0..m {
+            bounces[j].u = numbers[j];
+        }
+        bsdf_lanes::sample(isa, ctx.settings.onb, &bounces[..m], &mut drawn[..m]);
+        for j in 0..m {
             let k = bouncing[j] as usize;
-            let b = &mut bounces[j];
-            b.u = numbers[j];
-            let bs = b.bsdf.sample(b.s.wo, b.u, ctx.settings.onb);
-            match paths[k].bounce(ctx, b, bs, &mut streams[k], stats) {
+            match paths[k].bounce(ctx, &bounces[j], drawn[j], &mut streams[k], stats) {
                 Some(next) => rays.set(k, &next),
                 None => active[k] = false,
             }
         }
-        sink.flush();
+        sink.flush(stats);
         if active.iter().any(|&a| a) {
             Width::<W>::intersect(tracer, &rays, &active, &mut hits, false);
         }
@@ -276,20 +304,16 @@ fn camera_rays<const W: usize>(
     }
 }
 
-/// The fused loop's shadow rays: W lanes of rays with the radiance each adds to its lane's path
-/// when unoccluded, traced as one packet occlusion query when the lanes are full and at the end
-/// of every bounce. Entries keep their order, so each path's radiance sums its samples in the
-/// order the estimators gave them.
-struct LaneSink<'a, const W: usize> {
-    isa: Isa,
-    tracer: &'a dyn crate::accel::Tracer,
-    rays: RayLanes<W>,
-    values: [Vec3; W],
-    slots: [u8; W],
-    len: usize,
-    /// The lane whose tests are being pushed.
-    slot: usize,
-    /// Each lane's radiance from its unoccluded shadow rays.
+/// The fused loop's occlusion tests. The estimators hand them to the staged loop's
+/// [`ShadowQueue`] (whose light samples wait to be resolved in lanes across the packet's paths,
+/// as [`ShadowQueue::flush`] resolves them); at the end of each bounce they are written into W
+/// lanes of rays and traced as packet occlusion queries, each unoccluded value added to its
+/// lane's radiance in queue order. The queue's storage lives as long as the sink (a tile).
+pub struct LaneSink<'a, const W: usize> {
+    ctx: &'a Context<'a>,
+    queue: ShadowQueue,
+    /// Each lane's radiance from its unoccluded occlusion tests (and MIS's deferred BSDF
+    /// samples).
     radiance: [Vec3; W],
 }
 
@@ -297,53 +321,48 @@ impl<'a, const W: usize> LaneSink<'a, W>
 where
     Width<W>: PacketQuery<W>,
 {
-    fn new(isa: Isa, tracer: &'a dyn crate::accel::Tracer) -> Self {
+    pub fn new(isa: Isa, ctx: &'a Context<'a>) -> Self {
+        let mut queue = ShadowQueue::default();
+        queue.isa = isa;
         Self {
-            isa,
-            tracer,
-            rays: RayLanes::default(),
-            values: [Vec3::ZERO; W],
-            slots: [0; W],
-            len: 0,
-            slot: 0,
+            ctx,
+            queue,
             radiance: [Vec3::ZERO; W],
         }
     }
 
-    /// Traces the queued rays and adds each unoccluded value to its lane's radiance.
+    /// Resolves the deferred samples, traces the queued rays and adds each unoccluded value to
+    /// its lane's radiance.
     #[inline(always)]
-    fn flush(&mut self) {
-        if self.len == 0 {
-            return;
-        }
-        let mut active = [false; W];
-        active[..self.len].fill(true);
-        let mut occluded = [false; W];
-        Width::<W>::occluded(self.tracer, &self.rays, &active, &mut occluded, false);
-        for j in 0..self.len {
-            if !occluded[j] {
-                self.radiance[self.slots[j] as usize] += self.values[j];
+    fn flush(&mut self, stats: &mut Stats) {
+        let ctx = self.ctx;
+        self.queue.resolve_deferred(ctx, stats, &mut self.radiance);
+        let mut rays = RayLanes::<W>::default();
+        let (mut values, mut slots) = ([Vec3::ZERO; W], [0u32; W]);
+        let mut len = 0;
+        let radiance = &mut self.radiance;
+        let mut trace = |rays: &RayLanes<W>, values: &[Vec3; W], slots: &[u32; W], len: usize| {
+            let mut active = [false; W];
+            active[..len].fill(true);
+            let mut occluded = [false; W];
+            Width::<W>::occluded(ctx.tracer, rays, &active, &mut occluded, false);
+            for j in 0..len {
+                if !occluded[j] {
+                    radiance[slots[j] as usize] += values[j];
+                }
             }
+        };
+        self.queue.drain(|ray, value, slot| {
+            if len == W {
+                trace(&rays, &values, &slots, len);
+                len = 0;
+            }
+            rays.set(len, ray);
+            (values[len], slots[len]) = (value, slot);
+            len += 1;
+        });
+        if len > 0 {
+            trace(&rays, &values, &slots, len);
         }
-        self.len = 0;
-    }
-}
-
-impl<const W: usize> ShadowSink for LaneSink<'_, W>
-where
-    Width<W>: PacketQuery<W>,
-{
-    #[inline(always)]
-    fn push(&mut self, ray: Ray, value: Vec3) {
-        if self.len == W {
-            self.flush();
-        }
-        self.rays.set(self.len, &ray);
-        (self.values[self.len], self.slots[self.len]) = (value, self.slot as u8);
-        self.len += 1;
-    }
-
-    fn isa(&self) -> Isa {
-        self.isa
     }
 }

@@ -149,16 +149,7 @@ impl ShadowQueue {
     /// packets, adds each unoccluded value to `radiance[slot]`, and empties the queue (keeping
     /// its storage).
     pub fn flush(&mut self, ctx: &Context, stats: &mut Stats, radiance: &mut [Vec3]) {
-        let out = &mut self.queued;
-        if !self.deferred.is_empty() {
-            area_lanes::resolve(self.isa, ctx, &mut self.deferred, stats, out);
-        }
-        if !self.deferred_mis.is_empty() {
-            mis_lanes::resolve(self.isa, ctx, &mut self.deferred_mis, stats, out);
-        }
-        if !self.deferred_bsdf.is_empty() {
-            mis_lanes::resolve_bsdf(self.isa, ctx, &mut self.deferred_bsdf, stats, radiance);
-        }
+        self.resolve_deferred(ctx, stats, radiance);
         if self.queued.rays.is_empty() {
             return;
         }
@@ -171,6 +162,32 @@ impl ShadowQueue {
             if !blocked {
                 radiance[slot as usize] += value;
             }
+        }
+        self.queued.clear();
+    }
+
+    /// [`ShadowQueue::flush`]'s first part: resolves the deferred light samples (their
+    /// occlusion tests join the queue) and the deferred BSDF samples (adding what they reach to
+    /// `radiance[slot]`), leaving the queued occlusion rays untraced.
+    pub fn resolve_deferred(&mut self, ctx: &Context, stats: &mut Stats, radiance: &mut [Vec3]) {
+        let out = &mut self.queued;
+        if !self.deferred.is_empty() {
+            area_lanes::resolve(self.isa, ctx, &mut self.deferred, stats, out);
+        }
+        if !self.deferred_mis.is_empty() {
+            mis_lanes::resolve(self.isa, ctx, &mut self.deferred_mis, stats, out);
+        }
+        if !self.deferred_bsdf.is_empty() {
+            mis_lanes::resolve_bsdf(self.isa, ctx, &mut self.deferred_bsdf, stats, radiance);
+        }
+    }
+
+    /// Hands each queued occlusion test (its ray, the radiance it adds when unoccluded and its
+    /// path) to `f`, in queue order, and empties the queue (keeping its storage).
+    pub fn drain(&mut self, mut f: impl FnMut(&Ray, Vec3, u32)) {
+        let q = &self.queued;
+        for ((ray, &value), &slot) in q.rays.iter().zip(&q.values).zip(&q.slots) {
+            f(ray, value, slot);
         }
         self.queued.clear();
     }
