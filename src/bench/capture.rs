@@ -7,7 +7,7 @@
 //! queries are bounce (direction-sampling) rays; occlusion queries are shadow rays. Recording
 //! takes a lock per query: capture once, untimed, then time the replay.
 
-use crate::accel::Tracer;
+use crate::accel::{HitLanes, RayLanes, Tracer};
 use crate::geometry::{Hit, Ray};
 use glam::Vec3;
 use std::sync::Mutex;
@@ -41,6 +41,9 @@ pub struct Query {
     pub batch: bool,
     /// The batch's coherence hint.
     pub coherent: bool,
+    /// For a packet query (`*_packet8`, `*_packet16`): its width W (the query's `len`, every
+    /// lane's ray kept) and which lanes were active; `None` for a single ray or a batch.
+    pub packet: Option<(usize, u16)>,
 }
 
 /// Every query of a render, in issue order (per thread; the threads' queries interleave).
@@ -56,11 +59,22 @@ impl Queries {
         &self.rays[q.start..q.start + q.len]
     }
 
+    /// The rays the queries trace: every ray of a single or batch query, the active lanes of a
+    /// packet.
+    pub fn traced(&self) -> usize {
+        self.queries
+            .iter()
+            .map(|q| q.packet.map_or(q.len, |(_, m)| m.count_ones() as usize))
+            .sum()
+    }
+
     /// The rays by kind (closest-hit rays from `eye` are camera rays), in issue order.
     pub fn by_kind(&self, eye: Vec3) -> CapturedRays {
         let mut c = CapturedRays::default();
         for q in &self.queries {
-            for r in self.rays_of(q) {
+            let mask = q.packet.map_or(u16::MAX, |(_, m)| m);
+            let lanes = self.rays_of(q).iter().enumerate();
+            for (_, r) in lanes.filter(|(l, _)| q.packet.is_none() || mask >> l & 1 == 1) {
                 if q.occlusion {
                     c.shadow.push(*r);
                 } else if r.o == eye {
@@ -80,8 +94,43 @@ impl Queries {
             occlusion,
             batch,
             coherent,
+            packet: None,
         });
         self.rays.extend_from_slice(rays);
+    }
+
+    fn push_packet<const W: usize>(
+        &mut self,
+        rays: &RayLanes<W>,
+        active: &[bool; W],
+        occlusion: bool,
+        coherent: bool,
+    ) {
+        let mask = active
+            .iter()
+            .enumerate()
+            .fold(0u16, |m, (l, &on)| m | (u16::from(on) << l));
+        self.queries.push(Query {
+            start: self.rays.len(),
+            len: W,
+            occlusion,
+            batch: true,
+            coherent,
+            packet: Some((W, mask)),
+        });
+        self.rays.extend((0..W).map(|l| rays.get(l)));
+    }
+
+    /// The rays of packet query `q` as lanes, and its active lanes.
+    pub fn packet_of<const W: usize>(&self, q: &Query) -> (RayLanes<W>, [bool; W]) {
+        let mut lanes = RayLanes::<W>::default();
+        let mut active = [false; W];
+        let mask = q.packet.map_or(0, |(_, m)| m);
+        for (l, r) in self.rays_of(q).iter().enumerate().take(W) {
+            lanes.set(l, r);
+            active[l] = mask >> l & 1 == 1;
+        }
+        (lanes, active)
     }
 }
 
@@ -117,6 +166,17 @@ impl<'a> RecordingTracer<'a> {
         let mut g = self.queries.lock().unwrap_or_else(|e| e.into_inner());
         g.push(rays, occlusion, batch, coherent);
     }
+
+    fn record_packet<const W: usize>(
+        &self,
+        rays: &RayLanes<W>,
+        active: &[bool; W],
+        occlusion: bool,
+        coherent: bool,
+    ) {
+        let mut g = self.queries.lock().unwrap_or_else(|e| e.into_inner());
+        g.push_packet(rays, active, occlusion, coherent);
+    }
 }
 
 impl Tracer for RecordingTracer<'_> {
@@ -138,6 +198,52 @@ impl Tracer for RecordingTracer<'_> {
     fn occluded_batch(&self, rays: &[Ray], occluded: &mut [bool], coherent: bool) {
         self.record(rays, true, true, coherent);
         self.inner.occluded_batch(rays, occluded, coherent);
+    }
+
+    fn intersect_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        hits: &mut HitLanes<8>,
+        coherent: bool,
+    ) {
+        self.record_packet(rays, active, false, coherent);
+        self.inner.intersect_packet8(rays, active, hits, coherent);
+    }
+
+    fn intersect_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        hits: &mut HitLanes<16>,
+        coherent: bool,
+    ) {
+        self.record_packet(rays, active, false, coherent);
+        self.inner.intersect_packet16(rays, active, hits, coherent);
+    }
+
+    fn occluded_packet8(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        occluded: &mut [bool; 8],
+        coherent: bool,
+    ) {
+        self.record_packet(rays, active, true, coherent);
+        self.inner
+            .occluded_packet8(rays, active, occluded, coherent);
+    }
+
+    fn occluded_packet16(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        occluded: &mut [bool; 16],
+        coherent: bool,
+    ) {
+        self.record_packet(rays, active, true, coherent);
+        self.inner
+            .occluded_packet16(rays, active, occluded, coherent);
     }
 
     fn name(&self) -> String {
@@ -205,6 +311,32 @@ mod tests {
             ]
         );
         assert_eq!(q.rays_of(&q.queries[1]), &[a, b, a]);
-        assert_eq!(q.rays.len(), 5);
+        assert_eq!((q.rays.len(), q.traced()), (5, 5));
+    }
+
+    #[test]
+    fn keeps_packets_with_every_lane_and_their_mask() {
+        let t = RecordingTracer::new(&Nothing, Vec3::ZERO);
+        let mut rays = RayLanes::<8>::default();
+        for l in 0..8 {
+            rays.set(l, &Ray::new(Vec3::splat(l as f32), Vec3::Z));
+        }
+        let active = [true, false, true, true, false, false, false, true];
+        let mut hits = HitLanes::<8>::default();
+        t.intersect_packet8(&rays, &active, &mut hits, true);
+        let mut occ = [false; 8];
+        t.occluded_packet8(&rays, &active, &mut occ, false);
+        assert_eq!(occ, active, "the inner tracer answers the active lanes");
+        let q = t.into_queries();
+        assert_eq!((q.queries.len(), q.rays.len(), q.traced()), (2, 16, 8));
+        let (back, mask) = q.packet_of::<8>(&q.queries[0]);
+        assert_eq!(mask, active);
+        assert!((0..8).all(|l| back.get(l) == rays.get(l)));
+        assert_eq!(q.queries[0].packet, Some((8, 0b1000_1101)));
+        assert!(q.queries[0].coherent && !q.queries[1].coherent);
+        // By kind, only the active lanes count: lane 0 starts at the eye (a camera ray), lanes
+        // 2, 3 and 7 are bounce rays, and the occlusion packet's 4 active lanes shadow rays.
+        let k = q.by_kind(Vec3::ZERO);
+        assert_eq!((k.camera.len(), k.bounce.len(), k.shadow.len()), (1, 3, 4));
     }
 }

@@ -12,8 +12,8 @@
 //! times `n / captured` (the capture is kept small so that a 512², 64-spp path render does not
 //! need gigabytes of rays).
 
-use super::capture::{Queries, RecordingTracer};
-use crate::accel::Tracer;
+use super::capture::{Queries, Query, RecordingTracer};
+use crate::accel::{HitLanes, PacketQuery, Tracer, Width};
 use crate::embree::enable_flush_to_zero;
 use crate::geometry::Hit;
 use crate::integrator::Context;
@@ -38,7 +38,8 @@ pub struct Floor {
     pub captured_samples: u32,
     /// The render's samples per pixel that `seconds` is scaled to.
     pub render_samples: u32,
-    /// Rays and queries (a packet or a single ray each) of the captured samples.
+    /// Rays traced (a packet's active lanes) and queries (a packet or a single ray each) of the
+    /// captured samples.
     pub rays: usize,
     pub queries: usize,
     /// Every replay's seconds (of the captured samples, unscaled).
@@ -96,7 +97,7 @@ pub fn measure(ctx: &Context, camera: &Camera, opts: &RenderOptions) -> Result<F
         seconds: median * f64::from(render_samples) / f64::from(captured.max(1)),
         captured_samples: captured,
         render_samples,
-        rays: queries.rays.len(),
+        rays: queries.traced(),
         queries: queries.queries.len(),
         replays,
         threads: pool.current_num_threads(),
@@ -140,6 +141,10 @@ fn replay_run(tracer: &dyn Tracer, q: &Queries, range: std::ops::Range<usize>) -
     let mut occluded: Vec<bool> = Vec::new();
     let mut n = 0;
     for query in &q.queries[range] {
+        if let Some((w, _)) = query.packet {
+            n += replay_packet(tracer, q, query, w);
+            continue;
+        }
         let rays = q.rays_of(query);
         n += match (query.occlusion, query.batch) {
             (false, false) => usize::from(tracer.intersect(&rays[0]).is_some()),
@@ -161,10 +166,45 @@ fn replay_run(tracer: &dyn Tracer, q: &Queries, range: std::ops::Range<usize>) -
     n
 }
 
+/// A packet query of width `w` through the tracer's packet call of that width.
+fn replay_packet(tracer: &dyn Tracer, q: &Queries, query: &Query, w: usize) -> usize {
+    fn go<const W: usize>(tracer: &dyn Tracer, q: &Queries, query: &Query) -> usize
+    where
+        Width<W>: PacketQuery<W>,
+    {
+        let (rays, active) = q.packet_of::<W>(query);
+        if query.occlusion {
+            let mut occluded = [false; W];
+            <Width<W> as PacketQuery<W>>::occluded(
+                tracer,
+                &rays,
+                &active,
+                &mut occluded,
+                query.coherent,
+            );
+            occluded.iter().filter(|&&o| o).count()
+        } else {
+            let mut hits = HitLanes::<W>::default();
+            <Width<W> as PacketQuery<W>>::intersect(
+                tracer,
+                &rays,
+                &active,
+                &mut hits,
+                query.coherent,
+            );
+            hits.hit.iter().filter(|&&h| h).count()
+        }
+    }
+    match w {
+        16 => go::<16>(tracer, q, query),
+        8 => go::<8>(tracer, q, query),
+        _ => go::<1>(tracer, q, query),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::capture::Query;
     use crate::geometry::Ray;
     use glam::Vec3;
     use std::sync::atomic::{AtomicUsize, Ordering};
@@ -234,6 +274,7 @@ mod tests {
                 occlusion,
                 batch,
                 coherent,
+                packet: None,
             });
             q.rays.extend(std::iter::repeat_n(ray, len));
             start += len;
