@@ -188,18 +188,18 @@ pub struct PlanReport {
     pub uniform: bool,
 }
 
-/// A finished (or cancelled) render.
+/// A finished (or cancelled) render: its film, and the rest of what it reports (the
+/// [`RenderSummary`]'s fields read through it, `out.stats`, `out.seconds`, ...).
 pub struct RenderOutput {
     pub film: Film,
-    pub stats: Stats,
-    pub seconds: f64,
-    pub threads: usize,
-    /// Whether the render was stopped early through the cancel flag.
-    pub cancelled: bool,
-    /// The plan of the adaptive pilot pass, for goals that plan.
-    pub plan: Option<PlanReport>,
-    /// The path loop that rendered, and why it is not the one asked for (if it is not).
-    pub path_loop: (PathLoop, Option<&'static str>),
+    pub summary: RenderSummary,
+}
+
+impl std::ops::Deref for RenderOutput {
+    type Target = RenderSummary;
+    fn deref(&self) -> &RenderSummary {
+        &self.summary
+    }
 }
 
 /// A render into a [`Workspace`]'s film: what [`RenderOutput`] says besides the film.
@@ -286,12 +286,7 @@ pub fn render_with_layers(
     let r = render_in(&mut ws, ctx, camera, opts, cancel, layers)?;
     Ok(RenderOutput {
         film: ws.film,
-        stats: r.stats,
-        seconds: r.seconds,
-        threads: r.threads,
-        cancelled: r.cancelled,
-        plan: r.plan,
-        path_loop: r.path_loop,
+        summary: r,
     })
 }
 
