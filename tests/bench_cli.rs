@@ -1,20 +1,17 @@
 //! `lumiere bench` end to end on the Cornell box at 32x32: every output file, and a CSV whose
 //! rows agree with each other (errors of the random estimators fall as the budget grows).
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::lumiere;
+
 use lumiere::bench::{read_csv, Row};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const RANDOM: [&str; 4] = ["uniform", "cosine", "fibonacci-rotated", "area"];
 const LADDER: [u32; 4] = [1, 4, 16, 64];
 const SEEDS: u64 = 3;
-
-fn lumiere(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumiere"))
-        .args(args)
-        .output()
-        .expect("lumiere runs")
-}
 
 fn scene() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))

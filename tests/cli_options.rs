@@ -1,25 +1,17 @@
 //! `lumiere render`'s command line: the defaults a scene without settings renders with (as
 //! README states them), and list-valued options that start with a minus sign.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{lumiere, stderr};
+
 #[path = "common/temp_dir.rs"]
 mod temp_dir;
 
-use std::process::{Command, Output};
 use temp_dir::TempDir;
 
 const SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell-box.toml");
 const OBJ: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/cornell-box.obj");
-
-fn lumiere(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumiere"))
-        .args(args)
-        .output()
-        .expect("running lumiere")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// Renders `scene` at 8x8, 1 spp, into `dir` and returns the `--stats` JSON.
 fn stats(dir: &TempDir, scene: &str, extra: &[&str]) -> serde_json::Value {

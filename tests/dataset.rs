@@ -3,6 +3,10 @@
 //! layers against closed forms and against Embree's own hits, shards, resume after Ctrl-C, and
 //! every bad input with its message.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::lumiere;
+
 mod common;
 #[path = "common/temp_dir.rs"]
 mod temp_dir;
@@ -18,16 +22,9 @@ use lumiere::integrator::{Context, DirectMethod, Settings};
 use lumiere::render::{render_with_layers, RenderOptions};
 use lumiere::scene::{load_scene_file, Camera, Material, Scene, SceneFile};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use std::sync::Arc;
 use temp_dir::TempDir;
-
-fn lumiere(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumiere"))
-        .args(args)
-        .output()
-        .unwrap()
-}
 
 fn ok(args: &[&str]) {
     let o = lumiere(args);

@@ -1,8 +1,12 @@
 //! Faults: the Embree memory limit (`--max-memory`) and Ctrl-C (a real SIGINT to a child
 //! process) during a render.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{lumiere, stderr};
+
 use std::path::Path;
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 #[path = "common/temp_dir.rs"]
@@ -14,17 +18,6 @@ fn scene() -> String {
         .join("scenes/cornell-box.toml")
         .display()
         .to_string()
-}
-
-fn lumiere(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumiere"))
-        .args(args)
-        .output()
-        .expect("running lumiere")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 #[test]

@@ -1,8 +1,12 @@
 //! Split renders (`--crop`, `--sample-range`) merged with `lumiere merge` equal one full render,
 //! bit for bit; incomplete, overlapping and incompatible parts are refused with a clear error.
 
+#[path = "common/cli.rs"]
+mod cli;
+use cli::{lumiere, stderr};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
 const SIZE: &str = "64x48";
 const SPP: &str = "4";
@@ -14,17 +18,6 @@ use temp_dir::TempDir;
 
 fn scene() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/cornell-box.toml")
-}
-
-fn lumiere(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_lumiere"))
-        .args(args)
-        .output()
-        .expect("running lumiere")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Renders the Cornell box with the common settings and `extra` flags to `out`.
