@@ -160,20 +160,33 @@ pub fn scale_for_rel_mse(
     if at(lambda_max) > target_rel_mse {
         return None;
     }
-    // The predicted relMSE falls as λ grows: bisect in log λ.
-    let (mut lo, mut hi) = (1e-12f64.ln(), lambda_max.ln());
+    // The predicted relMSE falls as λ grows: the target holds above the boundary.
+    let lo = 1e-12f64.ln();
     if at(lo.exp()) <= target_rel_mse {
         return Some(lo.exp());
     }
+    let (_, hi) = bisect_ln(lo, lambda_max.ln(), true, |l| at(l) <= target_rel_mse);
+    Some(hi.exp())
+}
+
+/// Bisects [`BISECTION_STEPS`] times in log λ between `lo` and `hi` (both ln λ) for where the
+/// monotone `test(λ)` changes, `test` being `holds_above` above that point; returns the final
+/// bracket (ln λ).
+fn bisect_ln(
+    mut lo: f64,
+    mut hi: f64,
+    holds_above: bool,
+    test: impl Fn(f64) -> bool,
+) -> (f64, f64) {
     for _ in 0..BISECTION_STEPS {
         let mid = 0.5 * (lo + hi);
-        if at(mid.exp()) <= target_rel_mse {
+        if test(mid.exp()) == holds_above {
             hi = mid;
         } else {
             lo = mid;
         }
     }
-    Some(hi.exp())
+    (lo, hi)
 }
 
 /// The largest scale λ whose clamped allocation (above the counts `taken`) takes at most
@@ -194,21 +207,12 @@ pub fn scale_for_mean_spp(
             .sum::<f64>()
             / p
     };
-    let (mut lo, mut hi) = (
-        1e-12f64.ln(),
-        lambda_saturating(relative_variance, max_spp).ln(),
-    );
+    let hi = lambda_saturating(relative_variance, max_spp).ln();
     if mean(hi.exp()) <= mean_spp {
         return hi.exp();
     }
-    for _ in 0..BISECTION_STEPS {
-        let mid = 0.5 * (lo + hi);
-        if mean(mid.exp()) <= mean_spp {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
+    // The mean grows with λ: the budget holds below the boundary.
+    let (lo, _) = bisect_ln(1e-12f64.ln(), hi, false, |l| mean(l) <= mean_spp);
     lo.exp()
 }
 
