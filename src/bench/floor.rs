@@ -14,10 +14,9 @@
 
 use super::capture::{Queries, Query, RecordingTracer};
 use crate::accel::{HitLanes, PacketQuery, Tracer, Width};
-use crate::embree::enable_flush_to_zero;
 use crate::geometry::Hit;
 use crate::integrator::Context;
-use crate::render::{render, RenderError, RenderOptions};
+use crate::render::{render, thread_pool, RenderError, RenderOptions};
 use crate::scene::Camera;
 use rayon::prelude::*;
 use std::hint::black_box;
@@ -74,15 +73,10 @@ pub fn measure(ctx: &Context, camera: &Camera, opts: &RenderOptions) -> Result<F
     render(&capture_ctx, camera, &capture_opts, None)?;
     drop(capture_ctx);
     let queries = rec.into_queries();
-    let threads = opts.threads.unwrap_or(0);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .start_handler(|_| enable_flush_to_zero())
-        .build()
-        .map_err(|e| RenderError::ThreadPool(threads, e.to_string()))?;
+    let pool = thread_pool(opts.threads)?;
     // One untimed replay brings the tracer's nodes into cache as the render had them.
     black_box(replay(ctx.tracer, &queries, &pool));
-    let mut replays: Vec<f64> = (0..FLOOR_REPEATS)
+    let replays: Vec<f64> = (0..FLOOR_REPEATS)
         .map(|_| {
             let t = Instant::now();
             black_box(replay(ctx.tracer, &queries, &pool));
@@ -92,7 +86,6 @@ pub fn measure(ctx: &Context, camera: &Camera, opts: &RenderOptions) -> Result<F
     let mut sorted = replays.clone();
     sorted.sort_by(f64::total_cmp);
     let median = sorted[sorted.len() / 2];
-    replays.shrink_to_fit();
     Ok(Floor {
         seconds: median * f64::from(render_samples) / f64::from(captured.max(1)),
         captured_samples: captured,

@@ -251,7 +251,7 @@ impl Workspace {
 }
 
 /// The render's worker threads, each with FTZ/DAZ set as Embree recommends.
-fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderError> {
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool, RenderError> {
     let n = threads.unwrap_or(0);
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
