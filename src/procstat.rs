@@ -29,16 +29,25 @@ pub fn process_cpu_seconds() -> Option<f64> {
 /// time spent between them when no thread ended in between (a render's worker threads that
 /// live across views).
 pub fn live_threads_cpu_seconds() -> Option<f64> {
-    let mut ns = 0u64;
+    Some(live_threads()?.iter().map(|&(_, s)| s).sum())
+}
+
+/// Each live thread of this process as (thread id, CPU seconds), from `/proc/self/task`.
+fn live_threads() -> Option<Vec<(u64, f64)>> {
+    let mut threads = Vec::new();
     for task in std::fs::read_dir("/proc/self/task").ok()? {
         let Ok(task) = task else { continue };
+        let Some(tid) = task.file_name().to_str().and_then(|n| n.parse().ok()) else {
+            continue;
+        };
         // A thread that ended since the listing has no file any more: it counts as nothing.
         let Ok(s) = std::fs::read_to_string(task.path().join("schedstat")) else {
             continue;
         };
-        ns += s.split_whitespace().next()?.parse::<u64>().ok()?;
+        let ns = s.split_whitespace().next()?.parse::<u64>().ok()?;
+        threads.push((tid, ns as f64 * 1e-9));
     }
-    Some(ns as f64 * 1e-9)
+    Some(threads)
 }
 
 /// Peak resident memory of this process so far, from `/proc/self/status` (`VmHWM`), if known.
@@ -81,9 +90,10 @@ mod tests {
 
     #[test]
     fn live_threads_cpu_time_counts_another_thread() {
-        let a = live_threads_cpu_seconds().unwrap();
-        // A second thread spins until its own CPU clock has counted 20 ms, then waits to be
-        // read before it ends.
+        // A second thread spins until its own CPU clock has counted 20 ms, then sends its id
+        // (from the `/proc/thread-self` link, `PID/task/TID`) and waits to be read before it
+        // ends. The other tests' threads come and go meanwhile, so the check is on this one
+        // thread's entry and on the sum holding it, not on the difference of two sums.
         let (done, read) = (std::sync::mpsc::channel(), std::sync::mpsc::channel::<()>());
         let t = std::thread::spawn(move || {
             let t0 = thread_cpu_seconds().unwrap();
@@ -91,13 +101,18 @@ mod tests {
             while thread_cpu_seconds().unwrap() < t0 + 0.02 {
                 x = std::hint::black_box(x.wrapping_mul(31).wrapping_add(7));
             }
-            done.0.send(()).unwrap();
+            let link = std::fs::read_link("/proc/thread-self").unwrap();
+            let tid: u64 = link.file_name().unwrap().to_str().unwrap().parse().unwrap();
+            done.0.send(tid).unwrap();
             read.1.recv().unwrap();
         });
-        done.1.recv().unwrap();
-        let b = live_threads_cpu_seconds().unwrap();
+        let tid = done.1.recv().unwrap();
+        let threads = live_threads().unwrap();
+        let total = live_threads_cpu_seconds().unwrap();
         read.0.send(()).unwrap();
         t.join().unwrap();
-        assert!(b >= a + 0.02, "{a} {b}");
+        let spun = threads.iter().find(|&&(id, _)| id == tid).map(|&(_, s)| s);
+        assert!(spun.is_some_and(|s| s >= 0.02), "{tid} {threads:?}");
+        assert!(total >= spun.unwrap(), "{total} {threads:?}");
     }
 }
