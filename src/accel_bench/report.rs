@@ -92,6 +92,23 @@ fn backend(s: &str, at: usize) -> Result<Backend, String> {
 
 /// Rows of `accel-build.csv` and `accel-trace.csv` back, for plotting a finished run; a result
 /// per mesh label, in first-seen order.
+/// The non-blank rows of a CSV whose first line must be `header`, each with its line number and
+/// its `n` fields.
+fn rows<'a>(
+    text: &'a str,
+    header: &str,
+    what: &str,
+    n: usize,
+) -> Result<Vec<(usize, Vec<&'a str>)>, String> {
+    let mut lines = text.lines();
+    if lines.next() != Some(header) {
+        return Err(format!("not a bench-accel {what} CSV (header differs)"));
+    }
+    let rows = lines.enumerate().filter(|(_, l)| !l.trim().is_empty());
+    rows.map(|(i, l)| Ok((i + 2, fields(l, n, i + 2)?)))
+        .collect()
+}
+
 pub fn read_csv(build: &str, trace: &str) -> Result<Vec<MeshResult>, String> {
     let mut out: Vec<MeshResult> = Vec::new();
     fn entry<'a>(out: &'a mut Vec<MeshResult>, label: &str, n: usize) -> &'a mut MeshResult {
@@ -105,13 +122,7 @@ pub fn read_csv(build: &str, trace: &str) -> Result<Vec<MeshResult>, String> {
         });
         out.last_mut().expect("just pushed")
     }
-    let mut lines = build.lines();
-    if lines.next() != Some(BUILD_HEADER) {
-        return Err("not a bench-accel build CSV (header differs)".into());
-    }
-    for (i, l) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let at = i + 2;
-        let f = fields(l, 8, at)?;
+    for (at, f) in rows(build, BUILD_HEADER, "build", 8)? {
         let n = num(f[2], at)?;
         entry(&mut out, f[0], n).builds.push(BuildRow {
             backend: backend(f[1], at)?,
@@ -125,13 +136,7 @@ pub fn read_csv(build: &str, trace: &str) -> Result<Vec<MeshResult>, String> {
             bytes: num(f[7], at)?,
         });
     }
-    let mut lines = trace.lines();
-    if lines.next() != Some(TRACE_HEADER) {
-        return Err("not a bench-accel trace CSV (header differs)".into());
-    }
-    for (i, l) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let at = i + 2;
-        let f = fields(l, 10, at)?;
+    for (at, f) in rows(trace, TRACE_HEADER, "trace", 10)? {
         let n = num(f[2], at)?;
         entry(&mut out, f[0], n).traces.push(TraceRow {
             backend: backend(f[1], at)?,
