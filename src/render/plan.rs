@@ -23,8 +23,8 @@
 //! batches.
 //!
 //! The plan is made again after every pass, from all the samples so far ([`step`]): a pass takes a
-//! pixel at most [`GROWTH`]× further than it is, so that no count is decided from fewer than a
-//! quarter of the samples it asks for, and the pass in which every pixel reaches its planned count
+//! pixel at most [`GROWTH`]× further than it is, so that no count is decided from fewer than
+//! half the samples it asks for, and the pass in which every pixel reaches its planned count
 //! is the last. Where the estimates promise little ([`gain`] at least [`UNIFORM_ABOVE_GAIN`]) every
 //! pixel takes the same count ([`uniform`]). Every re-plan reads the film of the whole image, so a
 //! crop-split render, whose passes before the last cover the whole image, plans exactly as the
@@ -104,30 +104,78 @@ pub fn allocate(
     max_spp: u32,
     model: ErrorModel,
 ) -> Vec<u32> {
-    relative_variance
-        .iter()
-        .zip(taken)
-        .map(|(&q, &t)| count_for(q, lambda, min_spp, max_spp, model).max(t))
+    let rates = Rates::new(relative_variance);
+    (0..relative_variance.len())
+        .map(|i| {
+            rates
+                .count(i, lambda, min_spp, max_spp, model)
+                .max(taken[i])
+        })
         .collect()
 }
 
-fn count_for(q: f64, lambda: f64, min_spp: u32, max_spp: u32, model: ErrorModel) -> u32 {
-    let n = lambda * q.max(0.0).sqrt();
-    match model {
-        ErrorModel::Iid => (n.ceil().clamp(f64::from(min_spp), f64::from(max_spp))) as u32,
-        ErrorModel::Batches(b) => {
-            // A power of two, the nearest in log2: a scrambled Sobol prefix is best stratified
-            // there. Nearest in log2 costs (∫ 2^u du over |u| < 1/2)² = 1.04 in samples over
-            // the continuous n_i.
-            let n = if n >= 1.0 {
-                n.log2().round().exp2()
-            } else {
-                1.0
-            };
-            let n = n.clamp(f64::from(min_spp), f64::from(max_spp)) as u32;
-            let b = b.max(1);
-            n.div_ceil(b).saturating_mul(b).min(max_spp).max(min_spp)
+/// r_i = √q_i and log2 r_i of every pixel, computed once per re-plan: the searches for λ
+/// evaluate the allocation some sixty times, and n_i = 2^round(log2 λ + log2 r_i) then needs no
+/// logarithm per pixel and step (with one, the re-plans took 4 % of the processor time of an
+/// adaptive render of the point-light box at 128², `perf record`).
+struct Rates {
+    r: Vec<f64>,
+    log2_r: Vec<f64>,
+}
+
+impl Rates {
+    fn new(relative_variance: &[f64]) -> Self {
+        let r: Vec<f64> = relative_variance
+            .iter()
+            .map(|q| q.max(0.0).sqrt())
+            .collect();
+        let log2_r = r.iter().map(|r| r.log2()).collect();
+        Rates { r, log2_r }
+    }
+
+    /// The count of eq. (1) for pixel `i` at scale `lambda` (before the counts taken).
+    #[inline]
+    fn count(&self, i: usize, lambda: f64, min_spp: u32, max_spp: u32, model: ErrorModel) -> u32 {
+        let (lo, hi) = (f64::from(min_spp), f64::from(max_spp));
+        match model {
+            ErrorModel::Iid => (lambda * self.r[i]).ceil().clamp(lo, hi) as u32,
+            ErrorModel::Batches(b) => {
+                // A power of two, the nearest in log2: a scrambled Sobol prefix is best
+                // stratified there. Nearest in log2 costs (∫ 2^u du over |u| < 1/2)² = 1.04 in
+                // samples over the continuous n_i. Below one sample (r_i = 0 included): 1.
+                let e = (lambda.log2() + self.log2_r[i]).round();
+                let n = if e >= 32.0 {
+                    hi
+                } else if e > 0.0 {
+                    2f64.powi(e as i32)
+                } else {
+                    1.0
+                };
+                let n = n.clamp(lo, hi) as u32;
+                let b = b.max(1);
+                n.div_ceil(b).saturating_mul(b).min(max_spp).max(min_spp)
+            }
         }
+    }
+
+    /// The predicted image relMSE (1/P) Σ q_i / n_i of the allocation at `lambda` above `taken`,
+    /// and its mean count.
+    fn at(
+        &self,
+        lambda: f64,
+        taken: &[u32],
+        min_spp: u32,
+        max_spp: u32,
+        model: ErrorModel,
+    ) -> (f64, f64) {
+        let (mut e, mut n) = (0.0, 0.0);
+        for (i, &t) in taken.iter().enumerate() {
+            let c = self.count(i, lambda, min_spp, max_spp, model).max(t);
+            e += self.r[i] * self.r[i] / f64::from(c.max(1));
+            n += f64::from(c);
+        }
+        let p = taken.len().max(1) as f64;
+        (e / p, n / p)
     }
 }
 
@@ -152,10 +200,8 @@ pub fn scale_for_rel_mse(
     max_spp: u32,
     model: ErrorModel,
 ) -> Option<f64> {
-    let at = |lambda: f64| {
-        let counts = allocate(relative_variance, lambda, taken, min_spp, max_spp, model);
-        predicted_rel_mse(relative_variance, &counts)
-    };
+    let rates = Rates::new(relative_variance);
+    let at = |lambda: f64| rates.at(lambda, taken, min_spp, max_spp, model).0;
     let lambda_max = lambda_saturating(relative_variance, max_spp);
     if at(lambda_max) > target_rel_mse {
         return None;
@@ -199,14 +245,8 @@ pub fn scale_for_mean_spp(
     max_spp: u32,
     model: ErrorModel,
 ) -> f64 {
-    let p = relative_variance.len().max(1) as f64;
-    let mean = |lambda: f64| {
-        allocate(relative_variance, lambda, taken, min_spp, max_spp, model)
-            .iter()
-            .map(|&n| f64::from(n))
-            .sum::<f64>()
-            / p
-    };
+    let rates = Rates::new(relative_variance);
+    let mean = |lambda: f64| rates.at(lambda, taken, min_spp, max_spp, model).1;
     let hi = lambda_saturating(relative_variance, max_spp).ln();
     if mean(hi.exp()) <= mean_spp {
         return hi.exp();
@@ -300,8 +340,12 @@ pub fn uniform(
 pub const UNIFORM_ABOVE_GAIN: f64 = 0.9;
 
 /// The most a pixel's count grows in a pass that is not the last: each re-plan reads r_i from at
-/// least a quarter of the samples it plans for.
-pub const GROWTH: u32 = 4;
+/// least half the samples it plans for. A count, once taken, cannot be given back: the smaller
+/// the step, the less a pass spends on a pixel whose estimate read high by chance. 2 against 4,
+/// 128² Cornell boxes with 4 error batches, 3 seeds (`benches/adaptive/`, adaptive samples over
+/// uniform's at equal relMSE): point light 0.64 and 0.77 against 0.66 and 0.80, diffuse 0.98 and
+/// 0.96 against 0.99 and 0.96; the passes' planning is cheap ([`Rates`]).
+pub const GROWTH: u32 = 2;
 
 /// One re-plan of the passes: from the pooled estimates `relative_variance` and the counts
 /// `taken` so far, the counts the goal asks for (`planned`) and the counts the next pass takes
@@ -448,6 +492,34 @@ mod tests {
     }
 
     #[test]
+    fn counts_are_the_nearest_power_of_two_of_lambda_r() {
+        // n_i = 2^round(log2(λ √q_i)) in [min, max], against the closed form, over λ r from 0
+        // to 3000 (q = 0 included) and batch counts that round powers of two up.
+        let q: Vec<f64> = (0..3000).map(|i| (f64::from(i) * 0.37).powi(2)).collect();
+        for (lambda, b, min, max) in [(1.0, 2, 16, 1024), (2.7, 4, 16, 1024), (0.3, 6, 12, 600)] {
+            let counts = allocate(
+                &q,
+                lambda,
+                &vec![0; q.len()],
+                min,
+                max,
+                ErrorModel::Batches(b),
+            );
+            for (&qi, &n) in q.iter().zip(&counts) {
+                let x = lambda * qi.sqrt();
+                let p2 = if x >= 1.0 {
+                    x.log2().round().exp2()
+                } else {
+                    1.0
+                };
+                let p2 = p2.clamp(f64::from(min), f64::from(max)) as u32;
+                let want = p2.div_ceil(b).saturating_mul(b).min(max).max(min);
+                assert_eq!(n, want, "λ r = {x}, batches {b}");
+            }
+        }
+    }
+
+    #[test]
     fn the_scale_for_a_target_meets_it_and_beats_equal_errors() {
         // Relative variances spread over two decades; no clamp in the way.
         let q: Vec<f64> = (0..1000)
@@ -559,28 +631,25 @@ mod tests {
             assert!(s.next != taken);
             taken = s.next;
         }
-        // 16 -> 64 -> 256 -> 1024 -> 4096 at most.
-        assert!((2..=4).contains(&steps), "{steps}");
+        // 16 → 4096 in factors of GROWTH at most, the last pass included.
+        let most = (4096f64 / 16.0).log(f64::from(GROWTH)).ceil() as u32;
+        assert!((2..=most).contains(&steps), "{steps}");
         // Even noise: equal counts, in passes too (relMSE 1/N at most 0.0101 needs 100, more than
-        // 4 × 16).
-        let s = step(
-            &[1.0; 100],
-            &[16; 100],
-            Scale::RelMse(0.0101),
-            16,
-            4096,
-            model,
-        );
-        assert!(
-            s.uniform && !s.last && s.next == vec![64; 100],
-            "{:?}",
-            &s.next[..3]
-        );
-        let s = step(&[1.0; 100], &s.next, Scale::RelMse(0.0101), 16, 4096, model);
-        assert!(
-            s.uniform && s.last && s.planned == vec![100; 100],
-            "{:?}",
-            &s.planned[..3]
-        );
+        // GROWTH × 16): 16 → min(100, GROWTH × taken) → ... → 100.
+        let mut taken = vec![16; 100];
+        loop {
+            let s = step(&[1.0; 100], &taken, Scale::RelMse(0.0101), 16, 4096, model);
+            assert!(
+                s.uniform && s.planned == vec![100; 100],
+                "{:?}",
+                &s.planned[..3]
+            );
+            assert_eq!(s.next, vec![(GROWTH * taken[0]).min(100); 100]);
+            assert_eq!(s.last, s.next == s.planned);
+            if s.last {
+                break;
+            }
+            taken = s.next;
+        }
     }
 }
