@@ -18,11 +18,13 @@ Y = (r + g + b)/3 that the renderer's error estimate is about:
 The mask leaves out the emitter (reference Y above `--emitter-above`) and the pixels next to it.
 The estimate is the render's own (`error.image_rel_mse` of `--stats`: sigma_i^2 over the median
 of the pixel's 3x3 neighbourhood of means, `src/film/variance.rs`) taken over the same pixels,
-from its `--error-out` image. Time is the render loop's
-(`seconds.render` of `--stats`). The time uniform sampling needs for an adaptive run's relMSE comes
-from a least-squares line through (log relMSE, log seconds) of the same round's uniform rungs; the
-table gives, per target, the median over rounds of adaptive time / that time, with the smallest and
-largest round beside it, and the median of measured / estimated relMSE.
+from its `--error-out` image. Time is the render loop's,
+wall (`seconds.render` of `--stats`) and processor (`cpu_seconds.render`: user + system of all
+threads, which load from other processes moves less). The time (and the samples) uniform sampling
+needs for an adaptive run's relMSE comes from a least-squares line through (log relMSE, log
+seconds) (or log spp) of the same round's uniform rungs; the table gives, per target, the median
+over rounds of adaptive / uniform, with the smallest and largest round beside it, and the median
+of measured / estimated relMSE.
 """
 
 import argparse
@@ -143,7 +145,8 @@ def main():
             cmd += ["--error-out", err]
         run(cmd)
         s = json.load(open(st))
-        r = {"seconds": s["seconds"]["render"], "relmse": rel_mse(img),
+        r = {"seconds": s["seconds"]["render"], "cpu": s["cpu_seconds"]["render"],
+             "relmse": rel_mse(img),
              "mean_spp": s.get("adaptive", {}).get("mean_spp", s["spp"])}
         if error_out:
             _, _, e = read_pfm(err)
@@ -170,29 +173,35 @@ def main():
     for t in targets:
         ratios[t] = []
         for r in range(a.rounds):
-            fit = fit_log_log([(res[("uniform", n)][r]["relmse"], res[("uniform", n)][r]["seconds"])
-                               for n in uniform])
+            u = [res[("uniform", n)][r] for n in uniform]
+            fit = lambda f: fit_log_log([(x["relmse"], x[f]) for x in u])
+            spp = fit_log_log([(x["relmse"], n) for x, n in zip(u, uniform)])
             ad = res[("adaptive", t)][r]
-            ratios[t].append((ad["seconds"] / fit(ad["relmse"]), ad["relmse"] / ad["estimated"]))
+            e = ad["relmse"]
+            ratios[t].append((ad["seconds"] / fit("seconds")(e), ad["relmse"] / ad["estimated"],
+                              ad["cpu"] / fit("cpu")(e), ad["mean_spp"] / spp(e)))
 
     lo_hi = lambda v: f"{min(v):.2f}–{max(v):.2f}"
     lines = [f"Scene {os.path.relpath(a.scene, ROOT)} {' '.join(a.extra)}, {size}, sampler "
              f"{a.sampler}, {a.threads} threads, {a.rounds} rounds (seeds 0..{a.rounds - 1}); "
              f"reference {a.reference_spp} spp (its estimated relMSE {ref_noise:.2e}, subtracted); "
              f"{w * h - len(keep)} emitter pixels and neighbours left out.",
-             "", "| run | mean spp | render s | relMSE (gray) | measured / estimated | "
-             "adaptive / uniform time at equal relMSE |",
-             "|---|--:|--:|--:|--:|--:|"]
+             "", "| run | mean spp | render s | cpu s | relMSE (gray) | measured / estimated | "
+             "adaptive / uniform time at equal relMSE | processor time | samples |",
+             "|---|--:|--:|--:|--:|--:|--:|--:|--:|"]
     for n in uniform:
         k = ("uniform", n)
-        lines.append(f"| uniform {n} spp | {n} | {med(k, 'seconds'):.3f} | {med(k, 'relmse'):.3e} | | |")
+        lines.append(f"| uniform {n} spp | {n} | {med(k, 'seconds'):.3f} | {med(k, 'cpu'):.2f} | "
+                     f"{med(k, 'relmse'):.3e} | | | | |")
     for t in targets:
         k = ("adaptive", t)
-        tr = [x[0] for x in ratios[t]]
-        er = [x[1] for x in ratios[t]]
+        tr, er, cr, sr = ([x[j] for x in ratios[t]] for j in range(4))
         lines.append(f"| adaptive E = {t} | {med(k, 'mean_spp'):.1f} | {med(k, 'seconds'):.3f} | "
-                     f"{med(k, 'relmse'):.3e} | {statistics.median(er):.2f} ({lo_hi(er)}) | "
-                     f"**{statistics.median(tr):.2f}** ({lo_hi(tr)}) |")
+                     f"{med(k, 'cpu'):.2f} | {med(k, 'relmse'):.3e} | "
+                     f"{statistics.median(er):.2f} ({lo_hi(er)}) | "
+                     f"**{statistics.median(tr):.2f}** ({lo_hi(tr)}) | "
+                     f"**{statistics.median(cr):.2f}** ({lo_hi(cr)}) | "
+                     f"{statistics.median(sr):.2f} ({lo_hi(sr)}) |")
     table = "\n".join(lines)
     print(table)
     with open(os.path.join(a.out, f"table-{tag}.md"), "w") as f:
