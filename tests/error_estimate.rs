@@ -263,7 +263,7 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
             samples: 0..256,
             spp: 256,
             // As the command line's planner does (see PLANNED_ERROR_BATCHES).
-            error_batches: 4,
+            error_batches: 2,
             adaptive: Some(Adaptive {
                 goal,
                 min_spp: 16,
@@ -278,7 +278,7 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
             let film =
                 fx.render_to_depth(sampler, seed, opts(Goal::ImageError(target), 2), PLAN_DEPTH);
             let counts = film.counts();
-            let b = if sampler.is_quasi_random() { 4 } else { 1 };
+            let b = if sampler.is_quasi_random() { 2 } else { 1 };
             assert!(counts
                 .iter()
                 .all(|&c| (16..=256).contains(&c) && c % b == 0));

@@ -29,15 +29,17 @@ pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
 /// `--budget-spp`). Each split costs the low-discrepancy points some of their advantage (at equal
 /// spp, relMSE of the diffuse Cornell box path-traced to depth 5 at 128², zsobol: 1.09× with 2
 /// batches, 1.29× with 8, against one sequence). Fewer batches make the planner's decisions
-/// noisier, and a pixel stops when its estimate reads low: by Tweedie's formula the estimate of
-/// the pixels selected by a noisy reading x of their error is low by about Var(x) times the slope
-/// of the log density of x, and a 3×3 pool of (B − 1)-degree estimates has relative variance
-/// 2 / (9 (B − 1)), a third at B = 4 of that at B = 2. Measured / estimated image relMSE on the
-/// 128² boxes of `benches/adaptive/` (3 seeds, two targets each): 1.06–1.16 with 2 batches,
-/// 0.98–1.04 with 4; the planner's samples against uniform's at equal relMSE, 4 batches against
-/// 2: diffuse 0.99 and 0.96 against 0.93 and 0.93, point light 0.66 and 0.80 against 0.70 and
-/// 0.82, glossy 0.37 and 0.39 against 0.34 and 0.36 (the planner in passes of at most 4×).
-pub(crate) const PLANNED_ERROR_BATCHES: u32 = 4;
+/// noisier, and a pixel stops when its estimate reads low, so the image estimate of the pixels
+/// that stopped reads low: by Tweedie's formula by about Var(x) times the slope of the log
+/// density of the reading x, and a 3×3 pool of (B − 1)-degree estimates has relative variance
+/// 2 / (9 (B − 1)), a third at B = 4 of that at B = 2. Measured on the 128² boxes of
+/// `benches/adaptive/` (3 seeds, two targets each), 4 batches against 2: measured / estimated
+/// image relMSE 0.98–1.04 against 1.06–1.16; adaptive samples over uniform's at equal relMSE
+/// point light 0.66 and 0.80 against 0.70 and 0.82, glossy 0.37 and 0.39 against 0.34 and 0.36,
+/// diffuse 0.99 and 0.96 against 0.93 and 0.93, which took 1.11–1.14× uniform's processor time
+/// with 4 batches (and passes of at most 2×). 2 stays the default, for the diffuse box;
+/// `--error-batches 4` gives the better estimate.
+pub(crate) const PLANNED_ERROR_BATCHES: u32 = 2;
 /// Samples every pixel takes before adaptive sampling looks at its error.
 pub(crate) const DEFAULT_MIN_SPP: u32 = 16;
 
@@ -116,7 +118,7 @@ pub(crate) struct RenderArgs {
     #[arg(long = "error-out", value_name = "FILE.exr")]
     pub(crate) error_out: Option<PathBuf>,
     /// Independently scrambled batches per pixel for the Sobol samplers' error estimate
-    /// (default 4 with --target-error or --budget-spp, 8 with --pixel-error or --error-out, else
+    /// (default 2 with --target-error or --budget-spp, 8 with --pixel-error or --error-out, else
     /// 1: no estimate).
     #[arg(long = "error-batches", value_name = "B")]
     pub(crate) error_batches: Option<u32>,

@@ -23,8 +23,8 @@
 //! batches.
 //!
 //! The plan is made again after every pass, from all the samples so far ([`step`]): a pass takes a
-//! pixel at most [`GROWTH`]× further than it is, so that no count is decided from fewer than
-//! half the samples it asks for, and the pass in which every pixel reaches its planned count
+//! pixel at most [`GROWTH`]× further than it is, so that no count is decided from fewer than a
+//! quarter of the samples it asks for, and the pass in which every pixel reaches its planned count
 //! is the last. Where the estimates promise little ([`gain`] at least [`UNIFORM_ABOVE_GAIN`]) every
 //! pixel takes the same count ([`uniform`]). Every re-plan reads the film of the whole image, so a
 //! crop-split render, whose passes before the last cover the whole image, plans exactly as the
@@ -143,11 +143,12 @@ impl Rates {
                 // A power of two, the nearest in log2: a scrambled Sobol prefix is best
                 // stratified there. Nearest in log2 costs (∫ 2^u du over |u| < 1/2)² = 1.04 in
                 // samples over the continuous n_i. Below one sample (r_i = 0 included): 1.
-                let e = (lambda.log2() + self.log2_r[i]).round();
-                let n = if e >= 32.0 {
+                // round(x) = ⌊x + 1/2⌋ for x ≥ 1/2, and 2^e a shift: no library call per pixel.
+                let x = lambda.log2() + self.log2_r[i];
+                let n = if x >= 31.5 {
                     hi
-                } else if e > 0.0 {
-                    2f64.powi(e as i32)
+                } else if x >= 0.5 {
+                    f64::from(1u32 << ((x + 0.5) as u32))
                 } else {
                     1.0
                 };
@@ -340,12 +341,14 @@ pub fn uniform(
 pub const UNIFORM_ABOVE_GAIN: f64 = 0.9;
 
 /// The most a pixel's count grows in a pass that is not the last: each re-plan reads r_i from at
-/// least half the samples it plans for. A count, once taken, cannot be given back: the smaller
-/// the step, the less a pass spends on a pixel whose estimate read high by chance. 2 against 4,
-/// 128² Cornell boxes with 4 error batches, 3 seeds (`benches/adaptive/`, adaptive samples over
-/// uniform's at equal relMSE): point light 0.64 and 0.77 against 0.66 and 0.80, diffuse 0.98 and
-/// 0.96 against 0.99 and 0.96; the passes' planning is cheap ([`Rates`]).
-pub const GROWTH: u32 = 2;
+/// least a quarter of the samples it plans for. A count, once taken, cannot be given back: 2
+/// spends less on pixels whose estimate read high by chance (128² boxes of `benches/adaptive/`,
+/// 2 error batches, 3 seeds, adaptive samples over uniform's at equal relMSE: point light 0.68 and
+/// 0.80 against 0.70 and 0.82, diffuse 0.92 and 0.93 against 0.93 and 0.93, glossy 0.34 and 0.35
+/// against 0.34 and 0.36), but twice the re-plans stop twice as many pixels on a noisy reading,
+/// and the image estimate reads lower (measured / estimated 1.11 and 1.15, 1.14 and 1.18, 1.06
+/// and 1.13 against 1.07 and 1.15, 1.09 and 1.16, 1.06 and 1.09).
+pub const GROWTH: u32 = 4;
 
 /// One re-plan of the passes: from the pooled estimates `relative_variance` and the counts
 /// `taken` so far, the counts the goal asks for (`planned`) and the counts the next pass takes
