@@ -116,8 +116,9 @@ pub fn allocate(
 
 /// r_i = √q_i and log2 r_i of every pixel, computed once per re-plan: the searches for λ
 /// evaluate the allocation some sixty times, and n_i = 2^round(log2 λ + log2 r_i) then needs no
-/// logarithm per pixel and step (with one, the re-plans took 4 % of the processor time of an
-/// adaptive render of the point-light box at 128², `perf record`).
+/// logarithm per pixel and step (with one, and a rounding and a power, the re-plans took 3.8 % of
+/// the processor time of an adaptive render of the point-light box at 128², E = 0.2, in
+/// `perf record`; 1.2 % with these).
 struct Rates {
     r: Vec<f64>,
     log2_r: Vec<f64>,
