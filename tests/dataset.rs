@@ -19,7 +19,7 @@ use lumiere::dataset::{CameraList, LayerFilm, ALL_LAYERS};
 use lumiere::film::read_image;
 use lumiere::geometry::TriangleMesh;
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render_with_layers, RenderOptions};
+use lumiere::render::{render_with_layers, PathLoop, RenderOptions};
 use lumiere::scene::{load_scene_file, Camera, Material, Scene, SceneFile};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -284,17 +284,29 @@ fn half_plane() -> (Scene, EmbreeTracer) {
     (scene, tracer)
 }
 
+/// The layers of a render at `spp` through the fused loop, after checking that the staged loop
+/// gives the same layers, pixel for pixel and bit for bit.
 fn layers_of(ctx: &Context, camera: &Camera, spp: u32) -> LayerFilm {
-    let mut film = LayerFilm::new(camera.width(), camera.height());
-    let opts = RenderOptions {
-        samples: 0..spp,
-        spp,
-        error_batches: 1,
-        ..RenderOptions::default()
+    let film = |path_loop| {
+        let mut film = LayerFilm::new(camera.width(), camera.height());
+        let opts = RenderOptions {
+            samples: 0..spp,
+            spp,
+            error_batches: 1,
+            path_loop,
+            ..RenderOptions::default()
+        };
+        let out = render_with_layers(ctx, camera, &opts, None, Some(&mut film)).unwrap();
+        assert!(!out.cancelled);
+        assert_eq!(out.path_loop, path_loop);
+        film
     };
-    let out = render_with_layers(ctx, camera, &opts, None, Some(&mut film)).unwrap();
-    assert!(!out.cancelled);
-    film
+    let (fused, staged) = (film(PathLoop::Fused), film(PathLoop::Staged));
+    for (k, (f, s)) in fused.pixels().iter().zip(staged.pixels()).enumerate() {
+        let (x, y) = (k as u32 % camera.width(), k as u32 / camera.width());
+        assert_eq!(f, s, "({x}, {y}): fused and staged layers differ");
+    }
+    fused
 }
 
 #[test]

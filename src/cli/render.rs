@@ -532,8 +532,7 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         }
         json["path_loop"] = serde_json::json!({
             "asked": a.path_loop.name(),
-            "used": out.path_loop.0.name(),
-            "fallback_reason": out.path_loop.1,
+            "used": out.path_loop.name(),
         });
         let model = out.film.model();
         json["error"] = serde_json::json!({

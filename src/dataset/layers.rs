@@ -15,6 +15,7 @@
 
 #![forbid(unsafe_code)]
 
+use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::{Context, Surface};
 use crate::scene::Camera;
@@ -227,10 +228,22 @@ impl LayerTile {
         }
     }
 
+    /// Adds one camera sample of each pixel `(xs[k], ys[k])`: `surfaces[k]`, if its ray hit.
+    #[inline]
+    pub fn add_samples(
+        &mut self,
+        ctx: &Context,
+        (xs, ys): (&[u32], &[u32]),
+        surfaces: &[Option<Surface>],
+    ) {
+        for ((&x, &y), s) in xs.iter().zip(ys).zip(surfaces) {
+            self.add_sample(ctx, x, y, s.as_ref());
+        }
+    }
+
     /// Traces the ray through every pixel's centre of the tile and keeps its hit's values.
     pub fn trace_centres(&mut self, ctx: &Context, camera: &Camera) {
         self.centres = true;
-        let forward = camera.forward();
         let width = (self.x1 - self.x0) as usize;
         let mut rays = vec![Ray::new(Vec3::ZERO, Vec3::Z); width];
         let mut hits: Vec<Option<Hit>> = vec![None; width];
@@ -240,21 +253,61 @@ impl LayerTile {
             }
             ctx.tracer.intersect_batch(&rays, &mut hits, true);
             for (k, x) in (self.x0..self.x1).enumerate() {
-                let Some(hit) = hits[k] else { continue };
-                let ray = &rays[k];
-                let s = Surface::new(ctx.scene, ray, &hit);
-                let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
-                let p = self.at(x, y);
-                // The direction is unit length: t is the distance, t (d · forward) the depth.
-                p.distance = hit.t;
-                p.depth = hit.t * ray.d.dot(forward);
-                p.position = s.p;
-                p.normal = s.ns.normalize();
-                p.prim = hit.prim_id;
-                p.inst = hit.inst_id;
-                p.material = material;
+                if let Some(hit) = &hits[k] {
+                    self.keep_centre(ctx, camera, x, y, &rays[k], hit);
+                }
             }
         }
+    }
+
+    /// Traces the rays through the centres of the pixels `(xs[k], ys[k])` (at most W, a pixel
+    /// block of the fused loop) as one coherent packet of W lanes and keeps their hits' values.
+    pub fn trace_centre_packet<const W: usize>(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        (xs, ys): (&[u32], &[u32]),
+    ) where
+        Width<W>: PacketQuery<W>,
+    {
+        self.centres = true;
+        let mut rays = RayLanes::<W>::default();
+        let mut active = [false; W];
+        for (k, (&x, &y)) in xs.iter().zip(ys).enumerate() {
+            rays.set(k, &camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5));
+            active[k] = true;
+        }
+        let mut hits = HitLanes::<W>::default();
+        Width::<W>::intersect(ctx.tracer, &rays, &active, &mut hits, true);
+        for (k, (&x, &y)) in xs.iter().zip(ys).enumerate() {
+            if let Some(hit) = hits.get(k) {
+                self.keep_centre(ctx, camera, x, y, &rays.get(k), &hit);
+            }
+        }
+    }
+
+    /// Keeps the values of pixel `(x, y)`'s centre ray `ray` and its hit.
+    #[inline]
+    fn keep_centre(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        x: u32,
+        y: u32,
+        ray: &Ray,
+        hit: &Hit,
+    ) {
+        let s = Surface::new(ctx.scene, ray, hit);
+        let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
+        let p = self.at(x, y);
+        // The direction is unit length: t is the distance, t (d · forward) the depth.
+        p.distance = hit.t;
+        p.depth = hit.t * ray.d.dot(camera.forward());
+        p.position = s.p;
+        p.normal = s.ns.normalize();
+        p.prim = hit.prim_id;
+        p.inst = hit.inst_id;
+        p.material = material;
     }
 }
 

@@ -27,6 +27,7 @@ use super::direct::shadow::ShadowQueue;
 use super::path::Path;
 use super::{bsdf_lanes, surface, BsdfSample, Context, Stats, Surface};
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
+use crate::dataset::LayerTile;
 use crate::film::FilmTile;
 use crate::geometry::Ray;
 use crate::sampling::{resolve_2d, Pending2d, SampleStream, Sampler};
@@ -63,7 +64,8 @@ pub struct Packet<const W: usize> {
 /// Renders the samples `samples(x, y)` of the pixels of `tile` with the fused loop of width W:
 /// the tile in blocks of [`block`]`(W)` pixels, each block's samples in index order, a packet of
 /// the block's pixels that take that sample at a time; each pixel receives its samples in index
-/// order, as in the staged loop, so the film does not depend on the loop.
+/// order, as in the staged loop, so the film does not depend on the loop. With `layers`, each
+/// camera sample's first hit is added to them at the camera vertex.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile<const W: usize>(
     isa: Isa,
@@ -72,6 +74,7 @@ pub fn render_tile<const W: usize>(
     sampler: &Sampler,
     samples: &dyn Fn(u32, u32) -> std::ops::Range<u32>,
     tile: &mut FilmTile,
+    mut layers: Option<&mut LayerTile>,
     stats: &mut Stats,
 ) where
     Width<W>: PacketQuery<W>,
@@ -88,6 +91,20 @@ pub fn render_tile<const W: usize>(
                 for x in bx..(bx + bw).min(x1) {
                     ranges[m] = (x, y, samples(x, y));
                     m += 1;
+                }
+            }
+            if let Some(l) = layers.as_deref_mut() {
+                // The centre rays of the block's pixels that take their first sample here.
+                let (mut cx, mut cy, mut c) = ([0; W], [0; W], 0);
+                for (x, y, _) in ranges[..m]
+                    .iter()
+                    .filter(|r| r.2.start == 0 && !r.2.is_empty())
+                {
+                    (cx[c], cy[c]) = (*x, *y);
+                    c += 1;
+                }
+                if c > 0 {
+                    l.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
                 }
             }
             let lo = ranges[..m].iter().map(|r| r.2.start).min().unwrap_or(0);
@@ -109,7 +126,7 @@ pub fn render_tile<const W: usize>(
                 if p.n == 0 {
                     continue;
                 }
-                let io = (&mut sink, &mut *stats);
+                let io = (&mut sink, &mut *stats, layers.as_deref_mut());
                 let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
                 for k in 0..p.n {
                     tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));
@@ -120,14 +137,15 @@ pub fn render_tile<const W: usize>(
 }
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`), traced by the fused
-/// loop inside a function compiled for `isa`, with the occlusion tests through `sink`.
+/// loop inside a function compiled for `isa`, with the occlusion tests through `sink` (and the
+/// camera hits added to `layers`).
 pub fn trace_packet<const W: usize>(
     isa: Isa,
     ctx: &Context,
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    (sink, stats): (&mut LaneSink<W>, &mut Stats),
+    (sink, stats, layers): (&mut LaneSink<W>, &mut Stats, Option<&mut LayerTile>),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -140,6 +158,7 @@ where
         packet,
         sink,
         stats,
+        layers,
     })
 }
 
@@ -151,6 +170,7 @@ struct Fused<'a, 'b, const W: usize> {
     packet: &'a Packet<W>,
     sink: &'a mut LaneSink<'b, W>,
     stats: &'a mut Stats,
+    layers: Option<&'a mut LayerTile>,
 }
 
 impl<const W: usize> pulp::WithSimd for Fused<'_, '_, W>
@@ -169,8 +189,9 @@ where
             packet,
             sink,
             stats,
+            layers,
         } = self;
-        fused(isa, ctx, camera, sampler, packet, (sink, stats))
+        fused(isa, ctx, camera, sampler, packet, (sink, stats, layers))
     }
 }
 
@@ -182,7 +203,7 @@ fn fused<const W: usize>(
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    (sink, stats): (&mut LaneSink<W>, &mut Stats),
+    (sink, stats, mut layers): (&mut LaneSink<W>, &mut Stats, Option<&mut LayerTile>),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -227,6 +248,11 @@ where
             &live[..n_live],
             &mut surfaces,
         );
+        // The camera vertex (the first pass of this loop): its hits go to the layers.
+        if let Some(l) = layers.take() {
+            let px = (&packet.xs[..n], &packet.ys[..n]);
+            l.add_samples(ctx, px, &surfaces[..n]);
+        }
         let mut m = 0;
         for &k in &live[..n_live] {
             let k = k as usize;

@@ -69,18 +69,6 @@ impl PathLoop {
             PathLoop::Fused => "fused",
         }
     }
-
-    /// The loop that renders with `layers` (first-hit layers of a dataset render), and why it
-    /// differs from the one asked for: the fused loop does not fill layers yet.
-    pub fn resolve(self, layers: bool) -> (PathLoop, Option<&'static str>) {
-        match self {
-            PathLoop::Fused if layers => (
-                PathLoop::Staged,
-                Some("the fused loop does not fill first-hit layers yet: staged loop used"),
-            ),
-            other => (other, None),
-        }
-    }
 }
 
 impl std::str::FromStr for PathLoop {
@@ -211,8 +199,8 @@ pub struct RenderSummary {
     pub cancelled: bool,
     /// The plan of the adaptive pilot pass, for goals that plan.
     pub plan: Option<PlanReport>,
-    /// The path loop that ran, and why it is not the one asked for (if it is not).
-    pub path_loop: (PathLoop, Option<&'static str>),
+    /// The path loop that ran.
+    pub path_loop: PathLoop,
 }
 
 /// Why a render could not start.
@@ -332,13 +320,13 @@ pub fn render_in(
     let mut stats = Stats::default();
     let mut cancelled = false;
     let start = Instant::now();
-    let path_loop = opts.path_loop.resolve(layers.is_some());
+    let path_loop = opts.path_loop;
     let pass = Pass {
         ctx,
         camera,
         sampler: &sampler,
         isa: opts.isa,
-        path_loop: path_loop.0,
+        path_loop,
         window,
         progress: opts.progress,
         cancel,
@@ -568,25 +556,25 @@ impl Pass<'_> {
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                         return (tile, layer_tile, stats, false);
                     }
-                    if let Some(l) = layer_tile.as_mut().filter(|_| first) {
-                        l.trace_centres(self.ctx, self.camera);
-                    }
-                    if self.path_loop == PathLoop::Fused && layer_tile.is_none() {
+                    if self.path_loop == PathLoop::Fused {
                         let samples = |x: u32, y: u32| work.of(y as usize * width + x as usize);
                         let (ctx, camera, sampler) = (self.ctx, self.camera, self.sampler);
-                        let t = &mut tile;
+                        let (t, l) = (&mut tile, layer_tile.as_mut());
                         match fused::width(self.isa) {
                             16 => fused::render_tile::<16>(
-                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
                             ),
                             8 => fused::render_tile::<8>(
-                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
                             ),
                             _ => fused::render_tile::<1>(
-                                self.isa, ctx, camera, sampler, &samples, t, &mut stats,
+                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
                             ),
                         }
                     } else {
+                        if let Some(l) = layer_tile.as_mut().filter(|_| first) {
+                            l.trace_centres(self.ctx, self.camera);
+                        }
                         render_tile(
                             self.ctx,
                             self.camera,
