@@ -817,3 +817,59 @@ fn bad_camera_files_and_options_get_clear_errors_and_nothing_written_is_lost() {
         "a failed run wrote into the output directory"
     );
 }
+
+#[test]
+fn layer_exrs_of_the_fused_and_the_staged_loop_are_equal() {
+    let t = TempDir::new("dataset", "loops");
+    // Every instruction set this CPU has: 16, 8 and 1 lanes in the fused loop.
+    let probe = t.path("probe.png");
+    let cpu_has = |isa: &str| {
+        let args = ["render", &cornell(), "--size", "4x4", "--spp", "1", "-q"];
+        let o = lumiere(&[&args[..], &["--out", s(&probe), "--simd", isa]].concat());
+        o.status.success()
+    };
+    for isa in ["avx512", "avx2", "scalar"] {
+        if !cpu_has(isa) {
+            continue;
+        }
+        let dir = |path_loop: &str| t.path(&format!("{isa}-{path_loop}"));
+        for path_loop in ["fused", "staged"] {
+            let (d, stats) = (dir(path_loop), t.path(&format!("{isa}-{path_loop}.json")));
+            let extra = [
+                "--view-format",
+                "exr",
+                "--simd",
+                isa,
+                "--loop",
+                path_loop,
+                "--stats",
+                s(&stats),
+            ];
+            let mut args = orbit_args(s(&d), "3", &extra);
+            let i = args.iter().position(|a| a == "--layers").unwrap();
+            args[i + 1] = "all".into();
+            run(&args);
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+            assert_eq!(v["path_loop"]["used"], path_loop, "{v}");
+        }
+        let (fused, staged) = (files(&dir("fused")), files(&dir("staged")));
+        assert_eq!(fused.len(), 3 * 2 + 1);
+        for (f, st) in fused.iter().zip(&staged) {
+            assert_eq!(f.0, st.0);
+            let name = f.0.to_string_lossy();
+            if name.ends_with(".layers.exr") {
+                // Every layer bit for bit: the same camera hits and centre rays.
+                let (a, b) = (dir("fused").join(&f.0), dir("staged").join(&st.0));
+                let (a, b) = (read_channels(&a).unwrap(), read_channels(&b).unwrap());
+                let n: usize = ALL_LAYERS.iter().map(|l| l.channels().len()).sum();
+                assert_eq!(a.len(), n, "{name}");
+                assert!(a == b, "{isa}: {name} differs between the loops");
+            } else if name.ends_with(".exr") {
+                // The image within float rounding (the loops sum in different orders).
+                let e = rel_mse(&dir("fused").join(&f.0), &dir("staged").join(&st.0));
+                assert!(e <= 1e-10, "{isa}: {name} relMSE {e:e}");
+            }
+        }
+    }
+}
