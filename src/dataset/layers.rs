@@ -14,11 +14,14 @@
 //! [`NO_ID`].
 
 #![forbid(unsafe_code)]
+// Loops over lane indices are the form these kernels are written in.
+#![allow(clippy::needless_range_loop)]
 
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::geometry::{Hit, Ray};
-use crate::integrator::{Context, Surface};
+use crate::integrator::{surface, Context, Surface};
 use crate::scene::Camera;
+use crate::simd::Isa;
 use glam::Vec3;
 use std::fmt;
 use std::str::FromStr;
@@ -179,12 +182,6 @@ impl PixelLayers {
     }
 }
 
-/// The albedo at a surface: the vertex colour, else the material's `Kd`.
-fn albedo(ctx: &Context, s: &Surface) -> Vec3 {
-    s.albedo
-        .unwrap_or_else(|| ctx.scene.material_at(s.inst, s.prim).kd)
-}
-
 /// The layers of a window of pixels (a render tile), filled by the render loop.
 #[derive(Clone, Debug)]
 pub struct LayerTile {
@@ -192,8 +189,11 @@ pub struct LayerTile {
     y0: u32,
     x1: u32,
     y1: u32,
-    /// Whether [`LayerTile::trace_centres`] ran (the tile's first pass).
+    /// Whether the centre rays were traced (the tile's first pass).
     centres: bool,
+    /// The last instance whose triangles all have one material, and that material's `Kd`: the
+    /// samples' albedo without the material look-up while they hit it.
+    uniform_kd: Option<(u32, Vec3)>,
     pixels: Vec<PixelLayers>,
 }
 
@@ -206,19 +206,51 @@ impl LayerTile {
             x1,
             y1,
             centres: false,
+            uniform_kd: None,
             pixels: vec![PixelLayers::default(); n],
         }
     }
 
+    #[inline(always)]
     fn at(&mut self, x: u32, y: u32) -> &mut PixelLayers {
         let w = (self.x1 - self.x0) as usize;
         &mut self.pixels[(y - self.y0) as usize * w + (x - self.x0) as usize]
     }
 
+    /// The albedo at a surface: the vertex colour, else the material's `Kd`.
+    #[inline(always)]
+    fn albedo(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
+        if let Some(a) = s.albedo {
+            return a;
+        }
+        match self.uniform_kd {
+            Some((inst, kd)) if inst == s.inst => kd,
+            _ => self.albedo_looked_up(ctx, s),
+        }
+    }
+
+    /// [`LayerTile::albedo`] through the scene's material look-up, remembering the instance's
+    /// `Kd` if all its triangles share it.
+    #[inline(never)]
+    fn albedo_looked_up(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
+        let scene = ctx.scene;
+        let kd = scene.material_at(s.inst, s.prim).kd;
+        let shading = &scene.instance_shading[s.inst as usize];
+        let mesh = scene.geometry.instances[s.inst as usize].mesh as usize;
+        let uniform = shading.material != crate::scene::NO_OVERRIDE
+            || scene.geometry.meshes[mesh]
+                .per_triangle_materials()
+                .is_none();
+        if uniform {
+            self.uniform_kd = Some((s.inst, kd));
+        }
+        kd
+    }
+
     /// Adds one camera sample of pixel `(x, y)`: its surface, if the ray hit.
-    #[inline]
+    #[inline(always)]
     pub fn add_sample(&mut self, ctx: &Context, x: u32, y: u32, surface: Option<&Surface>) {
-        let a = surface.map(|s| (s.ns, albedo(ctx, s)));
+        let a = surface.map(|s| (s.ns, self.albedo(ctx, s)));
         let p = self.at(x, y);
         p.samples += 1;
         if let Some((n, kd)) = a {
@@ -241,22 +273,22 @@ impl LayerTile {
         }
     }
 
-    /// Traces the ray through every pixel's centre of the tile and keeps its hit's values.
-    pub fn trace_centres(&mut self, ctx: &Context, camera: &Camera) {
+    /// Traces the ray through every pixel's centre of the tile, a row at a time, and keeps its
+    /// hit's values.
+    pub fn trace_centres(&mut self, isa: Isa, ctx: &Context, camera: &Camera) {
         self.centres = true;
-        let width = (self.x1 - self.x0) as usize;
-        let mut rays = vec![Ray::new(Vec3::ZERO, Vec3::Z); width];
-        let mut hits: Vec<Option<Hit>> = vec![None; width];
+        const ROW: usize = crate::render::TILE_SIZE as usize;
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); ROW];
+        let mut hits: [Option<Hit>; ROW] = [None; ROW];
+        let n = (self.x1 - self.x0) as usize;
+        let xs: [u32; ROW] = std::array::from_fn(|k| self.x0 + k as u32);
         for y in self.y0..self.y1 {
-            for (k, x) in (self.x0..self.x1).enumerate() {
-                rays[k] = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+            for k in 0..n {
+                rays[k] = camera.generate_ray(xs[k] as f32 + 0.5, y as f32 + 0.5);
             }
-            ctx.tracer.intersect_batch(&rays, &mut hits, true);
-            for (k, x) in (self.x0..self.x1).enumerate() {
-                if let Some(hit) = &hits[k] {
-                    self.keep_centre(ctx, camera, x, y, &rays[k], hit);
-                }
-            }
+            ctx.tracer.intersect_batch(&rays[..n], &mut hits[..n], true);
+            let ys = [y; ROW];
+            self.keep_centres(isa, ctx, camera, (&xs[..n], &ys[..n]), (&rays, &hits));
         }
     }
 
@@ -264,6 +296,7 @@ impl LayerTile {
     /// block of the fused loop) as one coherent packet of W lanes and keeps their hits' values.
     pub fn trace_centre_packet<const W: usize>(
         &mut self,
+        isa: Isa,
         ctx: &Context,
         camera: &Camera,
         (xs, ys): (&[u32], &[u32]),
@@ -271,43 +304,54 @@ impl LayerTile {
         Width<W>: PacketQuery<W>,
     {
         self.centres = true;
-        let mut rays = RayLanes::<W>::default();
+        let n = xs.len();
+        let mut lanes = RayLanes::<W>::default();
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); W];
         let mut active = [false; W];
-        for (k, (&x, &y)) in xs.iter().zip(ys).enumerate() {
-            rays.set(k, &camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5));
+        for k in 0..n {
+            rays[k] = camera.generate_ray(xs[k] as f32 + 0.5, ys[k] as f32 + 0.5);
+            lanes.set(k, &rays[k]);
             active[k] = true;
         }
-        let mut hits = HitLanes::<W>::default();
-        Width::<W>::intersect(ctx.tracer, &rays, &active, &mut hits, true);
-        for (k, (&x, &y)) in xs.iter().zip(ys).enumerate() {
-            if let Some(hit) = hits.get(k) {
-                self.keep_centre(ctx, camera, x, y, &rays.get(k), &hit);
-            }
-        }
+        let mut hit_lanes = HitLanes::<W>::default();
+        Width::<W>::intersect(ctx.tracer, &lanes, &active, &mut hit_lanes, true);
+        let hits: [Option<Hit>; W] = std::array::from_fn(|k| hit_lanes.get(k));
+        self.keep_centres(isa, ctx, camera, (xs, ys), (&rays, &hits));
     }
 
-    /// Keeps the values of pixel `(x, y)`'s centre ray `ray` and its hit.
+    /// Keeps the values of the centre rays `rays[k]` of the pixels `(xs[k], ys[k])` that hit
+    /// (`hits[k]`), their shading points set up in lanes ([`surface::set_up`]). At most
+    /// [`crate::render::TILE_SIZE`] pixels.
     #[inline]
-    fn keep_centre(
+    fn keep_centres(
         &mut self,
+        isa: Isa,
         ctx: &Context,
         camera: &Camera,
-        x: u32,
-        y: u32,
-        ray: &Ray,
-        hit: &Hit,
+        (xs, ys): (&[u32], &[u32]),
+        (rays, hits): (&[Ray], &[Option<Hit>]),
     ) {
-        let s = Surface::new(ctx.scene, ray, hit);
-        let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
-        let p = self.at(x, y);
-        // The direction is unit length: t is the distance, t (d · forward) the depth.
-        p.distance = hit.t;
-        p.depth = hit.t * ray.d.dot(camera.forward());
-        p.position = s.p;
-        p.normal = s.ns.normalize();
-        p.prim = hit.prim_id;
-        p.inst = hit.inst_id;
-        p.material = material;
+        const MAX: usize = crate::render::TILE_SIZE as usize;
+        let n = xs.len();
+        let live: [u16; MAX] = std::array::from_fn(|k| k as u16);
+        let mut surfaces: [Option<Surface>; MAX] = [None; MAX];
+        surface::set_up(isa, ctx.scene, rays, hits, &live[..n], &mut surfaces);
+        let forward = camera.forward();
+        for k in 0..n {
+            let (Some(hit), Some(s)) = (&hits[k], &surfaces[k]) else {
+                continue;
+            };
+            let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
+            let p = self.at(xs[k], ys[k]);
+            // The direction is unit length: t is the distance, t (d · forward) the depth.
+            p.distance = hit.t;
+            p.depth = hit.t * rays[k].d.dot(forward);
+            p.position = s.p;
+            p.normal = s.ns.normalize();
+            p.prim = hit.prim_id;
+            p.inst = hit.inst_id;
+            p.material = material;
+        }
     }
 }
 

@@ -104,7 +104,7 @@ pub fn render_tile<const W: usize>(
                     c += 1;
                 }
                 if c > 0 {
-                    l.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
+                    l.trace_centre_packet::<W>(isa, ctx, camera, (&cx[..c], &cy[..c]));
                 }
             }
             let lo = ranges[..m].iter().map(|r| r.2.start).min().unwrap_or(0);

@@ -573,7 +573,7 @@ impl Pass<'_> {
                         }
                     } else {
                         if let Some(l) = layer_tile.as_mut().filter(|_| first) {
-                            l.trace_centres(self.ctx, self.camera);
+                            l.trace_centres(self.isa, self.ctx, self.camera);
                         }
                         render_tile(
                             self.ctx,
