@@ -19,9 +19,8 @@
 
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::geometry::{Hit, Ray};
-use crate::integrator::{surface, Context, Surface};
+use crate::integrator::{Context, Surface};
 use crate::scene::Camera;
-use crate::simd::Isa;
 use glam::Vec3;
 use std::fmt;
 use std::str::FromStr;
@@ -247,35 +246,36 @@ impl LayerTile {
         kd
     }
 
-    /// Adds one camera sample of pixel `(x, y)`: its surface, if the ray hit.
-    #[inline(always)]
-    pub fn add_sample(&mut self, ctx: &Context, x: u32, y: u32, surface: Option<&Surface>) {
-        let a = surface.map(|s| (s.ns, self.albedo(ctx, s)));
-        let p = self.at(x, y);
-        p.samples += 1;
-        if let Some((n, kd)) = a {
-            p.hits += 1;
-            p.normal_sum += n;
-            p.albedo_sum += kd;
-        }
+    /// Counts `n` more camera samples of pixel `(x, y)` (their hits come through
+    /// [`LayerTile::add_hits`]).
+    #[inline]
+    pub fn count_samples(&mut self, x: u32, y: u32, n: u32) {
+        self.at(x, y).samples += n;
     }
 
-    /// Adds one camera sample of each pixel `(xs[k], ys[k])`: `surfaces[k]`, if its ray hit.
+    /// Adds the camera samples of the pixels `(xs[k], ys[k])` whose ray hit: `surfaces[k]`
+    /// (nothing for a miss; the samples are counted by [`LayerTile::count_samples`]).
     #[inline]
-    pub fn add_samples(
+    pub fn add_hits(
         &mut self,
         ctx: &Context,
         (xs, ys): (&[u32], &[u32]),
         surfaces: &[Option<Surface>],
     ) {
         for ((&x, &y), s) in xs.iter().zip(ys).zip(surfaces) {
-            self.add_sample(ctx, x, y, s.as_ref());
+            if let Some(s) = s {
+                let kd = self.albedo(ctx, s);
+                let p = self.at(x, y);
+                p.hits += 1;
+                p.normal_sum += s.ns;
+                p.albedo_sum += kd;
+            }
         }
     }
 
     /// Traces the ray through every pixel's centre of the tile, a row at a time, and keeps its
     /// hit's values.
-    pub fn trace_centres(&mut self, isa: Isa, ctx: &Context, camera: &Camera) {
+    pub fn trace_centres(&mut self, ctx: &Context, camera: &Camera) {
         self.centres = true;
         const ROW: usize = crate::render::TILE_SIZE as usize;
         let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); ROW];
@@ -288,7 +288,7 @@ impl LayerTile {
             }
             ctx.tracer.intersect_batch(&rays[..n], &mut hits[..n], true);
             let ys = [y; ROW];
-            self.keep_centres(isa, ctx, camera, (&xs[..n], &ys[..n]), (&rays, &hits));
+            self.keep_centres(ctx, camera, (&xs[..n], &ys[..n]), (&rays, &hits));
         }
     }
 
@@ -296,7 +296,6 @@ impl LayerTile {
     /// block of the fused loop) as one coherent packet of W lanes and keeps their hits' values.
     pub fn trace_centre_packet<const W: usize>(
         &mut self,
-        isa: Isa,
         ctx: &Context,
         camera: &Camera,
         (xs, ys): (&[u32], &[u32]),
@@ -316,36 +315,30 @@ impl LayerTile {
         let mut hit_lanes = HitLanes::<W>::default();
         Width::<W>::intersect(ctx.tracer, &lanes, &active, &mut hit_lanes, true);
         let hits: [Option<Hit>; W] = std::array::from_fn(|k| hit_lanes.get(k));
-        self.keep_centres(isa, ctx, camera, (xs, ys), (&rays, &hits));
+        self.keep_centres(ctx, camera, (xs, ys), (&rays, &hits));
     }
 
     /// Keeps the values of the centre rays `rays[k]` of the pixels `(xs[k], ys[k])` that hit
-    /// (`hits[k]`), their shading points set up in lanes ([`surface::set_up`]). At most
-    /// [`crate::render::TILE_SIZE`] pixels.
+    /// (`hits[k]`). Many centre rays of a dataset view miss: the shading point is set up for the
+    /// hits alone ([`Surface::new`]; `surface::set_up` in lanes took more instructions).
     #[inline]
     fn keep_centres(
         &mut self,
-        isa: Isa,
         ctx: &Context,
         camera: &Camera,
         (xs, ys): (&[u32], &[u32]),
         (rays, hits): (&[Ray], &[Option<Hit>]),
     ) {
-        const MAX: usize = crate::render::TILE_SIZE as usize;
-        let n = xs.len();
-        let live: [u16; MAX] = std::array::from_fn(|k| k as u16);
-        let mut surfaces: [Option<Surface>; MAX] = [None; MAX];
-        surface::set_up(isa, ctx.scene, rays, hits, &live[..n], &mut surfaces);
         let forward = camera.forward();
-        for k in 0..n {
-            let (Some(hit), Some(s)) = (&hits[k], &surfaces[k]) else {
-                continue;
-            };
+        for k in 0..xs.len() {
+            let Some(hit) = &hits[k] else { continue };
+            let ray = &rays[k];
+            let s = Surface::new(ctx.scene, ray, hit);
             let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
             let p = self.at(xs[k], ys[k]);
             // The direction is unit length: t is the distance, t (d · forward) the depth.
             p.distance = hit.t;
-            p.depth = hit.t * rays[k].d.dot(forward);
+            p.depth = hit.t * ray.d.dot(forward);
             p.position = s.p;
             p.normal = s.ns.normalize();
             p.prim = hit.prim_id;

@@ -94,17 +94,18 @@ pub fn render_tile<const W: usize>(
                 }
             }
             if let Some(l) = layers.as_deref_mut() {
-                // The centre rays of the block's pixels that take their first sample here.
+                // The block's samples, and the centre rays of its pixels that take their first
+                // sample here.
                 let (mut cx, mut cy, mut c) = ([0; W], [0; W], 0);
-                for (x, y, _) in ranges[..m]
-                    .iter()
-                    .filter(|r| r.2.start == 0 && !r.2.is_empty())
-                {
-                    (cx[c], cy[c]) = (*x, *y);
-                    c += 1;
+                for (x, y, r) in &ranges[..m] {
+                    l.count_samples(*x, *y, r.len() as u32);
+                    if r.start == 0 && !r.is_empty() {
+                        (cx[c], cy[c]) = (*x, *y);
+                        c += 1;
+                    }
                 }
                 if c > 0 {
-                    l.trace_centre_packet::<W>(isa, ctx, camera, (&cx[..c], &cy[..c]));
+                    l.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
                 }
             }
             let lo = ranges[..m].iter().map(|r| r.2.start).min().unwrap_or(0);
@@ -251,7 +252,7 @@ where
         // The camera vertex (the first pass of this loop): its hits go to the layers.
         if let Some(l) = layers.take() {
             let px = (&packet.xs[..n], &packet.ys[..n]);
-            l.add_samples(ctx, px, &surfaces[..n]);
+            l.add_hits(ctx, px, &surfaces[..n]);
         }
         let mut m = 0;
         for &k in &live[..n_live] {

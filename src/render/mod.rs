@@ -573,7 +573,7 @@ impl Pass<'_> {
                         }
                     } else {
                         if let Some(l) = layer_tile.as_mut().filter(|_| first) {
-                            l.trace_centres(self.isa, self.ctx, self.camera);
+                            l.trace_centres(self.ctx, self.camera);
                         }
                         render_tile(
                             self.ctx,
@@ -735,10 +735,10 @@ fn render_tile(
         while n_live > 0 {
             surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
             if let Some(l) = layers.as_deref_mut().filter(|_| camera_vertex) {
-                for (i, s) in surfaces[..n].iter().enumerate() {
-                    let (x, y) = (xs[i], ys[i]);
-                    l.add_sample(ctx, x, y, s.as_ref());
+                for i in 0..n {
+                    l.count_samples(xs[i], ys[i], 1);
                 }
+                l.add_hits(ctx, (&xs[..n], &ys[..n]), &surfaces[..n]);
             }
             camera_vertex = false;
             // Each live path's vertex, then the numbers and BSDF samples of those that go on, in
