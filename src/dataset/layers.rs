@@ -292,6 +292,31 @@ impl LayerTile {
         }
     }
 
+    /// Starts a pixel block of the fused loop, whose pixel `(x, y)` takes the samples `r` of
+    /// `pixels` (at most W of them): counts the samples, and traces the centre rays of the
+    /// pixels that take their first sample here as one packet, just before the block's own
+    /// camera rays (which then find much of the same BVH in the caches).
+    pub fn start_block<const W: usize>(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        pixels: &[(u32, u32, std::ops::Range<u32>)],
+    ) where
+        Width<W>: PacketQuery<W>,
+    {
+        let (mut cx, mut cy, mut c) = ([0; W], [0; W], 0);
+        for (x, y, r) in pixels {
+            self.count_samples(*x, *y, r.len() as u32);
+            if r.start == 0 && !r.is_empty() {
+                (cx[c], cy[c]) = (*x, *y);
+                c += 1;
+            }
+        }
+        if c > 0 {
+            self.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
+        }
+    }
+
     /// Traces the rays through the centres of the pixels `(xs[k], ys[k])` (at most W, a pixel
     /// block of the fused loop) as one coherent packet of W lanes and keeps their hits' values.
     pub fn trace_centre_packet<const W: usize>(

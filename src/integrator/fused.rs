@@ -94,19 +94,7 @@ pub fn render_tile<const W: usize>(
                 }
             }
             if let Some(l) = layers.as_deref_mut() {
-                // The block's samples, and the centre rays of its pixels that take their first
-                // sample here.
-                let (mut cx, mut cy, mut c) = ([0; W], [0; W], 0);
-                for (x, y, r) in &ranges[..m] {
-                    l.count_samples(*x, *y, r.len() as u32);
-                    if r.start == 0 && !r.is_empty() {
-                        (cx[c], cy[c]) = (*x, *y);
-                        c += 1;
-                    }
-                }
-                if c > 0 {
-                    l.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
-                }
+                l.start_block::<W>(ctx, camera, &ranges[..m]);
             }
             let lo = ranges[..m].iter().map(|r| r.2.start).min().unwrap_or(0);
             let hi = ranges[..m].iter().map(|r| r.2.end).max().unwrap_or(0);
