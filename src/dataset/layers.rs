@@ -14,7 +14,10 @@
 //! [`NO_ID`].
 
 #![forbid(unsafe_code)]
+// Loops over lane indices are the form these kernels are written in.
+#![allow(clippy::needless_range_loop)]
 
+use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::geometry::{Hit, Ray};
 use crate::integrator::{Context, Surface};
 use crate::scene::Camera;
@@ -178,12 +181,6 @@ impl PixelLayers {
     }
 }
 
-/// The albedo at a surface: the vertex colour, else the material's `Kd`.
-fn albedo(ctx: &Context, s: &Surface) -> Vec3 {
-    s.albedo
-        .unwrap_or_else(|| ctx.scene.material_at(s.inst, s.prim).kd)
-}
-
 /// The layers of a window of pixels (a render tile), filled by the render loop.
 #[derive(Clone, Debug)]
 pub struct LayerTile {
@@ -191,8 +188,11 @@ pub struct LayerTile {
     y0: u32,
     x1: u32,
     y1: u32,
-    /// Whether [`LayerTile::trace_centres`] ran (the tile's first pass).
+    /// Whether the centre rays were traced (the tile's first pass).
     centres: bool,
+    /// The last instance whose triangles all have one material, and that material's `Kd`: the
+    /// samples' albedo without the material look-up while they hit it.
+    uniform_kd: Option<(u32, Vec3)>,
     pixels: Vec<PixelLayers>,
 }
 
@@ -205,55 +205,170 @@ impl LayerTile {
             x1,
             y1,
             centres: false,
+            uniform_kd: None,
             pixels: vec![PixelLayers::default(); n],
         }
     }
 
+    #[inline(always)]
     fn at(&mut self, x: u32, y: u32) -> &mut PixelLayers {
         let w = (self.x1 - self.x0) as usize;
         &mut self.pixels[(y - self.y0) as usize * w + (x - self.x0) as usize]
     }
 
-    /// Adds one camera sample of pixel `(x, y)`: its surface, if the ray hit.
-    #[inline]
-    pub fn add_sample(&mut self, ctx: &Context, x: u32, y: u32, surface: Option<&Surface>) {
-        let a = surface.map(|s| (s.ns, albedo(ctx, s)));
-        let p = self.at(x, y);
-        p.samples += 1;
-        if let Some((n, kd)) = a {
-            p.hits += 1;
-            p.normal_sum += n;
-            p.albedo_sum += kd;
+    /// The albedo at a surface: the vertex colour, else the material's `Kd`.
+    #[inline(always)]
+    fn albedo(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
+        if let Some(a) = s.albedo {
+            return a;
+        }
+        match self.uniform_kd {
+            Some((inst, kd)) if inst == s.inst => kd,
+            _ => self.albedo_looked_up(ctx, s),
         }
     }
 
-    /// Traces the ray through every pixel's centre of the tile and keeps its hit's values.
+    /// [`LayerTile::albedo`] through the scene's material look-up, remembering the instance's
+    /// `Kd` if all its triangles share it.
+    #[inline(never)]
+    fn albedo_looked_up(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
+        let scene = ctx.scene;
+        let kd = scene.material_at(s.inst, s.prim).kd;
+        let shading = &scene.instance_shading[s.inst as usize];
+        let mesh = scene.geometry.instances[s.inst as usize].mesh as usize;
+        let uniform = shading.material != crate::scene::NO_OVERRIDE
+            || scene.geometry.meshes[mesh]
+                .per_triangle_materials()
+                .is_none();
+        if uniform {
+            self.uniform_kd = Some((s.inst, kd));
+        }
+        kd
+    }
+
+    /// Counts `n` more camera samples of pixel `(x, y)` (their hits come through
+    /// [`LayerTile::add_hits`]).
+    #[inline]
+    pub fn count_samples(&mut self, x: u32, y: u32, n: u32) {
+        self.at(x, y).samples += n;
+    }
+
+    /// Adds the camera samples of the pixels `(xs[k], ys[k])` whose ray hit: `surfaces[k]`
+    /// (nothing for a miss; the samples are counted by [`LayerTile::count_samples`]).
+    #[inline]
+    pub fn add_hits(
+        &mut self,
+        ctx: &Context,
+        (xs, ys): (&[u32], &[u32]),
+        surfaces: &[Option<Surface>],
+    ) {
+        for ((&x, &y), s) in xs.iter().zip(ys).zip(surfaces) {
+            if let Some(s) = s {
+                let kd = self.albedo(ctx, s);
+                let p = self.at(x, y);
+                p.hits += 1;
+                p.normal_sum += s.ns;
+                p.albedo_sum += kd;
+            }
+        }
+    }
+
+    /// Traces the ray through every pixel's centre of the tile, a row at a time, and keeps its
+    /// hit's values.
     pub fn trace_centres(&mut self, ctx: &Context, camera: &Camera) {
         self.centres = true;
-        let forward = camera.forward();
-        let width = (self.x1 - self.x0) as usize;
-        let mut rays = vec![Ray::new(Vec3::ZERO, Vec3::Z); width];
-        let mut hits: Vec<Option<Hit>> = vec![None; width];
+        const ROW: usize = crate::render::TILE_SIZE as usize;
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); ROW];
+        let mut hits: [Option<Hit>; ROW] = [None; ROW];
+        let n = (self.x1 - self.x0) as usize;
+        let xs: [u32; ROW] = std::array::from_fn(|k| self.x0 + k as u32);
         for y in self.y0..self.y1 {
-            for (k, x) in (self.x0..self.x1).enumerate() {
-                rays[k] = camera.generate_ray(x as f32 + 0.5, y as f32 + 0.5);
+            for k in 0..n {
+                rays[k] = camera.generate_ray(xs[k] as f32 + 0.5, y as f32 + 0.5);
             }
-            ctx.tracer.intersect_batch(&rays, &mut hits, true);
-            for (k, x) in (self.x0..self.x1).enumerate() {
-                let Some(hit) = hits[k] else { continue };
-                let ray = &rays[k];
-                let s = Surface::new(ctx.scene, ray, &hit);
-                let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
-                let p = self.at(x, y);
-                // The direction is unit length: t is the distance, t (d · forward) the depth.
-                p.distance = hit.t;
-                p.depth = hit.t * ray.d.dot(forward);
-                p.position = s.p;
-                p.normal = s.ns.normalize();
-                p.prim = hit.prim_id;
-                p.inst = hit.inst_id;
-                p.material = material;
+            ctx.tracer.intersect_batch(&rays[..n], &mut hits[..n], true);
+            let ys = [y; ROW];
+            self.keep_centres(ctx, camera, (&xs[..n], &ys[..n]), (&rays, &hits));
+        }
+    }
+
+    /// Starts a pixel block of the fused loop, whose pixel `(x, y)` takes the samples `r` of
+    /// `pixels` (at most W of them): counts the samples, and traces the centre rays of the
+    /// pixels that take their first sample here as one packet, just before the block's own
+    /// camera rays (which then find much of the same BVH in the caches).
+    pub fn start_block<const W: usize>(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        pixels: &[(u32, u32, std::ops::Range<u32>)],
+    ) where
+        Width<W>: PacketQuery<W>,
+    {
+        let (mut cx, mut cy, mut c) = ([0; W], [0; W], 0);
+        for (x, y, r) in pixels {
+            self.count_samples(*x, *y, r.len() as u32);
+            if r.start == 0 && !r.is_empty() {
+                (cx[c], cy[c]) = (*x, *y);
+                c += 1;
             }
+        }
+        if c > 0 {
+            self.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
+        }
+    }
+
+    /// Traces the rays through the centres of the pixels `(xs[k], ys[k])` (at most W, a pixel
+    /// block of the fused loop) as one coherent packet of W lanes and keeps their hits' values.
+    pub fn trace_centre_packet<const W: usize>(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        (xs, ys): (&[u32], &[u32]),
+    ) where
+        Width<W>: PacketQuery<W>,
+    {
+        self.centres = true;
+        let n = xs.len();
+        let mut lanes = RayLanes::<W>::default();
+        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); W];
+        let mut active = [false; W];
+        for k in 0..n {
+            rays[k] = camera.generate_ray(xs[k] as f32 + 0.5, ys[k] as f32 + 0.5);
+            lanes.set(k, &rays[k]);
+            active[k] = true;
+        }
+        let mut hit_lanes = HitLanes::<W>::default();
+        Width::<W>::intersect(ctx.tracer, &lanes, &active, &mut hit_lanes, true);
+        let hits: [Option<Hit>; W] = std::array::from_fn(|k| hit_lanes.get(k));
+        self.keep_centres(ctx, camera, (xs, ys), (&rays, &hits));
+    }
+
+    /// Keeps the values of the centre rays `rays[k]` of the pixels `(xs[k], ys[k])` that hit
+    /// (`hits[k]`). Many centre rays of a dataset view miss: the shading point is set up for the
+    /// hits alone ([`Surface::new`]; `surface::set_up` in lanes took more instructions).
+    #[inline]
+    fn keep_centres(
+        &mut self,
+        ctx: &Context,
+        camera: &Camera,
+        (xs, ys): (&[u32], &[u32]),
+        (rays, hits): (&[Ray], &[Option<Hit>]),
+    ) {
+        let forward = camera.forward();
+        for k in 0..xs.len() {
+            let Some(hit) = &hits[k] else { continue };
+            let ray = &rays[k];
+            let s = Surface::new(ctx.scene, ray, hit);
+            let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
+            let p = self.at(xs[k], ys[k]);
+            // The direction is unit length: t is the distance, t (d · forward) the depth.
+            p.distance = hit.t;
+            p.depth = hit.t * ray.d.dot(forward);
+            p.position = s.p;
+            p.normal = s.ns.normalize();
+            p.prim = hit.prim_id;
+            p.inst = hit.inst_id;
+            p.material = material;
         }
     }
 }
