@@ -22,6 +22,12 @@
 // arrays of lanes), the form LLVM vectorizes.
 #![allow(clippy::needless_range_loop)]
 
+mod bsdf;
+mod light;
+mod mis;
+mod shading;
+pub mod vertex;
+
 use super::bounce::Bounce;
 use super::direct::shadow::ShadowQueue;
 use super::path::Path;
@@ -170,7 +176,11 @@ where
             sink,
             stats,
         } = self;
-        fused(isa, ctx, camera, sampler, packet, (sink, stats))
+        if vertex::in_lanes(ctx.settings.direct) {
+            vertex::trace(isa, ctx, camera, sampler, packet, stats)
+        } else {
+            fused(isa, ctx, camera, sampler, packet, (sink, stats))
+        }
     }
 }
 

@@ -207,6 +207,12 @@ impl<const W: usize> Mask<W> {
     pub fn all(self) -> bool {
         self.0.iter().fold(true, |a, &b| a & b)
     }
+
+    /// How many lanes are set.
+    #[inline(always)]
+    pub fn count(self) -> u64 {
+        self.0.iter().fold(0, |a, &b| a + u64::from(b))
+    }
 }
 
 impl<const W: usize> V3s<W> {
@@ -237,6 +243,12 @@ impl<const W: usize> V3s<W> {
     #[inline(always)]
     pub fn dot(self, o: Self) -> F32s<W> {
         self.x * o.x + self.y * o.y + self.z * o.z
+    }
+
+    /// Each component divided by the lane's `s` (a division, as glam's `Vec3 / f32`).
+    #[inline(always)]
+    pub fn div(self, s: F32s<W>) -> Self {
+        Self::new(self.x / s, self.y / s, self.z / s)
     }
 
     /// Each component times the lane's scale.

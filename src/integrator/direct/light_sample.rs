@@ -47,7 +47,7 @@ fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
 /// The spherical-triangle step of [`sample`] for an emitter triangle (`corners`, emitting-side
 /// normal `n`) seen from `p`, without a branch so that the light-sample lanes run it per lane.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct SphericalPoint {
+pub(crate) struct SphericalPoint {
     /// The solid angle is in the range where spherical sampling applies (else: area sampling).
     pub applies: bool,
     /// The sample exists: a valid direction that meets the emitter's plane ahead of `p`.
@@ -59,7 +59,7 @@ pub(super) struct SphericalPoint {
 }
 
 #[inline(always)]
-pub(super) fn spherical_point(
+pub(crate) fn spherical_point(
     corners: &[Vec3; 3],
     n: Vec3,
     p: Vec3,
@@ -116,7 +116,7 @@ pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> 
 /// An area density at `y` (unit normal `n`) seen from `p`, in solid angle: p_A d² / |cos θ_y|
 /// (0 when the light is seen edge-on).
 #[inline(always)]
-pub(super) fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
+pub(crate) fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f32 {
     let v = y - p;
     let d2 = v.length_squared();
     let cos_y = (-n.dot(v / d2.sqrt())).abs();

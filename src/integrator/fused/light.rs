@@ -1,0 +1,295 @@
+//! One light sample per lane at W shading points: the light each lane's number chooses (a
+//! per-lane load from the alias table and the light's data), its point y and density, the
+//! connection checks and the sample's weight, and the occlusion ray of V(p, y), for the area
+//! estimator (p_A = P(e)/A_e, GI Compendium eq 18; L_e f_r |cos θ| |cos θ_y| / (d² p_A)) and the
+//! solid-angle strategy (Arvo 1995, p_ω = P(e)/Ω_e, area fallback p_A d²/|cos θ_y|;
+//! L_e f_r |cos θ| / p_ω), alone or weighed by MIS's power heuristic (Veach 1997 eq 9.13).
+//! Point lights: I f_r |cos θ| / (d² P(light)).
+//!
+//! Every lane runs the one-sample code's operations in its order
+//! ([`crate::integrator::direct::connect::prepare`]'s checks, [`geometry_weight`] in f64,
+//! [`mean_radiance`]), so each lane gives the bits the one-sample estimators give.
+
+#![allow(clippy::needless_range_loop)]
+
+use super::shading::{offset_lanes, BsdfLanes, SurfaceLanes};
+use crate::integrator::direct::light_sample::{area_to_solid_angle, spherical_point};
+use crate::integrator::direct::{geometry_weight, mean_radiance};
+use crate::integrator::{Context, LightRef, Stats};
+use crate::sampling::{power_heuristic, sample_uniform_triangle, triangle_point};
+use crate::simd::lanes::{F32s, Mask, V3s};
+use glam::Vec2;
+
+/// The chosen light of each lane: an emitter triangle (corners `a`, `b`, `c`, emitting-side
+/// normal `n`) or a point light (at `a`), with its emission, choice probability P and area (1
+/// for a point light); `u` is what the choice left of the lane's number, for the point.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct LightLanes<const W: usize> {
+    pub emitter: Mask<W>,
+    pub on_self: Mask<W>,
+    pub a: V3s<W>,
+    pub b: V3s<W>,
+    pub c: V3s<W>,
+    pub n: V3s<W>,
+    pub le: V3s<W>,
+    pub pmf: F32s<W>,
+    pub area: F32s<W>,
+    pub scale: F32s<W>,
+    pub u: (F32s<W>, F32s<W>),
+}
+
+/// The lights the numbers `u` choose at the lanes `on` (light choice by power, the number's
+/// first coordinate reused for the point: [`crate::integrator::LightSampler::sample_2d`]).
+#[inline(always)]
+pub(super) fn choose<const W: usize>(
+    ctx: &Context,
+    s: &SurfaceLanes<W>,
+    on: Mask<W>,
+    (ux, uy): (F32s<W>, F32s<W>),
+) -> LightLanes<W> {
+    let zero = V3s::<W>::default();
+    let mut c = LightLanes {
+        emitter: Mask::splat(false),
+        on_self: Mask::splat(false),
+        a: zero,
+        b: zero,
+        c: zero,
+        n: zero,
+        le: zero,
+        pmf: F32s::splat(0.0),
+        area: F32s::splat(1.0),
+        scale: F32s::splat(0.0),
+        u: (F32s::splat(0.0), F32s::splat(0.0)),
+    };
+    for l in 0..W {
+        if !on.0[l] {
+            continue;
+        }
+        let Some((light, pmf, u)) = ctx.lights.sample_2d(Vec2::new(ux.0[l], uy.0[l])) else {
+            continue;
+        };
+        (c.u.0 .0[l], c.u.1 .0[l], c.pmf.0[l]) = (u.x, u.y, pmf);
+        match light {
+            LightRef::Emitter(i) => {
+                let e = &ctx.scene.emitters[i as usize];
+                c.emitter.0[l] = true;
+                c.on_self.0[l] = (e.instance, e.prim) == (s.inst.0[l], s.prim.0[l]);
+                c.a.set_lane(l, e.p[0]);
+                c.b.set_lane(l, e.p[1]);
+                c.c.set_lane(l, e.p[2]);
+                c.n.set_lane(l, e.n);
+                c.le.set_lane(l, e.le);
+                (c.area.0[l], c.scale.0[l]) = (e.area, e.scale);
+            }
+            LightRef::Point(i) => {
+                let q = &ctx.scene.point_lights[i as usize];
+                c.a.set_lane(l, q.position);
+                c.le.set_lane(l, q.intensity);
+            }
+        }
+    }
+    c
+}
+
+/// The light samples of one vertex's lanes, ready for their occlusion rays: from the shading
+/// point's `origin` along `d` to (1 − margin) of it, adding `value` (β (1/N) w) where
+/// unoccluded, at the lanes `carries`.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct ShadowLanes<const W: usize> {
+    pub d: V3s<W>,
+    pub value: V3s<W>,
+    pub carries: Mask<W>,
+}
+
+/// A light point y seen from the shading points: the checks of
+/// [`crate::integrator::direct::connect::prepare`], in its order, and the geometry.
+#[derive(Clone, Copy, Debug)]
+struct Connection<const W: usize> {
+    wi: V3s<W>,
+    dist2: F32s<W>,
+    cos_theta: F32s<W>,
+    cos_light: F32s<W>,
+    /// y is on the receiver's own triangle, or not at a finite positive distance.
+    on_self: Mask<W>,
+    /// The emitter faces away from p.
+    away: Mask<W>,
+    /// y is below the receiver's horizon.
+    below: Mask<W>,
+}
+
+#[inline(always)]
+fn connect<const W: usize>(
+    s: &SurfaceLanes<W>,
+    y: V3s<W>,
+    lights: &LightLanes<W>,
+) -> Connection<W> {
+    let zero = F32s::splat(0.0);
+    let v = y - s.p;
+    let dist2 = v.dot(v);
+    let wi = v.div(dist2.sqrt());
+    let cos_light = F32s::select(lights.emitter, -lights.n.dot(wi), F32s::splat(1.0));
+    let cos_theta = wi.dot(s.ns);
+    let finite = Mask(dist2.0.map(|d| d.is_finite()));
+    let on_self = lights.on_self | !(dist2.gt(zero) & finite);
+    let away = !on_self & cos_light.le(zero);
+    let below = !on_self & !away & (cos_theta.le(zero) | wi.dot(s.ng).le(zero));
+    Connection {
+        wi,
+        dist2,
+        cos_theta,
+        cos_light,
+        on_self,
+        away,
+        below,
+    }
+}
+
+/// Counts the lanes `on`'s outcomes as [`crate::integrator::direct::connect::prepare`] and the
+/// occlusion test count them; the lanes that carry light.
+#[inline(always)]
+fn count<const W: usize>(
+    k: &Connection<W>,
+    zero: Mask<W>,
+    on: Mask<W>,
+    stats: &mut Stats,
+) -> Mask<W> {
+    stats.skipped_self += (on & k.on_self).count();
+    stats.skipped_emitter_facing_away += (on & k.away).count();
+    stats.skipped_receiver_facing_away += (on & k.below).count();
+    let checked = on & !k.on_self & !k.away & !k.below;
+    stats.skipped_zero_contribution += (checked & zero).count();
+    checked & !zero
+}
+
+/// Whether L_e f_r is zero in every channel.
+#[inline(always)]
+fn is_zero<const W: usize>(v: V3s<W>) -> Mask<W> {
+    let zero = F32s::splat(0.0);
+    v.x.eq(zero) & v.y.eq(zero) & v.z.eq(zero)
+}
+
+/// β (1/N) w of each lane, `w` = L_e f_r · (a b) / (c d) in f64 ([`geometry_weight`],
+/// [`mean_radiance`]).
+#[inline(always)]
+fn value<const W: usize>(
+    beta: V3s<W>,
+    le_f: V3s<W>,
+    (a, b, c, d): (F32s<W>, F32s<W>, F32s<W>, F32s<W>),
+    n: u32,
+) -> V3s<W> {
+    let mut out = V3s::<W>::default();
+    for l in 0..W {
+        let w = geometry_weight(le_f.lane(l), a.0[l], b.0[l], c.0[l], d.0[l]);
+        out.set_lane(l, beta.lane(l) * mean_radiance(w, n));
+    }
+    out
+}
+
+/// The direction of the occlusion ray from `origin` to y, offset off an emitter's surface
+/// ([`crate::integrator::direct::connect::shadow_ray`]).
+#[inline(always)]
+fn towards<const W: usize>(origin: V3s<W>, y: V3s<W>, lights: &LightLanes<W>) -> V3s<W> {
+    let off = offset_lanes(y, lights.n, lights.scale);
+    V3s::select(lights.emitter, off, y) - origin
+}
+
+/// The area estimator's sample at each lane `on` ([`crate::integrator::direct::area`]): y
+/// uniform on the triangle (β = (1 − u₂)√u₁, γ = u₂√u₁), or the point light's position.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn area<const W: usize>(
+    lights: &LightLanes<W>,
+    s: &SurfaceLanes<W>,
+    bsdf: &BsdfLanes<W>,
+    (origin, beta, n): (V3s<W>, V3s<W>, u32),
+    on: Mask<W>,
+    stats: &mut Stats,
+) -> ShadowLanes<W> {
+    let mut y = lights.a;
+    for l in 0..W {
+        if lights.emitter.0[l] {
+            let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
+            let (b, g) = sample_uniform_triangle(u);
+            let (pa, pb, pc) = (lights.a.lane(l), lights.b.lane(l), lights.c.lane(l));
+            y.set_lane(l, triangle_point(pa, pb, pc, b, g));
+        }
+    }
+    let k = connect(s, y, lights);
+    let (f, _) = bsdf.f_pdf(s.wo, k.wi, on & !k.on_self & !k.away & !k.below, false);
+    let le_f = lights.le * f;
+    let carries = count(&k, is_zero(le_f), on, stats);
+    stats.shadow_rays += carries.count();
+    // L_e f_r |cos θ| |cos θ_y| / (d² p_A), p_A = P(e)/A_e.
+    let pdf = lights.pmf / lights.area;
+    let terms = (k.cos_theta, k.cos_light, k.dist2, pdf);
+    ShadowLanes {
+        d: towards(origin, y, lights),
+        value: value(beta, le_f, terms, n),
+        carries,
+    }
+}
+
+/// The solid-angle strategy's sample at each lane `on` ([`crate::integrator::direct::light_sample::sample`]):
+/// on an emitter, the direction uniform in its spherical triangle where that applies (else the
+/// area point, p_ω = p_A d²/|cos θ_y|); a point light's position with density P. With `mis`,
+/// weighed by the power heuristic against the BSDF's density (a point light's weight is 1),
+/// as [`crate::integrator::direct::mis`]'s light strategy; else the solid-angle estimator's.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn solid_angle<const W: usize>(
+    lights: &LightLanes<W>,
+    s: &SurfaceLanes<W>,
+    bsdf: &BsdfLanes<W>,
+    (origin, beta, n): (V3s<W>, V3s<W>, u32),
+    on: Mask<W>,
+    mis: bool,
+    stats: &mut Stats,
+) -> ShadowLanes<W> {
+    let mut y = lights.a;
+    let mut pdf = lights.pmf;
+    let mut valid = on;
+    for l in 0..W {
+        if on.0[l] && lights.emitter.0[l] {
+            let corners = [lights.a.lane(l), lights.b.lane(l), lights.c.lane(l)];
+            let (ne, p) = (lights.n.lane(l), s.p.lane(l));
+            let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
+            let sp = spherical_point(&corners, ne, p, u);
+            if sp.applies {
+                y.set_lane(l, sp.y);
+                (pdf.0[l], valid.0[l]) = (lights.pmf.0[l] * sp.pdf, sp.valid);
+            } else {
+                let (b, g) = sample_uniform_triangle(u);
+                let q = triangle_point(corners[0], corners[1], corners[2], b, g);
+                let p_area = area_to_solid_angle(lights.pmf.0[l] / lights.area.0[l], ne, p, q);
+                y.set_lane(l, q);
+                (pdf.0[l], valid.0[l]) = (p_area, p_area.is_finite() && p_area > 0.0);
+            }
+        }
+    }
+    let k = connect(s, y, lights);
+    let checked = valid & !k.on_self & !k.away & !k.below;
+    let (f, p_bsdf) = bsdf.f_pdf(s.wo, k.wi, checked, mis);
+    let le_f = lights.le * f;
+    let mut carries = count(&k, is_zero(le_f), valid, stats);
+    let one = F32s::splat(1.0);
+    let delta = !lights.emitter;
+    // A point light: I f_r |cos θ| / (d² P); an emitter: L_e f_r w |cos θ| / p_ω.
+    let mut cos_w = k.cos_theta;
+    if mis {
+        let nf = n as f32;
+        let mut w = one;
+        for l in 0..W {
+            w.0[l] = power_heuristic(nf, pdf.0[l], nf, p_bsdf.0[l]);
+        }
+        let w = F32s::select(delta, one, w);
+        carries = carries & w.gt(F32s::splat(0.0));
+        cos_w = F32s::select(delta, k.cos_theta, w * k.cos_theta);
+    }
+    stats.shadow_rays += carries.count();
+    let d2 = F32s::select(delta, k.dist2, one);
+    ShadowLanes {
+        d: towards(origin, y, lights),
+        value: value(beta, le_f, (cos_w, one, d2, pdf), n),
+        carries,
+    }
+}

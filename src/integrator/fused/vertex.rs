@@ -1,0 +1,335 @@
+//! The path loop over a packet of W paths with the vertex in lanes, for the light-sample
+//! estimators (area, solid angle, MIS) with emitter triangles and point lights, Lambert + Phong.
+//! The path state (β, L, the ray, the depth, the previous vertex's MIS terms, the active mask)
+//! lives in lane variables of [`trace`]; at each vertex (Kajiya 1986, Veach 1997 ch. 10):
+//!
+//! 1. L += β L_e where the camera ray hits an emitter, or, where the ray is MIS's first BSDF
+//!    sample at the previous vertex, β L_e w_bsdf / N ([`super::mis::emitter_reached`]);
+//! 2. the shading points and their BSDFs ([`super::shading::set_up`]);
+//! 3. direct light: N light samples per lane, each one's occlusion ray written straight into an
+//!    occlusion packet of W lanes ([`super::light`]), and with MIS its BSDF strategy's samples
+//!    ([`super::mis::bsdf_strategy`]); L += β (1/N) Σ w V;
+//! 4. the BSDF sample ω_i, β *= f_r |cos θ| / p, Russian roulette after
+//!    [`RR_START_DEPTH`] bounces (survival q = min(1, max β), β /= q), and the next ray written
+//!    into the packet's lanes for one closest-hit query.
+//!
+//! Each lane draws its numbers from its own stream with the calls, in the order, of
+//! [`crate::integrator::path::Path::step`] (2D requests taken in draw order and computed
+//! together by [`resolve_2d`]), and each lane computes that code's operations, so the image is
+//! the staged loop's up to the order of the sums, and the counters are equal.
+
+#![allow(clippy::needless_range_loop)]
+
+use super::light::{self, ShadowLanes};
+use super::mis::{self, SharedSample};
+use super::shading::{self, BsdfLanes, SurfaceLanes};
+use super::{camera_rays, Packet};
+use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
+use crate::integrator::direct::connect::SHADOW_MARGIN;
+use crate::integrator::path::RR_START_DEPTH;
+use crate::integrator::{Context, DirectMethod, Stats};
+use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream, Sampler};
+use crate::scene::Camera;
+use crate::simd::lanes::{F32s, Mask, V3s};
+use crate::simd::Isa;
+use glam::{Vec2, Vec3};
+
+/// Whether [`trace`] runs the estimator `method` (the others run lane by lane).
+pub fn in_lanes(method: DirectMethod) -> bool {
+    matches!(
+        method,
+        DirectMethod::Area | DirectMethod::SolidAngle | DirectMethod::Mis
+    )
+}
+
+/// The radiance of each camera sample of `packet` (lanes `0..packet.n`).
+#[inline(always)]
+pub(super) fn trace<const W: usize>(
+    isa: Isa,
+    ctx: &Context,
+    camera: &Camera,
+    sampler: &Sampler,
+    packet: &Packet<W>,
+    stats: &mut Stats,
+) -> [Vec3; W]
+where
+    Width<W>: PacketQuery<W>,
+{
+    let settings = &ctx.settings;
+    let max_depth = settings.max_depth;
+    let mis = settings.direct == DirectMethod::Mis;
+    let mut rays = RayLanes::<W>::default();
+    let mut streams = camera_rays(isa, camera, sampler, packet, &mut rays);
+    let mut active = Mask::splat(false);
+    active.0[..packet.n].fill(true);
+    let mut hits = HitLanes::<W>::default();
+    Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, true);
+    stats.camera_rays += packet.n as u64;
+    let mut l = V3s::<W>::default();
+    let mut beta = V3s::<W>::splat(Vec3::ONE);
+    let mut shared = SharedSample {
+        on: Mask::splat(false),
+        p: V3s::default(),
+        pdf: F32s::splat(0.0),
+    };
+    let zero = F32s::splat(0.0);
+    let mut depth = 0;
+    loop {
+        let live = active & Mask(hits.hit);
+        if depth == 0 {
+            stats.camera_misses += (active & !live).count();
+        }
+        active = live;
+        if !active.any() {
+            break;
+        }
+        let (s, bsdf) = shading::set_up(isa, ctx, &rays, &hits, active);
+        // 1. Emission: seen by the camera, or reached by MIS's BSDF sample at the vertex before.
+        if depth == 0 {
+            l = l + shading::emission(ctx, &s, active);
+        } else if (shared.on & active).any() {
+            let d = V3s::new(F32s(rays.d[0]), F32s(rays.d[1]), F32s(rays.d[2]));
+            l = l + mis::emitter_reached(ctx, &s, d, (beta, &shared), active);
+        }
+        if depth >= max_depth {
+            break;
+        }
+        let black = active & bsdf.black;
+        stats.skipped_shading_points += black.count();
+        stats.paths_ended_black += black.count();
+        active = active & !bsdf.black;
+        if !active.any() {
+            break;
+        }
+        // 3. Direct light at the lanes with a light above their horizon.
+        let lit = shading::lit(ctx, &s, active);
+        stats.skipped_shading_points += (active & !lit).count();
+        let lit = if settings.samples == 0 {
+            Mask::splat(false)
+        } else {
+            lit
+        };
+        let last = depth + 1 == max_depth;
+        // With MIS the continuation doubles as the estimator's first BSDF sample.
+        let share = mis && !last;
+        let origin = shading::spawn_origin(&s);
+        let vertex = Vertex {
+            ctx,
+            isa,
+            s: &s,
+            bsdf: &bsdf,
+            origin,
+            beta,
+        };
+        let next = if last { Mask::splat(false) } else { active };
+        let (ld, u) = vertex.direct(&mut streams, lit, share, next, stats);
+        l = l + ld;
+        if last {
+            break;
+        }
+        // 4. The BSDF sample, β *= f_r |cos θ| / p, Russian roulette.
+        let bs = bsdf.sample(s.wo, u, settings.onb, active);
+        let cos = bs.wi.dot(s.ns);
+        let black = bs.f.x.eq(zero) & bs.f.y.eq(zero) & bs.f.z.eq(zero);
+        let mut go = bs.valid & !(bs.wi.dot(s.ng).le(zero) | cos.le(zero) | black);
+        stats.paths_ended_zero_throughput += (active & !go).count();
+        beta = V3s::select(go, beta * bs.f.scale(cos / bs.pdf), beta);
+        if depth + 1 >= RR_START_DEPTH && settings.russian_roulette {
+            let q = beta.max_element().min(F32s::splat(1.0));
+            let mut survive = go;
+            for k in 0..W {
+                if go.0[k] {
+                    survive.0[k] = streams[k].get_1d() < q.0[k];
+                }
+            }
+            stats.paths_ended_roulette += (go & !survive).count();
+            go = survive;
+            beta = V3s::select(go, beta.div(q), beta);
+        }
+        stats.bounce_rays += go.count();
+        depth += 1;
+        shared = SharedSample {
+            on: go & lit & Mask::splat(share),
+            p: s.p,
+            pdf: bs.pdf,
+        };
+        rays = RayLanes {
+            o: [origin.x.0, origin.y.0, origin.z.0],
+            d: [bs.wi.x.0, bs.wi.y.0, bs.wi.z.0],
+            tnear: [0.0; W],
+            tfar: [f32::INFINITY; W],
+        };
+        active = go;
+        if !active.any() {
+            break;
+        }
+        Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, false);
+    }
+    std::array::from_fn(|k| l.lane(k))
+}
+
+/// What the direct light of one vertex reads.
+struct Vertex<'a, const W: usize> {
+    ctx: &'a Context<'a>,
+    isa: Isa,
+    s: &'a SurfaceLanes<W>,
+    bsdf: &'a BsdfLanes<W>,
+    origin: V3s<W>,
+    beta: V3s<W>,
+}
+
+impl<const W: usize> Vertex<'_, W>
+where
+    Width<W>: PacketQuery<W>,
+{
+    /// The direct light at the lanes `lit` (β times the estimate, counted in `stats`), and the
+    /// numbers of the continuation's BSDF sample at the lanes `next`, each lane's drawn after its
+    /// estimator's, as [`crate::integrator::direct::estimate_with`] and
+    /// [`crate::integrator::path::Path::step`] draw them. `share`: MIS leaves its first BSDF
+    /// sample to the continuation.
+    #[inline(always)]
+    fn direct(
+        &self,
+        streams: &mut [SampleStream; W],
+        lit: Mask<W>,
+        share: bool,
+        next: Mask<W>,
+        stats: &mut Stats,
+    ) -> (V3s<W>, (F32s<W>, F32s<W>)) {
+        let ctx = self.ctx;
+        let n = ctx.settings.samples;
+        let mis = ctx.settings.direct == DirectMethod::Mis;
+        // The lanes whose BSDF strategy has samples of its own, from the first it keeps.
+        let own_bsdf = if mis && (!share || n > 1) {
+            lit
+        } else {
+            Mask::splat(false)
+        };
+        let first = u32::from(share);
+        let mut ld = V3s::<W>::default();
+        if n == 1 {
+            // One 2D request each for the light sample, the BSDF strategy's and the
+            // continuation's, taken in draw order and computed together.
+            let mut pending = [Pending2d::Ready(Vec2::ZERO); 48];
+            let mut at = [[usize::MAX; W]; 3];
+            let mut m = 0;
+            for k in 0..W {
+                for (j, on) in [lit, own_bsdf, next].iter().enumerate() {
+                    if on.0[k] {
+                        (at[j][k], pending[m]) = (m, streams[k].get_2d_later());
+                        m += 1;
+                    }
+                }
+            }
+            let mut u = [Vec2::ZERO; 48];
+            resolve_2d(self.isa, &pending[..m], &mut u[..m]);
+            let pick = |j: usize| -> (F32s<W>, F32s<W>) {
+                let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
+                for k in 0..W {
+                    if at[j][k] != usize::MAX {
+                        (x.0[k], y.0[k]) = (u[at[j][k]].x, u[at[j][k]].y);
+                    }
+                }
+                (x, y)
+            };
+            if lit.any() {
+                ld = ld + self.light_sample(pick(0), lit, stats);
+            }
+            if own_bsdf.any() {
+                ld = ld + self.bsdf_sample(pick(1), own_bsdf, stats);
+            }
+            return (ld, pick(2));
+        }
+        let mut light_batch: [Option<Batch>; W] = [None; W];
+        let mut bsdf_batch: [Option<Batch>; W] = [None; W];
+        for k in 0..W {
+            if lit.0[k] {
+                light_batch[k] = Some(streams[k].batch(n));
+            }
+            if own_bsdf.0[k] {
+                bsdf_batch[k] = Some(streams[k].batch(n));
+            }
+        }
+        let draw = |streams: &mut [SampleStream; W], batch: &[Option<Batch>; W], i: u32| {
+            let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
+            for k in 0..W {
+                if let Some(b) = batch[k] {
+                    let u = streams[k].batch_2d(b, i);
+                    (x.0[k], y.0[k]) = (u.x, u.y);
+                }
+            }
+            (x, y)
+        };
+        if lit.any() {
+            for i in 0..n {
+                let u = draw(streams, &light_batch, i);
+                ld = ld + self.light_sample(u, lit, stats);
+            }
+        }
+        if own_bsdf.any() {
+            for i in first..n {
+                let u = draw(streams, &bsdf_batch, i);
+                ld = ld + self.bsdf_sample(u, own_bsdf, stats);
+            }
+        }
+        let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
+        for k in 0..W {
+            if next.0[k] {
+                pending[k] = streams[k].get_2d_later();
+            }
+        }
+        let mut u = [Vec2::ZERO; W];
+        resolve_2d(self.isa, &pending, &mut u);
+        let ux = F32s(std::array::from_fn(|k| u[k].x));
+        let uy = F32s(std::array::from_fn(|k| u[k].y));
+        (ld, (ux, uy))
+    }
+
+    /// One light sample at each lane `on` from its numbers `u`, by the settings' estimator, and
+    /// its occlusion packet: β (1/N) w where unoccluded.
+    #[inline(always)]
+    fn light_sample(&self, u: (F32s<W>, F32s<W>), on: Mask<W>, stats: &mut Stats) -> V3s<W> {
+        let ctx = self.ctx;
+        let (s, bsdf) = (self.s, self.bsdf);
+        let lights = light::choose(ctx, s, on, u);
+        let at = (self.origin, self.beta, ctx.settings.samples);
+        let shadow = match ctx.settings.direct {
+            DirectMethod::Area => light::area(&lights, s, bsdf, at, on, stats),
+            DirectMethod::Mis => light::solid_angle(&lights, s, bsdf, at, on, true, stats),
+            _ => light::solid_angle(&lights, s, bsdf, at, on, false, stats),
+        };
+        self.unoccluded(&shadow)
+    }
+
+    /// `shadow`'s values where its rays are unoccluded: one occlusion packet of W lanes.
+    #[inline(always)]
+    fn unoccluded(&self, shadow: &ShadowLanes<W>) -> V3s<W> {
+        if !shadow.carries.any() {
+            return V3s::default();
+        }
+        let o = self.origin;
+        let rays = RayLanes {
+            o: [o.x.0, o.y.0, o.z.0],
+            d: [shadow.d.x.0, shadow.d.y.0, shadow.d.z.0],
+            tnear: [0.0; W],
+            tfar: [1.0 - SHADOW_MARGIN; W],
+        };
+        let mut occluded = [false; W];
+        Width::<W>::occluded(
+            self.ctx.tracer,
+            &rays,
+            &shadow.carries.0,
+            &mut occluded,
+            false,
+        );
+        let seen = shadow.carries & !Mask(occluded);
+        V3s::select(seen, shadow.value, V3s::default())
+    }
+
+    /// One BSDF-strategy sample of MIS at each lane `on` ([`mis::bsdf_strategy`]).
+    #[inline(always)]
+    fn bsdf_sample(&self, u: (F32s<W>, F32s<W>), on: Mask<W>, stats: &mut Stats) -> V3s<W> {
+        let at = (self.origin, self.beta);
+        mis::bsdf_strategy(self.ctx, (self.s, self.bsdf), at, u, on, stats)
+    }
+}
