@@ -9,6 +9,8 @@ mod transform;
 
 pub use instance::{mesh_bounds, Instance, InstanceError, Instances};
 pub use mesh::{MeshError, TriangleMesh};
-pub use offset::{offset_ray_origin, offset_ray_origin_scaled, triangle_scale};
+pub use offset::{
+    offset_ray_origin, offset_ray_origin_lanes, offset_ray_origin_scaled, triangle_scale,
+};
 pub use ray::{Hit, Ray, NO_INSTANCE};
 pub use transform::{Transform, TransformError, MIN_VOLUME_RATIO};

@@ -63,9 +63,64 @@ pub fn triangle_scale(tri: [Vec3; 3]) -> f32 {
         .max_element()
 }
 
+/// [`offset_ray_origin_scaled`] of W points (by axis), their normals and scales, with no
+/// branch, so that a loop over the lanes vectorizes: the same operations per lane, so the same
+/// bits.
+#[inline(always)]
+pub fn offset_ray_origin_lanes<const W: usize>(
+    p: [[f32; W]; 3],
+    n: [[f32; W]; 3],
+    scale: [f32; W],
+) -> [[f32; W]; 3] {
+    let mut out = [[0.0; W]; 3];
+    for axis in 0..3 {
+        for l in 0..W {
+            let scale = scale[l].max(MIN_SCALE);
+            let (p, n) = (p[axis][l], n[axis][l]);
+            let of_i = (INT_SCALE * n) as i32;
+            let bits = p.to_bits() as i32;
+            let moved = if p < 0.0 {
+                bits.wrapping_sub(of_i)
+            } else {
+                bits.wrapping_add(of_i)
+            };
+            let near = p + FLOAT_SCALE * scale * n;
+            out[axis][l] = if p.abs() < ORIGIN * scale {
+                near
+            } else {
+                f32::from_bits(moved as u32)
+            };
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn offset_lanes_are_the_scalar_offsets() {
+        let mut rng = crate::sampling::Rng::new(7, 0, 0);
+        let (mut p, mut n, mut scale) = ([[0.0; 8]; 3], [[0.0; 8]; 3], [0.0; 8]);
+        for _ in 0..200 {
+            for l in 0..8 {
+                for axis in 0..3 {
+                    // Coordinates near zero and far from it, of both signs.
+                    let e = (rng.next_f32() * 40.0 - 20.0).exp2();
+                    p[axis][l] = (rng.next_f32() - 0.5) * e;
+                    n[axis][l] = rng.next_f32() * 2.0 - 1.0;
+                }
+                scale[l] = if l == 0 { 0.0 } else { rng.next_f32() * 8.0 };
+            }
+            let out = offset_ray_origin_lanes(p, n, scale);
+            for l in 0..8 {
+                let at = |a: &[[f32; 8]; 3]| Vec3::new(a[0][l], a[1][l], a[2][l]);
+                let want = offset_ray_origin_scaled(at(&p), at(&n), scale[l]);
+                assert_eq!(at(&out), want, "lane {l}");
+            }
+        }
+    }
 
     #[test]
     fn moves_to_the_normal_side_at_every_scale() {

@@ -247,7 +247,7 @@ impl<const W: usize> V3s<W> {
 
     /// Each component divided by the lane's `s` (a division, as glam's `Vec3 / f32`).
     #[inline(always)]
-    pub fn div(self, s: F32s<W>) -> Self {
+    pub fn divided_by(self, s: F32s<W>) -> Self {
         Self::new(self.x / s, self.y / s, self.z / s)
     }
 

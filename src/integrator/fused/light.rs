@@ -126,7 +126,7 @@ fn connect<const W: usize>(
     let zero = F32s::splat(0.0);
     let v = y - s.p;
     let dist2 = v.dot(v);
-    let wi = v.div(dist2.sqrt());
+    let wi = v.divided_by(dist2.sqrt());
     let cos_light = F32s::select(lights.emitter, -lights.n.dot(wi), F32s::splat(1.0));
     let cos_theta = wi.dot(s.ns);
     let finite = Mask(dist2.0.map(|d| d.is_finite()));

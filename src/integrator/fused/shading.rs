@@ -7,10 +7,10 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::accel::{HitLanes, RayLanes};
-use crate::geometry::{offset_ray_origin_scaled, Hit, Ray};
-use crate::integrator::{surface, Bsdf, Context, Surface};
+use crate::geometry::offset_ray_origin_lanes;
+use crate::integrator::{Bsdf, Context};
+use crate::scene::geometric_normal_f64;
 use crate::simd::lanes::{F32s, Mask, U32s, V3s};
-use crate::simd::Isa;
 use glam::Vec3;
 
 /// W shading points ([`Surface`] by component); lanes outside the vertex's mask hold zeros.
@@ -53,43 +53,66 @@ impl<const W: usize> BsdfLanes<W> {
     }
 }
 
-/// The shading points of the lanes `live` of the packet (`rays`, their closest `hits`):
-/// [`surface::set_up`] (the geometry in lanes, the rest lane by lane, the same values as
-/// [`Surface::new`]), stored by component, and each one's BSDF ([`Bsdf::at`]).
+/// The shading points of the lanes `live` of the packet (`rays`, their closest `hits`), the
+/// values of [`crate::integrator::Surface::new`], and each one's BSDF ([`Bsdf::at`]). The triangles' corners are
+/// loaded lane by lane; the point (1 − u − v) a + u b + v c, ω_o = −d/|d|, the winding normal
+/// (b − a) × (c − a) normalized, its orientation towards ω_o and the offset scale run over the
+/// lanes; per lane again only the loads that depend on the mesh (vertex normals and colours,
+/// the material) and the double-precision normal of a degenerate triangle.
 #[inline(always)]
 pub(super) fn set_up<const W: usize>(
-    isa: Isa,
     ctx: &Context,
     rays: &RayLanes<W>,
     hits: &HitLanes<W>,
     live: Mask<W>,
 ) -> (SurfaceLanes<W>, BsdfLanes<W>) {
     let scene = ctx.scene;
-    let mut ray_of = [Ray::new(Vec3::ZERO, Vec3::Z); W];
-    let mut hit_of: [Option<Hit>; W] = [None; W];
-    let mut index = [0u16; W];
-    let mut m = 0;
+    let zero = V3s::<W>::default();
+    let (mut a, mut b, mut c) = (zero, zero, zero);
+    let mut mirrored = Mask::<W>::splat(false);
     for l in 0..W {
         if live.0[l] {
-            (ray_of[l], hit_of[l]) = (rays.get(l), hits.get(l));
-            index[m] = l as u16;
-            m += 1;
+            let (inst, prim) = (hits.inst[l], hits.prim[l]);
+            let t = scene.geometry.world_triangle(inst, prim);
+            a.set_lane(l, t[0]);
+            b.set_lane(l, t[1]);
+            c.set_lane(l, t[2]);
+            mirrored.0[l] = scene.geometry.get(inst).1.is_mirrored();
         }
     }
-    let mut out: [Option<Surface>; W] = [None; W];
-    surface::set_up(isa, scene, &ray_of, &hit_of, &index[..m], &mut out);
-    let zero = V3s::<W>::default();
-    let mut s = SurfaceLanes {
-        p: zero,
-        ng: zero,
-        ns: zero,
-        wo: zero,
-        scale: F32s::splat(0.0),
-        prim: U32s::splat(0),
-        inst: U32s::splat(0),
-        front: Mask::splat(false),
-    };
-    let mut b = BsdfLanes {
+    let (u, v) = (F32s(hits.u), F32s(hits.v));
+    let one = F32s::splat(1.0);
+    let p = a.scale(one - u - v) + b.scale(u) + c.scale(v);
+    let d = V3s::new(F32s(rays.d[0]), F32s(rays.d[1]), F32s(rays.d[2]));
+    let d = d.scale(one / d.dot(d).sqrt());
+    let wo = V3s::new(-d.x, -d.y, -d.z);
+    // The unit winding normal in single precision ([`crate::scene::geometric_normal_f32`]).
+    let n = cross(b - a, c - a);
+    let len2 = n.dot(n);
+    let mut ng_raw = n.scale(one / len2.sqrt());
+    let ok = Mask(len2.0.map(|x| x > f32::MIN_POSITIVE && x.is_finite()));
+    let redo = live & !ok;
+    if redo.any() {
+        for l in 0..W {
+            if redo.0[l] {
+                let t = [a.lane(l), b.lane(l), c.lane(l)];
+                ng_raw.set_lane(l, geometric_normal_f64(t));
+            }
+        }
+    }
+    let facing = ng_raw.dot(wo).ge(F32s::splat(0.0));
+    let front = Mask(std::array::from_fn(|l| facing.0[l] != mirrored.0[l]));
+    let flip = F32s::select(facing, one, -one);
+    let ng = ng_raw.scale(flip);
+    // The triangle's scale: its largest |coordinate| ([`crate::geometry::triangle_scale`]).
+    let abs = |q: V3s<W>| V3s::new(q.x.abs(), q.y.abs(), q.z.abs());
+    let (aa, ab, ac) = (abs(a), abs(b), abs(c));
+    let big = |x: F32s<W>, y: F32s<W>| F32s::select(x.gt(y), x, y);
+    let m = V3s::new(big(aa.x, ab.x), big(aa.y, ab.y), big(aa.z, ab.z));
+    let m = V3s::new(big(m.x, ac.x), big(m.y, ac.y), big(m.z, ac.z));
+    let scale = big(big(m.x, m.y), m.z);
+    let mut ns = ng;
+    let mut bsdf = BsdfLanes {
         kd: zero,
         ks: zero,
         exponent: F32s::splat(0.0),
@@ -97,23 +120,53 @@ pub(super) fn set_up<const W: usize>(
         glossy: Mask::splat(false),
         black: Mask::splat(false),
     };
-    for &l in &index[..m] {
-        let l = l as usize;
-        let Some(sf) = out[l] else { continue };
-        s.p.set_lane(l, sf.p);
-        s.ng.set_lane(l, sf.ng);
-        s.ns.set_lane(l, sf.ns);
-        s.wo.set_lane(l, sf.wo);
-        (s.scale.0[l], s.prim.0[l], s.inst.0[l]) = (sf.scale, sf.prim, sf.inst);
-        s.front.0[l] = sf.front;
-        let bsdf = Bsdf::at(scene, &sf);
-        b.kd.set_lane(l, bsdf.kd);
-        b.ks.set_lane(l, bsdf.ks);
-        b.exponent.0[l] = bsdf.ns;
-        b.n.set_lane(l, bsdf.n);
-        (b.glossy.0[l], b.black.0[l]) = (bsdf.has_glossy(), bsdf.is_black());
+    for l in 0..W {
+        if !live.0[l] {
+            continue;
+        }
+        let (inst, prim) = (hits.inst[l], hits.prim[l]);
+        let (mesh, _) = scene.geometry.get(inst);
+        if mesh.normals().is_some() {
+            let n = scene.shading_normal_at(inst, prim, u.0[l], v.0[l]);
+            ns.set_lane(l, n * if n.dot(ng.lane(l)) < 0.0 { -1.0 } else { 1.0 });
+        }
+        let m = scene.material_at(inst, prim);
+        let kd = match mesh.colors() {
+            Some(col) => {
+                let [i0, i1, i2] = mesh.indices()[prim as usize];
+                let (u, v) = (u.0[l], v.0[l]);
+                (1.0 - u - v) * col[i0 as usize] + u * col[i1 as usize] + v * col[i2 as usize]
+            }
+            None => m.kd,
+        };
+        bsdf.kd.set_lane(l, kd);
+        bsdf.ks.set_lane(l, m.ks);
+        bsdf.exponent.0[l] = m.ns.max(0.0);
+        bsdf.glossy.0[l] = m.ks != Vec3::ZERO;
+        bsdf.black.0[l] = kd == Vec3::ZERO && m.ks == Vec3::ZERO;
     }
-    (s, b)
+    bsdf.n = ns;
+    let s = SurfaceLanes {
+        p,
+        ng,
+        ns,
+        wo,
+        scale,
+        prim: U32s(hits.prim),
+        inst: U32s(hits.inst),
+        front,
+    };
+    (s, bsdf)
+}
+
+/// a × b, in glam's order of operations.
+#[inline(always)]
+fn cross<const W: usize>(a: V3s<W>, b: V3s<W>) -> V3s<W> {
+    V3s::new(
+        a.y * b.z - b.y * a.z,
+        a.z * b.x - b.z * a.x,
+        a.x * b.y - b.x * a.y,
+    )
 }
 
 /// L_e towards the camera at the lanes `live`: emitters are one-sided, emitting on their front
@@ -136,23 +189,17 @@ pub(super) fn emission<const W: usize>(
 }
 
 /// The origin of every ray leaving the shading points: p offset off the surface, relative to its
-/// triangle's scale ([`offset_ray_origin_scaled`], as [`crate::integrator::direct::connect::spawn_origin`]).
+/// triangle's scale (as [`crate::integrator::direct::connect::spawn_origin`]).
 #[inline(always)]
 pub(super) fn spawn_origin<const W: usize>(s: &SurfaceLanes<W>) -> V3s<W> {
     offset_lanes(s.p, s.ng, s.scale)
 }
 
-/// [`offset_ray_origin_scaled`] of each lane.
+/// [`crate::geometry::offset_ray_origin_scaled`] of each lane.
 #[inline(always)]
 pub(super) fn offset_lanes<const W: usize>(p: V3s<W>, n: V3s<W>, scale: F32s<W>) -> V3s<W> {
-    let mut o = V3s::<W>::default();
-    for l in 0..W {
-        o.set_lane(
-            l,
-            offset_ray_origin_scaled(p.lane(l), n.lane(l), scale.0[l]),
-        );
-    }
-    o
+    let [x, y, z] = offset_ray_origin_lanes([p.x.0, p.y.0, p.z.0], [n.x.0, n.y.0, n.z.0], scale.0);
+    V3s::new(F32s(x), F32s(y), F32s(z))
 }
 
 /// The lanes `live` above whose horizon some light may lie ([`crate::integrator::LightSampler::any_above`]).

@@ -83,7 +83,7 @@ where
         if !active.any() {
             break;
         }
-        let (s, bsdf) = shading::set_up(isa, ctx, &rays, &hits, active);
+        let (s, bsdf) = shading::set_up(ctx, &rays, &hits, active);
         // 1. Emission: seen by the camera, or reached by MIS's BSDF sample at the vertex before.
         if depth == 0 {
             l = l + shading::emission(ctx, &s, active);
@@ -144,7 +144,7 @@ where
             }
             stats.paths_ended_roulette += (go & !survive).count();
             go = survive;
-            beta = V3s::select(go, beta.div(q), beta);
+            beta = V3s::select(go, beta.divided_by(q), beta);
         }
         stats.bounce_rays += go.count();
         depth += 1;
@@ -210,19 +210,24 @@ where
         if n == 1 {
             // One 2D request each for the light sample, the BSDF strategy's and the
             // continuation's, taken in draw order and computed together.
-            let mut pending = [Pending2d::Ready(Vec2::ZERO); 48];
+            let mut pending = [[Pending2d::Ready(Vec2::ZERO); W]; 3];
             let mut at = [[usize::MAX; W]; 3];
             let mut m = 0;
             for k in 0..W {
                 for (j, on) in [lit, own_bsdf, next].iter().enumerate() {
                     if on.0[k] {
-                        (at[j][k], pending[m]) = (m, streams[k].get_2d_later());
+                        at[j][k] = m;
+                        pending[m / W][m % W] = streams[k].get_2d_later();
                         m += 1;
                     }
                 }
             }
-            let mut u = [Vec2::ZERO; 48];
-            resolve_2d(self.isa, &pending[..m], &mut u[..m]);
+            let mut u = [[Vec2::ZERO; W]; 3];
+            let u = {
+                let u = u.as_flattened_mut();
+                resolve_2d(self.isa, &pending.as_flattened()[..m], &mut u[..m]);
+                u
+            };
             let pick = |j: usize| -> (F32s<W>, F32s<W>) {
                 let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
                 for k in 0..W {
