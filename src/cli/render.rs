@@ -94,9 +94,9 @@ pub(crate) struct RenderArgs {
     /// scalar (no lane kernels). The image does not depend on it.
     #[arg(long, value_name = "ISA", default_value = "auto")]
     pub(crate) simd: lumiere::simd::Isa,
-    /// Path loop: staged (the tile's paths a stage at a time, default) or fused (W paths from
-    /// the camera ray to the film in one function). The image does not depend on it.
-    #[arg(long = "loop", value_name = "LOOP", default_value = "staged")]
+    /// Path loop: fused (W paths from the camera ray to the film in one function, default) or
+    /// staged (the tile's paths a stage at a time). The image does not depend on it.
+    #[arg(long = "loop", value_name = "LOOP", default_value = "fused")]
     pub(crate) path_loop: lumiere::render::PathLoop,
     /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
     #[arg(long, allow_hyphen_values = true, value_name = "X0,Y0,X1,Y1")]

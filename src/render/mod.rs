@@ -54,11 +54,12 @@ pub struct RenderOptions {
 
 /// The path loop that renders a tile: the staged wavefront of [`render_tile`], or the fused loop
 /// of [`crate::integrator::fused`] (W paths in one function, from the camera ray to the film).
-/// Both give the same image up to float rounding.
+/// Both give the same image up to float rounding; the fused loop is the default (faster on the
+/// peer rows, docs/performance.md round 7).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum PathLoop {
-    #[default]
     Staged,
+    #[default]
     Fused,
 }
 
