@@ -7,16 +7,14 @@
 //! ([`PacketQuery::intersect`], COHERENT for the camera rays of a pixel block, INCOHERENT after)
 //! and packet occlusion queries of W rays for the light samples ([`LaneSink`]).
 //!
-//! Per lane the vertex runs the one-sample code of the staged loop ([`Path::shade`], the BSDF
-//! sample, [`Path::bounce`]), with each lane's random numbers drawn from its own stream in the
+//! For the light-sample estimators (area, solid angle, MIS) the vertex itself runs in lanes
+//! ([`vertex::trace`]: emission, shading points, light samples and their occlusion packets,
+//! MIS's BSDF strategy, the BSDF sample, roulette). The lecture's direction estimators (grid,
+//! Fibonacci, uniform, cosine) run per lane the one-sample code of the staged loop
+//! ([`Path::shade`], the BSDF sample, [`Path::bounce`]), their occlusion tests through
+//! [`LaneSink`]. Either way each lane's random numbers are drawn from its own stream in the
 //! same order as there, so the image equals the staged loop's up to float rounding (the
-//! integration tests compare them). What runs in lanes so far: the camera rays
-//! ([`Sampler::pixel_jitters`], [`Camera::ray_directions`]), the shading points' set-up
-//! ([`surface::set_up`]), the light samples (resolved across the packet's paths by the staged
-//! loop's lane kernels, see [`LaneSink`]), the BSDF samples' numbers ([`resolve_2d`]) and the
-//! BSDF samples ([`bsdf_lanes::sample`]); the rest of a vertex runs lane by lane.
-//!
-//! [`Sampler::pixel_jitters`]: crate::sampling::Sampler::pixel_jitters
+//! integration tests compare them).
 
 // Loops over lane indices are the form these kernels are written in (one index into several
 // arrays of lanes), the form LLVM vectorizes.
