@@ -22,18 +22,8 @@ import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
-SCENE = os.path.join(ROOT, "scenes", "cornell-box.toml")
-ECS_OBJ = "/usr/share/doc/embree3/models/cornell_box.obj"
-# The options of Embree's tutorial scene file (cornell_box.ecs): point light, camera.
-ECS = ["--point-light", "213,300,227,100000,100000,100000", "--eye", "278,273,-800",
-       "--look-at", "278,273,0", "--up", "0,1,0", "--fov", "37"]
-
-ROWS = {
-    "direct": [SCENE, "--direct", "area", "--samples", "1", "--max-depth", "1"],
-    "path": [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"],
-    "embree": [ECS_OBJ, *ECS, "--direct", "area", "--samples", "1", "--max-depth", "5",
-               "--russian-roulette", "off"],
-}
+sys.path.insert(0, os.path.join(HERE, "peers"))
+from bench import lumiere_rows  # noqa: E402  (the peer bench's rows, the same arguments)
 
 
 def main():
@@ -46,14 +36,15 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--only", help="comma-separated subset of direct,path,embree")
     a = ap.parse_args()
-    rows = a.only.split(",") if a.only else list(ROWS)
+    row_args = lumiere_rows()
+    rows = a.only.split(",") if a.only else list(row_args)
     out = tempfile.mkdtemp(prefix="lumiere-loops-")
     extra = shlex.split(a.lumiere_args)
 
     def render(row, loop):
         img = os.path.join(out, f"{row}-{loop}.exr")
         st = os.path.join(out, f"{row}-{loop}.json")
-        cmd = [a.lumiere, "render", *ROWS[row], "--spp", str(a.spp), "--size",
+        cmd = [a.lumiere, "render", *row_args[row], "--spp", str(a.spp), "--size",
                f"{a.size}x{a.size}", "--threads", str(a.threads), "--quiet", "--loop", loop,
                "--stats", st, "--out", img, *extra]
         subprocess.run(cmd, check=True)

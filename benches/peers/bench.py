@@ -55,6 +55,22 @@ def read_ecs(path):
     return out
 
 
+def lumiere_rows():
+    """lumiere's scene and integrator arguments for each row: direct light (area, one light sample,
+    depth 1), MIS path tracing to depth 5, and the point-light box of Embree's tutorial (its OBJ,
+    light and camera from cornell_box.ecs) to path length 5."""
+    ecs = read_ecs(ECS)
+    return {
+        "direct": [SCENE, "--direct", "area", "--samples", "1", "--max-depth", "1"],
+        "path": [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"],
+        "embree": [ecs["obj"], "--point-light", csv(ecs["light"]), "--eye", csv(ecs["vp"]),
+                   "--look-at", csv(ecs["vi"]), "--up", csv(ecs["vu"]), "--fov",
+                   repr(ecs["fov"]), "--direct", "area", "--samples", "1", "--max-depth", "5",
+                   # The tutorial has no Russian roulette: both trace every path to its end.
+                   "--russian-roulette", "off"],
+    }
+
+
 def csv(v):
     return ",".join(repr(x) for x in v)
 
@@ -118,7 +134,6 @@ def main():
     env = dict(os.environ, DRJIT_LIBLLVM_PATH=os.environ.get("DRJIT_LIBLLVM_PATH", LLVM))
     L, T, S, N = a.lumiere, str(a.threads), str(a.spp), a.size
     size = f"{N}x{N}"
-    ecs = read_ecs(ECS)
 
     def lum(tag, args):
         out = os.path.join(a.out, f"lumiere-{tag}.pfm")
@@ -159,25 +174,21 @@ def main():
             return {"render": wall, "wall": wall}
         return " ".join(cmd), out, go
 
-    embree_lum = ["--point-light", csv(ecs["light"]), "--eye", csv(ecs["vp"]), "--look-at",
-                  csv(ecs["vi"]), "--up", csv(ecs["vu"]), "--fov", repr(ecs["fov"]),
-                  "--direct", "area", "--samples", "1", "--max-depth", "5",
-                  # The tutorial has no Russian roulette: both trace every path to its end.
-                  "--russian-roulette", "off"]
+    rows = lumiere_rows()
     # Targets for lumiere/peer: direct light at most 1.2 in lumiere's default (robust) mode and
     # 1.0 in the peers' (--embree-robust off), path tracing 1.0, the point-light box 0.8.
     robust_off = "--embree-robust off" in " ".join(shlex.split(a.lumiere_args))
     groups = {
         "direct": ("Direct light, area light, 1 light sample", 1.0 if robust_off else 1.2,
-                   lum("direct", [SCENE, "--direct", "area", "--samples", "1", "--max-depth", "1"]),
+                   lum("direct", rows["direct"]),
                    [("Mitsuba llvm_ad_rgb direct", mitsuba("llvm_ad_rgb", "direct"), True),
                     ("Mitsuba scalar_rgb direct", mitsuba("scalar_rgb", "direct"), False)]),
         "path": ("Path tracing, depth 5 (Mitsuba max_depth 6)", 1.0,
-                 lum("path", [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"]),
+                 lum("path", rows["path"]),
                  [("Mitsuba llvm_ad_rgb path", mitsuba("llvm_ad_rgb", "path"), True),
                   ("Mitsuba scalar_rgb path", mitsuba("scalar_rgb", "path"), False)]),
         "embree": ("Point-light Cornell box, path length 5", 0.8,
-                   lum("embree", [ecs["obj"], *embree_lum]),
+                   lum("embree", rows["embree"]),
                    [("Embree pathtracer", embree(), True)]),
     }
     if a.no_scalar:
