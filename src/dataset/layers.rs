@@ -265,12 +265,19 @@ impl LayerTile {
         for ((&x, &y), s) in xs.iter().zip(ys).zip(surfaces) {
             if let Some(s) = s {
                 let kd = self.albedo(ctx, s);
-                let p = self.at(x, y);
-                p.hits += 1;
-                p.normal_sum += s.ns;
-                p.albedo_sum += kd;
+                self.add_hit(x, y, s.ns, kd);
             }
         }
+    }
+
+    /// Adds one camera sample of pixel `(x, y)` that hit a point with shading normal `ns` and
+    /// diffuse albedo `kd` (the BSDF's: the vertex colour, or the material's `Kd`).
+    #[inline]
+    pub fn add_hit(&mut self, x: u32, y: u32, ns: Vec3, kd: Vec3) {
+        let p = self.at(x, y);
+        p.hits += 1;
+        p.normal_sum += ns;
+        p.albedo_sum += kd;
     }
 
     /// Traces the ray through every pixel's centre of the tile, a row at a time, and keeps its

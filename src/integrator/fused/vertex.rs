@@ -28,7 +28,7 @@ use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
 use crate::integrator::direct::connect::SHADOW_MARGIN;
 use crate::integrator::path::RR_START_DEPTH;
-use crate::integrator::{Context, DirectMethod, Stats, Surface};
+use crate::integrator::{Context, DirectMethod, Stats};
 use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream, Sampler};
 use crate::scene::Camera;
 use crate::simd::lanes::{F32s, Mask, V3s};
@@ -51,7 +51,7 @@ pub(super) fn trace<const W: usize>(
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    (stats, layers): (&mut Stats, Option<&mut LayerTile>),
+    (stats, mut layers): (&mut Stats, Option<&mut LayerTile>),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -66,15 +66,6 @@ where
     let mut hits = HitLanes::<W>::default();
     Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, true);
     stats.camera_rays += packet.n as u64;
-    if let Some(layers) = layers {
-        // The camera hits' shading points, for the first-hit layers.
-        let n = packet.n;
-        let surfaces: [Option<Surface>; W] = std::array::from_fn(|k| {
-            let hit = hits.get(k).filter(|_| k < n)?;
-            Some(Surface::new(ctx.scene, &rays.get(k), &hit))
-        });
-        layers.add_hits(ctx, (&packet.xs[..n], &packet.ys[..n]), &surfaces[..n]);
-    }
     let mut l = V3s::<W>::default();
     let mut beta = V3s::<W>::splat(Vec3::ONE);
     let mut shared = SharedSample {
@@ -94,6 +85,15 @@ where
             break;
         }
         let (s, bsdf) = shading::set_up(ctx, &rays, &hits, active);
+        // The camera hits go to the first-hit layers: shading normal and diffuse albedo.
+        if let Some(layers) = layers.take() {
+            for k in 0..packet.n {
+                if active.0[k] {
+                    let (ns, kd) = (s.ns.lane(k), bsdf.kd.lane(k));
+                    layers.add_hit(packet.xs[k], packet.ys[k], ns, kd);
+                }
+            }
+        }
         // 1. Emission: seen by the camera, or reached by MIS's BSDF sample at the vertex before.
         if depth == 0 {
             l = l + shading::emission(ctx, &s, active);
