@@ -2,7 +2,8 @@
 //! ray reaches the front of an emitter, return L_e f_r |cos θ| / pdf(ω_i).
 
 use super::connect::spawn_origin;
-use crate::geometry::{Hit, Ray};
+use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
+use crate::geometry::Hit;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{Frame, OnbKind};
 use glam::Vec3;
@@ -54,16 +55,13 @@ fn contribution(
     e.le * bsdf.f(s.wo, wi) * (cos_theta / pdf)
 }
 
-/// Rays of one shading point traced together by [`estimate_points`].
-const CHUNK: usize = 64;
-
 /// The direction estimator over a point set: each point u ∈ [0,1)² is warped to a local
 /// direction with its density, turned into world space by `frame` (around the shading normal)
 /// and traced; the mean over the points is returned. Every direction method is this loop with its
-/// own point set and warp. The rays that can carry light are traced in batches of [`CHUNK`]
-/// (Embree packets); contributions are summed in the points' order.
+/// own point set and warp. The rays that can carry light are traced W at a time, one closest-hit
+/// packet from the shading point; contributions are summed in the points' order.
 #[inline]
-pub fn estimate_points(
+pub fn estimate_points<const W: usize>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
@@ -71,19 +69,29 @@ pub fn estimate_points(
     points: impl Iterator<Item = glam::Vec2>,
     warp: impl Fn(glam::Vec2) -> (Vec3, f32),
     stats: &mut Stats,
-) -> Vec3 {
+) -> Vec3
+where
+    Width<W>: PacketQuery<W>,
+{
     let origin = spawn_origin(s);
     let mut sum = Vec3::ZERO;
     let mut count = 0u32;
-    let mut rays = [Ray::new(origin, Vec3::Z); CHUNK];
-    // (pdf, cos θ) of each queued ray.
-    let mut terms = [(0.0f32, 0.0f32); CHUNK];
-    let mut hits: [Option<Hit>; CHUNK] = [None; CHUNK];
+    let mut rays = RayLanes::<W>::default();
+    for (k, o) in origin.to_array().into_iter().enumerate() {
+        rays.o[k] = [o; W];
+    }
+    rays.tfar = [f32::INFINITY; W];
+    // (pdf, cos θ) of each lane's ray.
+    let mut terms = [(0.0f32, 0.0f32); W];
     let mut pending = 0;
-    let trace = |rays: &[Ray], terms: &[(f32, f32)], hits: &mut [Option<Hit>], sum: &mut Vec3| {
-        ctx.tracer.intersect_batch(rays, hits, false);
-        for ((ray, &term), &hit) in rays.iter().zip(terms).zip(hits.iter()) {
-            *sum += contribution(ctx, s, bsdf, ray.d, term, hit);
+    let trace = |rays: &RayLanes<W>, terms: &[(f32, f32); W], len: usize, sum: &mut Vec3| {
+        let mut active = [false; W];
+        active[..len].fill(true);
+        let mut hits = HitLanes::<W>::default();
+        Width::<W>::intersect(ctx.tracer, rays, &active, &mut hits, false);
+        for l in 0..len {
+            let wi = Vec3::new(rays.d[0][l], rays.d[1][l], rays.d[2][l]);
+            *sum += contribution(ctx, s, bsdf, wi, terms[l], hits.get(l));
         }
     };
     for u in points {
@@ -95,19 +103,19 @@ pub fn estimate_points(
             continue;
         };
         stats.direction_rays += 1;
-        (rays[pending], terms[pending]) = (Ray::new(origin, wi), (pdf, cos_theta));
+        for (k, c) in wi.to_array().into_iter().enumerate() {
+            rays.d[k][pending] = c;
+        }
+        terms[pending] = (pdf, cos_theta);
         pending += 1;
-        if pending == CHUNK {
-            trace(&rays, &terms, &mut hits, &mut sum);
+        if pending == W {
+            trace(&rays, &terms, pending, &mut sum);
             pending = 0;
         }
     }
-    trace(
-        &rays[..pending],
-        &terms[..pending],
-        &mut hits[..pending],
-        &mut sum,
-    );
+    if pending > 0 {
+        trace(&rays, &terms, pending, &mut sum);
+    }
     if count == 0 {
         Vec3::ZERO
     } else {

@@ -7,20 +7,24 @@
 //! bias is below the resolution of our accuracy tests (tests/direct_accuracy.rs).
 
 use super::directions::{estimate_points, structured_frame};
+use crate::accel::{PacketQuery, Width};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{fibonacci_points, sample_uniform_hemisphere, uniform_hemisphere_pdf};
 use glam::Vec3;
 
-pub fn estimate(
+pub fn estimate<const W: usize>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
     n: u32,
     rotation: f64,
     stats: &mut Stats,
-) -> Vec3 {
+) -> Vec3
+where
+    Width<W>: PacketQuery<W>,
+{
     let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
-    estimate_points(
+    estimate_points::<W>(
         ctx,
         s,
         bsdf,

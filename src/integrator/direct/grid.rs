@@ -5,17 +5,27 @@
 //! a bias (aliasing of the light's outline), not a variance.
 
 use super::directions::{estimate_points, structured_frame};
+use crate::accel::{PacketQuery, Width};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{grid_dims, sample_spherical_coords, spherical_coords_pdf, theta_phi_grid};
 use glam::Vec3;
 
-pub fn estimate(ctx: &Context, s: &Surface, bsdf: &Bsdf, n: u32, stats: &mut Stats) -> Vec3 {
+pub fn estimate<const W: usize>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    n: u32,
+    stats: &mut Stats,
+) -> Vec3
+where
+    Width<W>: PacketQuery<W>,
+{
     let (nt, np) = grid_dims(n);
     let warp = |u| {
         let w = sample_spherical_coords(u);
         (w, spherical_coords_pdf(w))
     };
-    estimate_points(
+    estimate_points::<W>(
         ctx,
         s,
         bsdf,

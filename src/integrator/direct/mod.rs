@@ -20,6 +20,7 @@ pub mod solid_angle;
 pub mod uniform;
 
 use super::{Bsdf, Context, DirectMethod, Stats, Surface};
+use crate::accel::{PacketQuery, Width};
 use crate::sampling::SampleStream;
 use glam::{DVec3, Vec3};
 use shadow::{Occlusion, ShadowSink, TraceNow};
@@ -79,16 +80,38 @@ pub fn estimate_with<S: ShadowSink>(
     let shared = share_bsdf_sample && ctx.settings.direct == DirectMethod::Mis;
     let beta = vis.beta;
     let l = match ctx.settings.direct {
-        DirectMethod::Grid => grid::estimate(ctx, s, bsdf, n, stats),
-        DirectMethod::Fibonacci => fibonacci::estimate(ctx, s, bsdf, n, 0.0, stats),
-        DirectMethod::FibonacciRotated => {
-            fibonacci::estimate(ctx, s, bsdf, n, f64::from(stream.get_1d()), stats)
-        }
-        DirectMethod::Uniform => uniform::estimate(ctx, s, bsdf, n, stream, stats),
-        DirectMethod::Cosine => cosine::estimate(ctx, s, bsdf, n, stream, stats),
         DirectMethod::Area => area::estimate(ctx, s, bsdf, stream, stats, vis),
         DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, stream, stats, vis),
         DirectMethod::Mis => mis::estimate(ctx, s, bsdf, stream, stats, vis, shared),
+        _ => estimate_directions::<16>(ctx, s, bsdf, n, stream, stats),
     };
     (beta * l, shared)
+}
+
+/// The reflected direct light at `s` by the settings' direction estimator (grid, Fibonacci,
+/// rotated Fibonacci, uniform, cosine) with N = `n` directions, their rays traced W at a time
+/// from the shading point; zero for the light-sample estimators.
+#[inline(always)]
+pub fn estimate_directions<const W: usize>(
+    ctx: &Context,
+    s: &Surface,
+    bsdf: &Bsdf,
+    n: u32,
+    stream: &mut SampleStream,
+    stats: &mut Stats,
+) -> Vec3
+where
+    Width<W>: PacketQuery<W>,
+{
+    match ctx.settings.direct {
+        DirectMethod::Grid => grid::estimate::<W>(ctx, s, bsdf, n, stats),
+        DirectMethod::Fibonacci => fibonacci::estimate::<W>(ctx, s, bsdf, n, 0.0, stats),
+        DirectMethod::FibonacciRotated => {
+            let rotation = f64::from(stream.get_1d());
+            fibonacci::estimate::<W>(ctx, s, bsdf, n, rotation, stats)
+        }
+        DirectMethod::Uniform => uniform::estimate::<W>(ctx, s, bsdf, n, stream, stats),
+        DirectMethod::Cosine => cosine::estimate::<W>(ctx, s, bsdf, n, stream, stats),
+        _ => Vec3::ZERO,
+    }
 }

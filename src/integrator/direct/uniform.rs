@@ -4,22 +4,26 @@
 //! on small lights.
 
 use super::directions::estimate_points;
+use crate::accel::{PacketQuery, Width};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{sample_uniform_hemisphere, uniform_hemisphere_pdf, Frame, SampleStream};
 use glam::Vec3;
 
-pub fn estimate(
+pub fn estimate<const W: usize>(
     ctx: &Context,
     s: &Surface,
     bsdf: &Bsdf,
     n: u32,
     stream: &mut SampleStream,
     stats: &mut Stats,
-) -> Vec3 {
+) -> Vec3
+where
+    Width<W>: PacketQuery<W>,
+{
     let batch = stream.batch(n);
     let points = (0..n).map(|k| stream.batch_2d(batch, k));
     let warp = |u| (sample_uniform_hemisphere(u), uniform_hemisphere_pdf());
-    estimate_points(
+    estimate_points::<W>(
         ctx,
         s,
         bsdf,

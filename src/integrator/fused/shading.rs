@@ -8,7 +8,7 @@
 
 use crate::accel::{HitLanes, RayLanes};
 use crate::geometry::offset_ray_origin_lanes;
-use crate::integrator::{Bsdf, Context};
+use crate::integrator::{Bsdf, Context, Surface};
 use crate::scene::geometric_normal_f64;
 use crate::simd::lanes::{F32s, Mask, U32s, V3s};
 use glam::Vec3;
@@ -24,6 +24,25 @@ pub(super) struct SurfaceLanes<const W: usize> {
     pub prim: U32s<W>,
     pub inst: U32s<W>,
     pub front: Mask<W>,
+}
+
+impl<const W: usize> SurfaceLanes<W> {
+    /// Lane `l` as one shading point, for the direction estimators' one-point code (without the
+    /// vertex colour, which the lane's BSDF holds).
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> Surface {
+        Surface {
+            p: self.p.lane(l),
+            ng: self.ng.lane(l),
+            ns: self.ns.lane(l),
+            wo: self.wo.lane(l),
+            prim: self.prim.0[l],
+            inst: self.inst.0[l],
+            scale: self.scale.0[l],
+            front: self.front.0[l],
+            albedo: None,
+        }
+    }
 }
 
 /// W BSDFs ([`Bsdf`] by component): Lambert k_d/π plus the Phong lobe k_s, n around the shading

@@ -27,6 +27,7 @@ use super::{camera_rays, Packet};
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
 use crate::integrator::direct::connect::SHADOW_MARGIN;
+use crate::integrator::direct::estimate_directions;
 use crate::integrator::path::RR_START_DEPTH;
 use crate::integrator::{Context, DirectMethod, Stats};
 use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream, Sampler};
@@ -36,11 +37,8 @@ use crate::simd::Isa;
 use glam::{Vec2, Vec3};
 
 /// Whether [`trace`] runs the estimator `method` (the others run lane by lane).
-pub fn in_lanes(method: DirectMethod) -> bool {
-    matches!(
-        method,
-        DirectMethod::Area | DirectMethod::SolidAngle | DirectMethod::Mis
-    )
+pub fn in_lanes(_method: DirectMethod) -> bool {
+    true
 }
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`).
@@ -178,6 +176,27 @@ where
     std::array::from_fn(|k| l.lane(k))
 }
 
+/// The numbers of the continuation's BSDF sample at the lanes `next`, drawn from each lane's
+/// stream and computed together.
+#[inline(always)]
+fn continuation<const W: usize>(
+    isa: Isa,
+    streams: &mut [SampleStream; W],
+    next: Mask<W>,
+) -> (F32s<W>, F32s<W>) {
+    let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
+    for k in 0..W {
+        if next.0[k] {
+            pending[k] = streams[k].get_2d_later();
+        }
+    }
+    let mut u = [Vec2::ZERO; W];
+    resolve_2d(isa, &pending, &mut u);
+    let ux = F32s(std::array::from_fn(|k| u[k].x));
+    let uy = F32s(std::array::from_fn(|k| u[k].y));
+    (ux, uy)
+}
+
 /// What the direct light of one vertex reads.
 struct Vertex<'a, const W: usize> {
     ctx: &'a Context<'a>,
@@ -217,6 +236,18 @@ where
         };
         let first = u32::from(share);
         let mut ld = V3s::<W>::default();
+        if ctx.settings.direct.is_direction_only() {
+            // The lecture's direction estimators: each lit lane's N rays from its shading point,
+            // W at a time.
+            for k in 0..W {
+                if lit.0[k] {
+                    let (s, bsdf) = (self.s.lane(k), self.bsdf.lane(k));
+                    let l = estimate_directions::<W>(ctx, &s, &bsdf, n, &mut streams[k], stats);
+                    ld.set_lane(k, self.beta.lane(k) * l);
+                }
+            }
+            return (ld, continuation(self.isa, streams, next));
+        }
         if n == 1 {
             // One 2D request each for the light sample, the BSDF strategy's and the
             // continuation's, taken in draw order and computed together.
@@ -287,17 +318,7 @@ where
                 ld = ld + self.bsdf_sample(u, own_bsdf, stats);
             }
         }
-        let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
-        for k in 0..W {
-            if next.0[k] {
-                pending[k] = streams[k].get_2d_later();
-            }
-        }
-        let mut u = [Vec2::ZERO; W];
-        resolve_2d(self.isa, &pending, &mut u);
-        let ux = F32s(std::array::from_fn(|k| u[k].x));
-        let uy = F32s(std::array::from_fn(|k| u[k].y));
-        (ld, (ux, uy))
+        (ld, continuation(self.isa, streams, next))
     }
 
     /// One light sample at each lane `on` from its numbers `u`, by the settings' estimator, and
