@@ -117,7 +117,7 @@ fn list_values_may_start_with_a_minus_sign() {
 fn the_floor_replays_the_renders_own_rays() {
     let dir = TempDir::new("cli-options", "floor");
     let (png, json) = (dir.path("f.png"), dir.path("f.json"));
-    let render = |spp: &str, threads: &str, path_loop: &str| -> serde_json::Value {
+    let render = |spp: &str, threads: &str| -> serde_json::Value {
         let o = lumiere(&[
             "render",
             SCENE,
@@ -137,21 +137,13 @@ fn the_floor_replays_the_renders_own_rays() {
             png.to_str().unwrap(),
             "--stats",
             json.to_str().unwrap(),
-            "--loop",
-            path_loop,
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap()
     };
     // The fused loop's queries are packets of lanes, some inactive: only the active lanes count.
-    let runs = [
-        ("4", "1", "staged"),
-        ("3", "2", "staged"),
-        ("4", "2", "fused"),
-    ];
-    for (spp, threads, path_loop) in runs {
-        let v = render(spp, threads, path_loop);
-        assert_eq!(v["path_loop"]["used"], path_loop);
+    for (spp, threads) in [("4", "1"), ("3", "2"), ("4", "2")] {
+        let v = render(spp, threads);
         let f = &v["floor"];
         assert_eq!(f["rays"], v["rays"], "spp {spp}: {v}");
         assert_eq!(f["captured_samples"].as_u64(), spp.parse().ok());
@@ -160,7 +152,7 @@ fn the_floor_replays_the_renders_own_rays() {
             "{v}"
         );
     }
-    let v = render("12", "2", "staged");
+    let v = render("12", "2");
     let f = &v["floor"];
     assert_eq!(
         (&f["captured_samples"], &f["render_samples"]),

@@ -19,7 +19,7 @@ use lumiere::dataset::{CameraList, LayerFilm, ALL_LAYERS};
 use lumiere::film::read_image;
 use lumiere::geometry::TriangleMesh;
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render_with_layers, PathLoop, RenderOptions};
+use lumiere::render::{render_with_layers, RenderOptions};
 use lumiere::scene::{load_scene_file, Camera, Material, Scene, SceneFile};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -284,29 +284,18 @@ fn half_plane() -> (Scene, EmbreeTracer) {
     (scene, tracer)
 }
 
-/// The layers of a render at `spp` through the fused loop, after checking that the staged loop
-/// gives the same layers, pixel for pixel and bit for bit.
+/// The layers of a render at `spp`.
 fn layers_of(ctx: &Context, camera: &Camera, spp: u32) -> LayerFilm {
-    let film = |path_loop| {
-        let mut film = LayerFilm::new(camera.width(), camera.height());
-        let opts = RenderOptions {
-            samples: 0..spp,
-            spp,
-            error_batches: 1,
-            path_loop,
-            ..RenderOptions::default()
-        };
-        let out = render_with_layers(ctx, camera, &opts, None, Some(&mut film)).unwrap();
-        assert!(!out.cancelled);
-        assert_eq!(out.path_loop, path_loop);
-        film
+    let mut film = LayerFilm::new(camera.width(), camera.height());
+    let opts = RenderOptions {
+        samples: 0..spp,
+        spp,
+        error_batches: 1,
+        ..RenderOptions::default()
     };
-    let (fused, staged) = (film(PathLoop::Fused), film(PathLoop::Staged));
-    for (k, (f, s)) in fused.pixels().iter().zip(staged.pixels()).enumerate() {
-        let (x, y) = (k as u32 % camera.width(), k as u32 / camera.width());
-        assert_eq!(f, s, "({x}, {y}): fused and staged layers differ");
-    }
-    fused
+    let out = render_with_layers(ctx, camera, &opts, None, Some(&mut film)).unwrap();
+    assert!(!out.cancelled);
+    film
 }
 
 #[test]
@@ -818,56 +807,45 @@ fn bad_camera_files_and_options_get_clear_errors_and_nothing_written_is_lost() {
     );
 }
 
+/// The path loop's packets of 16, 8 and 1 lanes (every instruction set this CPU has) write the
+/// same layers bit for bit (the same camera hits and centre rays) and the same images.
 #[test]
-fn layer_exrs_of_the_fused_and_the_staged_loop_are_equal() {
-    let t = TempDir::new("dataset", "loops");
-    // Every instruction set this CPU has: 16, 8 and 1 lanes in the fused loop.
+fn layer_exrs_of_every_packet_width_are_equal() {
+    let t = TempDir::new("dataset", "widths");
     let probe = t.path("probe.png");
     let cpu_has = |isa: &str| {
         let args = ["render", &cornell(), "--size", "4x4", "--spp", "1", "-q"];
         let o = lumiere(&[&args[..], &["--out", s(&probe), "--simd", isa]].concat());
         o.status.success()
     };
-    for isa in ["avx512", "avx2", "scalar"] {
-        if !cpu_has(isa) {
-            continue;
-        }
-        let dir = |path_loop: &str| t.path(&format!("{isa}-{path_loop}"));
-        for path_loop in ["fused", "staged"] {
-            let (d, stats) = (dir(path_loop), t.path(&format!("{isa}-{path_loop}.json")));
-            let extra = [
-                "--view-format",
-                "exr",
-                "--simd",
-                isa,
-                "--loop",
-                path_loop,
-                "--stats",
-                s(&stats),
-            ];
-            let mut args = orbit_args(s(&d), "3", &extra);
-            let i = args.iter().position(|a| a == "--layers").unwrap();
-            args[i + 1] = "all".into();
-            run(&args);
-            let v: serde_json::Value =
-                serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-            assert_eq!(v["path_loop"]["used"], path_loop, "{v}");
-        }
-        let (fused, staged) = (files(&dir("fused")), files(&dir("staged")));
-        assert_eq!(fused.len(), 3 * 2 + 1);
-        for (f, st) in fused.iter().zip(&staged) {
-            assert_eq!(f.0, st.0);
+    let isas: Vec<&str> = ["scalar", "avx2", "avx512"]
+        .into_iter()
+        .filter(|isa| cpu_has(isa))
+        .collect();
+    assert_eq!(isas[0], "scalar");
+    for isa in &isas {
+        let extra = ["--view-format", "exr", "--simd", isa];
+        let mut args = orbit_args(s(&t.path(isa)), "3", &extra);
+        let i = args.iter().position(|a| a == "--layers").unwrap();
+        args[i + 1] = "all".into();
+        run(&args);
+    }
+    let scalar = files(&t.path("scalar"));
+    assert_eq!(scalar.len(), 3 * 2 + 1);
+    for isa in &isas[1..] {
+        let lanes = files(&t.path(isa));
+        assert_eq!(lanes.len(), scalar.len());
+        for (f, sc) in lanes.iter().zip(&scalar) {
+            assert_eq!(f.0, sc.0);
             let name = f.0.to_string_lossy();
+            let (a, b) = (t.path(isa).join(&f.0), t.path("scalar").join(&sc.0));
             if name.ends_with(".layers.exr") {
-                // Every layer bit for bit: the same camera hits and centre rays.
-                let (a, b) = (dir("fused").join(&f.0), dir("staged").join(&st.0));
                 let (a, b) = (read_channels(&a).unwrap(), read_channels(&b).unwrap());
                 let n: usize = ALL_LAYERS.iter().map(|l| l.channels().len()).sum();
                 assert_eq!(a.len(), n, "{name}");
-                assert!(a == b, "{isa}: {name} differs between the loops");
+                assert!(a == b, "{isa}: {name} differs from the scalar loop's");
             } else if name.ends_with(".exr") {
-                // The image within float rounding (the loops sum in different orders).
-                let e = rel_mse(&dir("fused").join(&f.0), &dir("staged").join(&st.0));
+                let e = rel_mse(&a, &b);
                 assert!(e <= 1e-10, "{isa}: {name} relMSE {e:e}");
             }
         }

@@ -1,6 +1,7 @@
-//! The lane kernels (`--simd auto`, AVX-512 or AVX2 where the CPU has them) render the image of
-//! the scalar path (`--simd scalar`) bit for bit: every sampler, direct light and paths, whole
-//! and cropped windows, uniform and adaptive sampling. On a CPU without AVX2 both are scalar and
+//! The lane kernels (`--simd auto`, AVX-512 or AVX2 where the CPU has them: packets of 16 or 8
+//! paths) render the image of the scalar path (`--simd scalar`, one path at a time) bit for bit:
+//! every sampler, the direction and light-sample estimators, direct light and paths, emitters and
+//! point lights, whole and cropped windows, uniform and adaptive sampling. On a CPU without AVX2 both are scalar and
 //! the test says so.
 
 use std::path::{Path, PathBuf};
@@ -39,7 +40,9 @@ fn lanes_render_the_scalar_image() {
     let dir = TempDir::new("simd", "lanes");
     let box_ = scene("cornell-box.toml");
     let glossy = scene("cornell-box-glossy.toml");
+    let point = scene("cornell-box-point-light.toml");
     let (b, g) = (box_.to_str().unwrap(), glossy.to_str().unwrap());
+    let p = point.to_str().unwrap();
     let cases: Vec<Vec<&str>> = vec![
         vec![b, "--direct", "area", "--max-depth", "1"],
         vec![b, "--direct", "mis", "--samples", "2", "--max-depth", "1"],
@@ -54,6 +57,26 @@ fn lanes_render_the_scalar_image() {
             "--max-depth",
             "1",
         ],
+        vec![b, "--direct", "grid", "--samples", "16", "--max-depth", "2"],
+        vec![
+            b,
+            "--direct",
+            "fibonacci-rotated",
+            "--samples",
+            "8",
+            "--max-depth",
+            "3",
+        ],
+        vec![
+            g,
+            "--direct",
+            "uniform",
+            "--samples",
+            "4",
+            "--max-depth",
+            "3",
+        ],
+        vec![p, "--direct", "area", "--samples", "2", "--max-depth", "5"],
         vec![b, "--crop", "5,3,41,30", "--max-depth", "3"],
         vec![
             g,

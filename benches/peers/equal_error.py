@@ -13,7 +13,7 @@ Rows (lumiere's Cornell box, `scenes/cornell-box.toml`):
   bsdf_samples=1` (also the power heuristic; its 1/2 sample fractions cancel in the weights).
 - `path`: lumiere `--direct mis --samples 1 --max-depth D` against Mitsuba's `path` with
   `max_depth=D+1` (Mitsuba counts the camera segment) and `rr_depth` = lumiere's
-  `RR_START_DEPTH`, read from `src/integrator/path.rs`: both then roll the roulette for the first
+  `RR_START_DEPTH`, read from `src/integrator/fused/vertex.rs`: both then roll the roulette for the first
   time on the continuation that leaves the vertex of that index (lumiere's survival probability
   is min(1, max β), Mitsuba's min(0.95, max β)).
 - `direct-area` (not in the default set): bench.py's direct row, light samples only (lumiere
@@ -83,7 +83,7 @@ def source_constant(rel_path, name):
 
 
 EPS = source_constant("src/metrics/mod.rs", "REL_MSE_EPSILON")
-RR_START = int(source_constant("src/integrator/path.rs", "RR_START_DEPTH"))
+RR_START = int(source_constant("src/integrator/fused/vertex.rs", "RR_START_DEPTH"))
 
 
 # ---------------------------------------------------------------- images and the metric

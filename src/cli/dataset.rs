@@ -222,8 +222,6 @@ pub(crate) fn render_views(
     let mut layer_film = LayerFilm::new(0, 0);
     let mut per_view = Vec::new();
     let mut totals = Stats::default();
-    // The path loop the views rendered with (the one asked for).
-    let mut path_loop = opts.path_loop;
     let (mut rendered, mut skipped) = (0usize, 0usize);
     for k in plan.frames.clone() {
         let view = &plan.list.views[k];
@@ -286,7 +284,6 @@ pub(crate) fn render_views(
             });
         }
         totals.add(&out.stats);
-        path_loop = out.path_loop;
         rendered += 1;
         per_view.push(ViewStats {
             index: k,
@@ -336,7 +333,6 @@ pub(crate) fn render_views(
                 "render_cpu": render_cpu,
             },
             "rays": totals.rays(),
-            "path_loop": { "asked": opts.path_loop.name(), "used": path_loop.name() },
             "peak_rss_bytes": procstat::peak_rss_bytes(),
             "views": per_view,
         });

@@ -103,10 +103,6 @@ pub(crate) struct RenderArgs {
     /// scalar (no lane kernels). The image does not depend on it.
     #[arg(long, value_name = "ISA", default_value = "auto")]
     pub(crate) simd: lumiere::simd::Isa,
-    /// Path loop: fused (W paths from the camera ray to the film in one function, default) or
-    /// staged (the tile's paths a stage at a time). The image does not depend on it.
-    #[arg(long = "loop", value_name = "LOOP", default_value = "fused")]
-    pub(crate) path_loop: lumiere::render::PathLoop,
     /// Render only the pixel window [X0,X1) x [Y0,Y1) and write it as a mergeable part.
     #[arg(long, allow_hyphen_values = true, value_name = "X0,Y0,X1,Y1")]
     pub(crate) crop: Option<String>,
@@ -377,7 +373,6 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         threads: a.threads,
         progress: !a.quiet && std::io::stderr().is_terminal(),
         isa: a.simd,
-        path_loop: a.path_loop,
     };
     if a.floor && (views.is_some() || adaptive.is_some()) {
         bail!("--floor measures a uniform render of one view: it cannot be combined with adaptive sampling or many views");
@@ -539,10 +534,6 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             json["seconds"]["floor"] = serde_json::json!(f.seconds);
             json["floor"] = serde_json::to_value(f)?;
         }
-        json["path_loop"] = serde_json::json!({
-            "asked": a.path_loop.name(),
-            "used": out.path_loop.name(),
-        });
         let model = out.film.model();
         json["error"] = serde_json::json!({
             "model": match model {

@@ -1,20 +1,14 @@
-//! The fused path loop: W camera samples traced from the camera ray to the film by one function
-//! ([`trace_packet`]), generic over W (16 lanes under AVX-512, 8 under AVX2, 1 for the scalar
-//! instruction set), as Mitsuba 3's LLVM megakernel and Embree's `pathtracer_ispc` run their
-//! path loops: the packet's path state (β, L, the ray, the depth, the previous vertex's MIS terms,
-//! the active mask) stays in local variables of that function from the camera ray to the film;
-//! a lane whose path ended is masked, not compacted. Each bounce is one packet closest-hit query
-//! ([`PacketQuery::intersect`], COHERENT for the camera rays of a pixel block, INCOHERENT after)
-//! and packet occlusion queries of W rays for the light samples ([`LaneSink`]).
-//!
-//! For the light-sample estimators (area, solid angle, MIS) the vertex itself runs in lanes
-//! ([`vertex::trace`]: emission, shading points, light samples and their occlusion packets,
-//! MIS's BSDF strategy, the BSDF sample, roulette). The lecture's direction estimators (grid,
-//! Fibonacci, uniform, cosine) run per lane the one-sample code of the staged loop
-//! ([`Path::shade`], the BSDF sample, [`Path::bounce`]), their occlusion tests through
-//! [`LaneSink`]. Either way each lane's random numbers are drawn from its own stream in the
-//! same order as there, so the image equals the staged loop's up to float rounding (the
-//! integration tests compare them).
+//! The path loop: W camera samples traced from the camera ray to the film by one function
+//! ([`trace_packet`], then [`vertex::paths`]), generic over W (16 lanes under AVX-512, 8 under
+//! AVX2, 1 for the scalar instruction set and for [`crate::integrator::li`]), as Mitsuba 3's LLVM
+//! megakernel and Embree's `pathtracer_ispc` run their path loops: the packet's path state (β, L,
+//! the ray, the depth, the previous vertex's MIS terms, the active mask) stays in local lane
+//! variables from the camera ray to the film; a lane whose path ended is masked, not compacted.
+//! Each bounce is one packet closest-hit query ([`PacketQuery::intersect`], COHERENT for the
+//! camera rays of a pixel block, INCOHERENT after), and the vertex's light samples, MIS's BSDF
+//! samples and the direction estimators' rays are packets of W too ([`vertex`]). Each lane draws
+//! its random numbers from its own stream keyed by (seed, pixel, sample), so the image depends
+//! neither on W nor on the tile order.
 
 // Loops over lane indices are the form these kernels are written in (one index into several
 // arrays of lanes), the form LLVM vectorizes.
@@ -26,15 +20,12 @@ mod mis;
 mod shading;
 pub mod vertex;
 
-use super::bounce::Bounce;
-use super::direct::shadow::ShadowQueue;
-use super::path::Path;
-use super::{bsdf_lanes, surface, BsdfSample, Context, Stats, Surface};
-use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
+use super::{Context, Stats};
+use crate::accel::{PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
 use crate::film::FilmTile;
 use crate::geometry::Ray;
-use crate::sampling::{resolve_2d, Pending2d, SampleStream, Sampler};
+use crate::sampling::{SampleStream, Sampler};
 use crate::scene::Camera;
 use crate::simd::Isa;
 use glam::{Vec2, Vec3};
@@ -68,8 +59,8 @@ pub struct Packet<const W: usize> {
 /// Renders the samples `samples(x, y)` of the pixels of `tile` with the fused loop of width W:
 /// the tile in blocks of [`block`]`(W)` pixels, each block's samples in index order, a packet of
 /// the block's pixels that take that sample at a time; each pixel receives its samples in index
-/// order, as in the staged loop, so the film does not depend on the loop. With `layers`, each
-/// camera sample's first hit is added to them at the camera vertex.
+/// order, so the film does not depend on W. With `layers`, each camera sample's first hit is
+/// added to them at the camera vertex.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile<const W: usize>(
     isa: Isa,
@@ -85,7 +76,6 @@ pub fn render_tile<const W: usize>(
 {
     let (x0, y0, x1, y1) = tile.bounds();
     let (bw, bh) = block(W);
-    let mut sink = LaneSink::<W>::new(isa, ctx);
     for by in (y0..y1).step_by(bh as usize) {
         for bx in (x0..x1).step_by(bw as usize) {
             let mut ranges: [(u32, u32, std::ops::Range<u32>); W] =
@@ -119,7 +109,7 @@ pub fn render_tile<const W: usize>(
                 if p.n == 0 {
                     continue;
                 }
-                let io = (&mut sink, &mut *stats, layers.as_deref_mut());
+                let io = (&mut *stats, layers.as_deref_mut());
                 let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
                 for k in 0..p.n {
                     tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));
@@ -130,15 +120,14 @@ pub fn render_tile<const W: usize>(
 }
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`), traced by the fused
-/// loop inside a function compiled for `isa`, with the occlusion tests through `sink` (and the
-/// camera hits added to `layers`).
+/// loop inside a function compiled for `isa` (the camera hits added to `layers`).
 pub fn trace_packet<const W: usize>(
     isa: Isa,
     ctx: &Context,
     camera: &Camera,
     sampler: &Sampler,
     packet: &Packet<W>,
-    (sink, stats, layers): (&mut LaneSink<W>, &mut Stats, Option<&mut LayerTile>),
+    (stats, layers): (&mut Stats, Option<&mut LayerTile>),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -149,24 +138,22 @@ where
         camera,
         sampler,
         packet,
-        sink,
         stats,
         layers,
     })
 }
 
-struct Fused<'a, 'b, const W: usize> {
+struct Fused<'a, const W: usize> {
     isa: Isa,
     ctx: &'a Context<'a>,
     camera: &'a Camera,
     sampler: &'a Sampler,
     packet: &'a Packet<W>,
-    sink: &'a mut LaneSink<'b, W>,
     stats: &'a mut Stats,
     layers: Option<&'a mut LayerTile>,
 }
 
-impl<const W: usize> pulp::WithSimd for Fused<'_, '_, W>
+impl<const W: usize> pulp::WithSimd for Fused<'_, W>
 where
     Width<W>: PacketQuery<W>,
 {
@@ -180,114 +167,20 @@ where
             camera,
             sampler,
             packet,
-            sink,
             stats,
             layers,
         } = self;
-        if vertex::in_lanes(ctx.settings.direct) {
-            vertex::trace(isa, ctx, camera, sampler, packet, (stats, layers))
-        } else {
-            fused(isa, ctx, camera, sampler, packet, (sink, stats, layers))
-        }
+        let mut rays = RayLanes::<W>::default();
+        let mut streams = camera_rays(isa, camera, sampler, packet, &mut rays);
+        let px = (&packet.xs[..packet.n], &packet.ys[..packet.n]);
+        let first_hits = layers.map(|l| (l, px));
+        vertex::paths(isa, ctx, rays, &mut streams, packet.n, (stats, first_hits))
     }
-}
-
-/// The loop itself (see the module doc).
-#[inline(always)]
-fn fused<const W: usize>(
-    isa: Isa,
-    ctx: &Context,
-    camera: &Camera,
-    sampler: &Sampler,
-    packet: &Packet<W>,
-    (sink, stats, mut layers): (&mut LaneSink<W>, &mut Stats, Option<&mut LayerTile>),
-) -> [Vec3; W]
-where
-    Width<W>: PacketQuery<W>,
-{
-    let n = packet.n;
-    let tracer = ctx.tracer;
-    // Camera rays and each lane's stream (the staged loop's, drawn the same way).
-    let mut rays = RayLanes::<W>::default();
-    let mut streams = camera_rays(isa, camera, sampler, packet, &mut rays);
-    let mut active = [false; W];
-    active[..n].fill(true);
-    let mut hits = HitLanes::<W>::default();
-    Width::<W>::intersect(tracer, &rays, &active, &mut hits, true);
-    let mut paths = [Path::default(); W];
-    sink.radiance = [Vec3::ZERO; W];
-    let mut bounces = [Bounce::default(); W];
-    let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
-    let mut numbers = [Vec2::ZERO; W];
-    let mut bouncing = [0u8; W];
-    let mut ray_of = [Ray::new(Vec3::ZERO, Vec3::Z); W];
-    let mut hit_of = [None; W];
-    let mut surfaces: [Option<Surface>; W] = [None; W];
-    let mut live = [0u16; W];
-    let mut drawn: [Option<BsdfSample>; W] = [None; W];
-    while active.iter().any(|&a| a) {
-        // The vertex of each live lane: emission, direct light (its shadow rays to the sink),
-        // and the request for the BSDF sample's numbers of those that go on.
-        // The shading points of the live lanes, set up in lanes ([`surface::set_up`]).
-        let mut n_live = 0;
-        for k in 0..W {
-            if active[k] {
-                (ray_of[k], hit_of[k]) = (rays.get(k), hits.get(k));
-                live[n_live] = k as u16;
-                n_live += 1;
-            }
-        }
-        surface::set_up(
-            isa,
-            ctx.scene,
-            &ray_of,
-            &hit_of,
-            &live[..n_live],
-            &mut surfaces,
-        );
-        // The camera vertex (the first pass of this loop): its hits go to the layers.
-        if let Some(l) = layers.take() {
-            let px = (&packet.xs[..n], &packet.ys[..n]);
-            l.add_hits(ctx, px, &surfaces[..n]);
-        }
-        let mut m = 0;
-        for &k in &live[..n_live] {
-            let k = k as usize;
-            let (ray, surface) = (ray_of[k], surfaces[k]);
-            sink.queue.slot = k as u32;
-            let q = &mut sink.queue;
-            let shaded = paths[k].shade(ctx, &ray, surface, &mut streams[k], stats, q);
-            match shaded {
-                Some((b, u)) => {
-                    (bounces[m], pending[m], bouncing[m]) = (b, u, k as u8);
-                    m += 1;
-                }
-                None => active[k] = false,
-            }
-        }
-        resolve_2d(isa, &pending[..m], &mut numbers[..m]);
-        for j in 0..m {
-            bounces[j].u = numbers[j];
-        }
-        bsdf_lanes::sample(isa, ctx.settings.onb, &bounces[..m], &mut drawn[..m]);
-        for j in 0..m {
-            let k = bouncing[j] as usize;
-            match paths[k].bounce(ctx, &bounces[j], drawn[j], &mut streams[k], stats) {
-                Some(next) => rays.set(k, &next),
-                None => active[k] = false,
-            }
-        }
-        sink.flush(stats);
-        if active.iter().any(|&a| a) {
-            Width::<W>::intersect(tracer, &rays, &active, &mut hits, false);
-        }
-    }
-    std::array::from_fn(|k| paths[k].l + sink.radiance[k])
 }
 
 /// The camera rays of the packet's lanes and their streams: jitters and directions in lanes
 /// where the sampler has them ([`Sampler::pixel_jitters`]; each lane's stream then starts as the
-/// kernel left it), else one at a time from each lane's stream, as the staged loop makes them.
+/// kernel left it), else one at a time from each lane's stream.
 /// Lanes from `packet.n` on get a placeholder stream.
 #[inline(always)]
 fn camera_rays<const W: usize>(
@@ -324,68 +217,5 @@ fn camera_rays<const W: usize>(
             rays.set(k, &camera.generate_ray(x as f32 + j.x, y as f32 + j.y));
         }
         streams
-    }
-}
-
-/// The fused loop's occlusion tests. The estimators hand them to the staged loop's
-/// [`ShadowQueue`] (whose light samples wait to be resolved in lanes across the packet's paths,
-/// as [`ShadowQueue::flush`] resolves them); at the end of each bounce they are written into W
-/// lanes of rays and traced as packet occlusion queries, each unoccluded value added to its
-/// lane's radiance in queue order. The queue's storage lives as long as the sink (a tile).
-pub struct LaneSink<'a, const W: usize> {
-    ctx: &'a Context<'a>,
-    queue: ShadowQueue,
-    /// Each lane's radiance from its unoccluded occlusion tests (and MIS's deferred BSDF
-    /// samples).
-    radiance: [Vec3; W],
-}
-
-impl<'a, const W: usize> LaneSink<'a, W>
-where
-    Width<W>: PacketQuery<W>,
-{
-    pub fn new(isa: Isa, ctx: &'a Context<'a>) -> Self {
-        let mut queue = ShadowQueue::default();
-        queue.isa = isa;
-        Self {
-            ctx,
-            queue,
-            radiance: [Vec3::ZERO; W],
-        }
-    }
-
-    /// Resolves the deferred samples, traces the queued rays and adds each unoccluded value to
-    /// its lane's radiance.
-    #[inline(always)]
-    fn flush(&mut self, stats: &mut Stats) {
-        let ctx = self.ctx;
-        self.queue.resolve_deferred(ctx, stats, &mut self.radiance);
-        let mut rays = RayLanes::<W>::default();
-        let (mut values, mut slots) = ([Vec3::ZERO; W], [0u32; W]);
-        let mut len = 0;
-        let radiance = &mut self.radiance;
-        let mut trace = |rays: &RayLanes<W>, values: &[Vec3; W], slots: &[u32; W], len: usize| {
-            let mut active = [false; W];
-            active[..len].fill(true);
-            let mut occluded = [false; W];
-            Width::<W>::occluded(ctx.tracer, rays, &active, &mut occluded, false);
-            for j in 0..len {
-                if !occluded[j] {
-                    radiance[slots[j] as usize] += values[j];
-                }
-            }
-        };
-        self.queue.drain(|ray, value, slot| {
-            if len == W {
-                trace(&rays, &values, &slots, len);
-                len = 0;
-            }
-            rays.set(len, ray);
-            (values[len], slots[len]) = (value, slot);
-            len += 1;
-        });
-        if len > 0 {
-            trace(&rays, &values, &slots, len);
-        }
     }
 }

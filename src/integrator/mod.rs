@@ -1,23 +1,20 @@
-//! Integrators: the lecture's direct-light estimators (one file each under [`direct`]) and, on
-//! top of them, the path tracer. They see the scene only through [`Context`]: the loaded
-//! [`Scene`](crate::scene::Scene), a [`Tracer`](crate::accel::Tracer) (Embree or a pure-Rust
-//! BVH) and the light sampler; they never know which backend traces.
+//! Integrators: the lecture's direct-light estimators and, on top of them, the path tracer with
+//! next-event estimation, as one path loop over lanes ([`fused`]). The estimators see the scene
+//! only through [`Context`]: the loaded [`Scene`](crate::scene::Scene), a
+//! [`Tracer`](crate::accel::Tracer) (Embree or a pure-Rust BVH) and the light sampler; they never
+//! know which backend traces.
 
 #![forbid(unsafe_code)]
 
-mod bounce;
 mod bsdf;
-pub mod bsdf_lanes;
 mod context;
 pub mod direct;
 pub mod fused;
 mod light_sampler;
 mod method;
-pub mod path;
 mod stats;
 pub mod surface;
 
-pub use bounce::Bounce;
 pub use bsdf::{Bsdf, BsdfSample};
 pub use context::{Context, Settings};
 pub use light_sampler::{LightRef, LightSampler};
@@ -25,13 +22,19 @@ pub use method::{DirectMethod, ParseMethodError, ALL_METHODS};
 pub use stats::Stats;
 pub use surface::Surface;
 
+use crate::accel::RayLanes;
 use crate::geometry::Ray;
 use crate::sampling::SampleStream;
+use crate::simd::Isa;
 use glam::Vec3;
 
 /// Radiance arriving along a camera ray: L_e of what it hits plus the reflected light, direct
 /// (the chosen estimator) and, for `max_depth` > 1, indirect (path tracing with next-event
-/// estimation).
+/// estimation). The render's path loop at W = 1 ([`fused::vertex::paths`]), for tests and
+/// one-off queries.
 pub fn li(ctx: &Context, ray: &Ray, stream: &mut SampleStream, stats: &mut Stats) -> Vec3 {
-    path::li(ctx, ray, stream, stats)
+    let mut rays = RayLanes::<1>::default();
+    rays.set(0, ray);
+    let streams = std::array::from_mut(stream);
+    fused::vertex::paths(Isa::Scalar, ctx, rays, streams, 1, (stats, None))[0]
 }

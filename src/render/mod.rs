@@ -1,7 +1,7 @@
 //! The render loop: 16×16 tiles over rayon, each with a private film tile and private counters
-//! (no locks or atomics per sample), camera samples jittered inside each pixel, and a random
-//! stream keyed by (seed, pixel, sample) so the image does not depend on thread count or
-//! scheduling. Threads get FTZ/DAZ set by the pool's start handler, as Embree recommends.
+//! (no locks or atomics per sample), each tile traced by the path loop in packets of W paths
+//! ([`fused::render_tile`]), camera samples jittered inside each pixel, and a random stream keyed
+//! by (seed, pixel, sample) so the image does not depend on thread count or scheduling. Threads get FTZ/DAZ set by the pool's start handler, as Embree recommends.
 
 #![forbid(unsafe_code)]
 
@@ -10,14 +10,10 @@ pub mod plan;
 use crate::dataset::{LayerFilm, LayerTile};
 use crate::embree::enable_flush_to_zero;
 use crate::film::{ErrorModel, Film, FilmTile};
-use crate::geometry::{Hit, Ray};
-use crate::integrator::direct::shadow::ShadowQueue;
-use crate::integrator::path::Path;
-use crate::integrator::{bsdf_lanes, fused, surface, Bounce, BsdfSample, Context, Stats, Surface};
-use crate::sampling::{resolve_2d, Pending2d, SampleStream, Sampler, SamplerError};
+use crate::integrator::{fused, Context, Stats};
+use crate::sampling::{Sampler, SamplerError};
 use crate::scene::Camera;
 use crate::simd::Isa;
-use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -48,48 +44,6 @@ pub struct RenderOptions {
     /// The instruction set of the lane kernels (default: the widest this CPU has). Images do
     /// not depend on it.
     pub isa: Isa,
-    /// Which path loop renders the tiles.
-    pub path_loop: PathLoop,
-}
-
-/// The path loop that renders a tile: the staged wavefront of [`render_tile`], or the fused loop
-/// of [`crate::integrator::fused`] (W paths in one function, from the camera ray to the film).
-/// Both give the same image up to float rounding; the fused loop is the default (faster on the
-/// peer rows, docs/performance.md round 7).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum PathLoop {
-    Staged,
-    #[default]
-    Fused,
-}
-
-impl PathLoop {
-    pub fn name(self) -> &'static str {
-        match self {
-            PathLoop::Staged => "staged",
-            PathLoop::Fused => "fused",
-        }
-    }
-}
-
-impl std::str::FromStr for PathLoop {
-    type Err = String;
-
-    fn from_str(s: &str) -> Result<PathLoop, String> {
-        match s {
-            "staged" => Ok(PathLoop::Staged),
-            "fused" => Ok(PathLoop::Fused),
-            other => Err(format!(
-                "unknown path loop {other:?}: expected staged or fused"
-            )),
-        }
-    }
-}
-
-impl std::fmt::Display for PathLoop {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
 }
 
 /// What adaptive sampling aims at.
@@ -200,8 +154,6 @@ pub struct RenderSummary {
     pub cancelled: bool,
     /// The plan of the adaptive pilot pass, for goals that plan.
     pub plan: Option<PlanReport>,
-    /// The path loop that ran.
-    pub path_loop: PathLoop,
 }
 
 /// Why a render could not start.
@@ -321,13 +273,11 @@ pub fn render_in(
     let mut stats = Stats::default();
     let mut cancelled = false;
     let start = Instant::now();
-    let path_loop = opts.path_loop;
     let pass = Pass {
         ctx,
         camera,
         sampler: &sampler,
         isa: opts.isa,
-        path_loop,
         window,
         progress: opts.progress,
         cancel,
@@ -383,7 +333,6 @@ pub fn render_in(
         threads: pool.current_num_threads(),
         cancelled,
         plan: plan_report,
-        path_loop,
     })
 }
 
@@ -472,7 +421,6 @@ struct Pass<'a> {
     camera: &'a Camera,
     sampler: &'a Sampler,
     isa: Isa,
-    path_loop: PathLoop,
     window: [u32; 4],
     progress: bool,
     cancel: Option<&'a AtomicBool>,
@@ -488,14 +436,6 @@ enum Work<'a> {
 }
 
 impl Work<'_> {
-    /// Whether some pixel takes its first sample (index 0) in this pass.
-    fn takes_sample_zero(&self) -> bool {
-        match self {
-            Work::Every(r) => r.start == 0 && !r.is_empty(),
-            Work::PerPixel(ranges) => ranges.iter().any(|r| r.start == 0 && !r.is_empty()),
-        }
-    }
-
     /// The samples of pixel `i` (row-major over the whole image).
     #[inline]
     fn of(&self, i: usize) -> std::ops::Range<u32> {
@@ -507,9 +447,8 @@ impl Work<'_> {
 }
 
 impl Pass<'_> {
-    /// Renders the samples `work` names of the window's pixels into `film` (and `layers`, whose
-    /// pixel-centre layers are traced in the pass that takes sample 0). Returns whether it was
-    /// cancelled.
+    /// Renders the samples `work` names of the window's pixels into `film` (and `layers`).
+    /// Returns whether it was cancelled.
     fn run(
         &self,
         pool: &rayon::ThreadPool,
@@ -546,7 +485,6 @@ impl Pass<'_> {
             ProgressBar::hidden()
         };
         let with_layers = layers.is_some();
-        let first = work.takes_sample_zero();
         type Done = (FilmTile, Option<LayerTile>, Stats, bool);
         let done: Vec<Done> = pool.install(|| {
             tiles
@@ -557,35 +495,19 @@ impl Pass<'_> {
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                         return (tile, layer_tile, stats, false);
                     }
-                    if self.path_loop == PathLoop::Fused {
-                        let samples = |x: u32, y: u32| work.of(y as usize * width + x as usize);
-                        let (ctx, camera, sampler) = (self.ctx, self.camera, self.sampler);
-                        let (t, l) = (&mut tile, layer_tile.as_mut());
-                        match fused::width(self.isa) {
-                            16 => fused::render_tile::<16>(
-                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                            ),
-                            8 => fused::render_tile::<8>(
-                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                            ),
-                            _ => fused::render_tile::<1>(
-                                self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                            ),
-                        }
-                    } else {
-                        if let Some(l) = layer_tile.as_mut().filter(|_| first) {
-                            l.trace_centres(self.ctx, self.camera);
-                        }
-                        render_tile(
-                            self.ctx,
-                            self.camera,
-                            self.sampler,
-                            self.isa,
-                            (work, width),
-                            &mut tile,
-                            layer_tile.as_mut(),
-                            &mut stats,
-                        );
+                    let samples = |x: u32, y: u32| work.of(y as usize * width + x as usize);
+                    let (ctx, camera, sampler) = (self.ctx, self.camera, self.sampler);
+                    let (t, l) = (&mut tile, layer_tile.as_mut());
+                    match fused::width(self.isa) {
+                        16 => fused::render_tile::<16>(
+                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
+                        ),
+                        8 => fused::render_tile::<8>(
+                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
+                        ),
+                        _ => fused::render_tile::<1>(
+                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
+                        ),
                     }
                     bar.inc(1);
                     (tile, layer_tile, stats, true)
@@ -606,197 +528,5 @@ impl Pass<'_> {
             }
         }
         cancelled
-    }
-}
-
-/// Pixels of a full tile: the size of the per-tile ray, hit and random-stream buffers.
-const TILE_PIXELS: usize = (TILE_SIZE * TILE_SIZE) as usize;
-
-/// Renders one tile as a wavefront, a sample index at a time (pbrt-v4 §15.1): the tile's camera
-/// rays for that index are generated together and traced as coherent packets
-/// ([`crate::accel::Tracer::intersect_batch`], a tile row per call, in Embree packets of 16 or 8);
-/// then, one path vertex at a time, every live path is shaded by [`Path::step`], which queues its
-/// light samples' occlusion rays, and the tile's queued shadow rays are traced together in packets
-/// ([`ShadowQueue::flush`]) before the continuation rays are traced. Each sample keeps its random
-/// stream keyed by (seed, pixel, sample) and draws from it in the same order as a path traced
-/// alone, and each pixel receives its samples in index order, so the image does not depend on tile
-/// order or thread count. Ray, hit and path buffers live on the stack; the shadow queue is
-/// allocated once per tile. With `layers`, each camera sample's first hit is added to them.
-#[allow(clippy::too_many_arguments)]
-fn render_tile(
-    ctx: &Context,
-    camera: &Camera,
-    sampler: &Sampler,
-    isa: Isa,
-    (work, width): (&Work, usize),
-    tile: &mut FilmTile,
-    mut layers: Option<&mut LayerTile>,
-    stats: &mut Stats,
-) {
-    let (x0, y0, x1, y1) = tile.bounds();
-    let tw = (x1 - x0) as usize;
-    // Each of the tile's pixels' samples, and the sample indices any of them takes.
-    let mut ranges: [std::ops::Range<u32>; TILE_PIXELS] = std::array::from_fn(|_| 0..0);
-    let (mut lo, mut hi) = (u32::MAX, 0);
-    for y in y0..y1 {
-        for x in x0..x1 {
-            let r = work.of(y as usize * width + x as usize);
-            if !r.is_empty() {
-                (lo, hi) = (lo.min(r.start), hi.max(r.end));
-            }
-            ranges[(y - y0) as usize * tw + (x - x0) as usize] = r;
-        }
-    }
-    if lo >= hi {
-        return;
-    }
-    // The tile's pixels that take the current sample, in pixel order, and their coordinates:
-    // chosen once when every pixel takes the same samples, else per sample.
-    let mut pix = [0u16; TILE_PIXELS];
-    let (mut xs, mut ys) = ([0u32; TILE_PIXELS], [0u32; TILE_PIXELS]);
-    let select = |s: u32, pix: &mut [u16; TILE_PIXELS], xs: &mut [u32], ys: &mut [u32]| {
-        let mut n = 0;
-        for (i, r) in ranges[..tw * (y1 - y0) as usize].iter().enumerate() {
-            if r.contains(&s) {
-                pix[n] = i as u16;
-                (xs[n], ys[n]) = (x0 + (i % tw) as u32, y0 + (i / tw) as u32);
-                n += 1;
-            }
-        }
-        n
-    };
-    let uniform = matches!(work, Work::Every(_));
-    let mut n = select(lo, &mut pix, &mut xs, &mut ys);
-    let (mut jx, mut jy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
-    let (mut dx, mut dy, mut dz) = (
-        [0f32; TILE_PIXELS],
-        [0f32; TILE_PIXELS],
-        [0f32; TILE_PIXELS],
-    );
-    let mut index = [0u32; TILE_PIXELS];
-    let (mut ux, mut uy) = ([0f32; TILE_PIXELS], [0f32; TILE_PIXELS]);
-    let mut streams: [SampleStream; TILE_PIXELS] =
-        std::array::from_fn(|_| sampler.stream(x0, y0, lo));
-    let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
-    let mut hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
-    let mut surfaces: [Option<Surface>; TILE_PIXELS] = [None; TILE_PIXELS];
-    let mut packed = [Ray::new(Vec3::ZERO, Vec3::Z); TILE_PIXELS];
-    let mut packed_hits: [Option<Hit>; TILE_PIXELS] = [None; TILE_PIXELS];
-    let mut paths = [Path::default(); TILE_PIXELS];
-    let mut radiance = [Vec3::ZERO; TILE_PIXELS];
-    // Indices of the paths still alive, in pixel order.
-    let mut live = [0u16; TILE_PIXELS];
-    // The vertices that bounce (and their paths), and their BSDF samples.
-    let mut bounces = [Bounce::default(); TILE_PIXELS];
-    let mut bouncing = [0u16; TILE_PIXELS];
-    let mut pending = [Pending2d::Ready(glam::Vec2::ZERO); TILE_PIXELS];
-    let mut numbers = [glam::Vec2::ZERO; TILE_PIXELS];
-    let mut bsdf_samples: [Option<BsdfSample>; TILE_PIXELS] = [None; TILE_PIXELS];
-    let mut shadows = ShadowQueue::default();
-    shadows.isa = isa;
-    for s in lo..hi {
-        if !uniform {
-            n = select(s, &mut pix, &mut xs, &mut ys);
-            if n == 0 {
-                continue;
-            }
-        }
-        let px = (&xs[..n], &ys[..n]);
-        let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-        let lanes = sampler.pixel_jitters(isa, s, px, (&mut jx, &mut jy), first);
-        if lanes.is_some() {
-            camera.ray_directions(isa, px, (&jx, &jy), (&mut dx, &mut dy, &mut dz));
-        }
-        for i in 0..n {
-            (streams[i], rays[i]) = match &lanes {
-                Some(tile) => (
-                    tile.stream(index[i], glam::Vec2::new(ux[i], uy[i])),
-                    Ray::new(camera.eye(), Vec3::new(dx[i], dy[i], dz[i])),
-                ),
-                None => {
-                    let (x, y) = (xs[i], ys[i]);
-                    let mut stream = sampler.stream(x, y, s);
-                    let j = stream.get_pixel_2d();
-                    (stream, camera.generate_ray(x as f32 + j.x, y as f32 + j.y))
-                }
-            };
-            paths[i] = Path::default();
-            radiance[i] = Vec3::ZERO;
-            live[i] = i as u16;
-        }
-        // Packets of a tile row's width: with every pixel rendered they never straddle tile
-        // rows, so they stay coherent for narrow (cropped) tiles.
-        for start in (0..n).step_by(tw) {
-            let r = start..(start + tw).min(n);
-            ctx.tracer
-                .intersect_batch(&rays[r.clone()], &mut hits[r], true);
-        }
-        let mut n_live = n;
-        let mut camera_vertex = true;
-        while n_live > 0 {
-            surface::set_up(isa, ctx.scene, &rays, &hits, &live[..n_live], &mut surfaces);
-            if let Some(l) = layers.as_deref_mut().filter(|_| camera_vertex) {
-                for i in 0..n {
-                    l.count_samples(xs[i], ys[i], 1);
-                }
-                l.add_hits(ctx, (&xs[..n], &ys[..n]), &surfaces[..n]);
-            }
-            camera_vertex = false;
-            // Each live path's vertex, then the numbers and BSDF samples of those that go on, in
-            // lanes.
-            let mut n_bounce = 0;
-            for &i in &live[..n_live] {
-                let i = i as usize;
-                shadows.slot = i as u32;
-                let b = paths[i].shade(
-                    ctx,
-                    &rays[i],
-                    surfaces[i],
-                    &mut streams[i],
-                    stats,
-                    &mut shadows,
-                );
-                if let Some((b, u)) = b {
-                    (bounces[n_bounce], bouncing[n_bounce]) = (b, i as u16);
-                    pending[n_bounce] = u;
-                    n_bounce += 1;
-                }
-            }
-            resolve_2d(isa, &pending[..n_bounce], &mut numbers[..n_bounce]);
-            for (b, &u) in bounces[..n_bounce].iter_mut().zip(&numbers[..n_bounce]) {
-                b.u = u;
-            }
-            let onb = ctx.settings.onb;
-            let drawn = &mut bsdf_samples[..n_bounce];
-            bsdf_lanes::sample(isa, onb, &bounces[..n_bounce], drawn);
-            let mut next_live = 0;
-            for k in 0..n_bounce {
-                let i = bouncing[k] as usize;
-                let bs = bsdf_samples[k];
-                let next = paths[i].bounce(ctx, &bounces[k], bs, &mut streams[i], stats);
-                if let Some(ray) = next {
-                    rays[i] = ray;
-                    live[next_live] = i as u16;
-                    next_live += 1;
-                }
-            }
-            shadows.flush(ctx, stats, &mut radiance);
-            // Continuation rays, gathered and traced in packets: on the point-light box to depth 5
-            // that took 0.94 of the time of one query per ray, on MIS paths 0.97 (16-wide packets).
-            for (k, &i) in live[..next_live].iter().enumerate() {
-                packed[k] = rays[i as usize];
-            }
-            ctx.tracer
-                .intersect_batch(&packed[..next_live], &mut packed_hits[..next_live], false);
-            for (k, &i) in live[..next_live].iter().enumerate() {
-                hits[i as usize] = packed_hits[k];
-            }
-            n_live = next_live;
-        }
-        let batch = sampler.batch_of(s);
-        for i in 0..n {
-            let (x, y) = (xs[i], ys[i]);
-            tile.add_sample_in_batch(x, y, paths[i].l + radiance[i], batch);
-        }
     }
 }

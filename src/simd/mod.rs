@@ -98,18 +98,6 @@ macro_rules! for_lanes {
 }
 pub(crate) use for_lanes;
 
-/// Lane `l` of a chunk's three arrays of lanes (x, y, z) as a vector.
-#[inline(always)]
-pub(crate) fn lane3<const L: usize>(a: &[[f32; L]; 3], l: usize) -> glam::Vec3 {
-    glam::Vec3::new(a[0][l], a[1][l], a[2][l])
-}
-
-/// Stores `v` in lane `l` of a chunk's three arrays of lanes.
-#[inline(always)]
-pub(crate) fn set3<const L: usize>(a: &mut [[f32; L]; 3], l: usize, v: glam::Vec3) {
-    (a[0][l], a[1][l], a[2][l]) = (v.x, v.y, v.z);
-}
-
 impl Default for Isa {
     fn default() -> Isa {
         Isa::detect()

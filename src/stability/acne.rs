@@ -19,8 +19,7 @@ use std::sync::Arc;
 use glam::{DVec3, Vec3};
 
 use crate::geometry::{Ray, TriangleMesh};
-use crate::integrator::direct::area::sample_light_point;
-use crate::integrator::direct::connect::{prepare, shadow_ray, spawn_origin};
+use crate::integrator::direct::connect::{prepare, sample_light_point, shadow_ray, spawn_origin};
 use crate::integrator::{Bsdf, Context, Stats, Surface};
 use crate::sampling::{sample_cosine_hemisphere, Frame, Rng, SampleStream};
 use crate::scene::{load_mesh, Camera, PointLight, Scene, SceneError, SceneFile};

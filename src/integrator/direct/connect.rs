@@ -73,6 +73,15 @@ pub fn light_point(ctx: &Context, light: LightRef, pmf: f32, u: Vec2) -> (LightP
     }
 }
 
+/// One light sample from `u` (the light choice reused as the point's first coordinate): the
+/// point and its density (area measure for emitters, the selection probability alone for point
+/// lights).
+#[inline(always)]
+pub fn sample_light_point(ctx: &Context, u: Vec2) -> Option<(LightPoint, f32)> {
+    let (light, pmf, u) = ctx.lights.sample_2d(u)?;
+    Some(light_point(ctx, light, pmf, u))
+}
+
 /// The geometry of a connection that can carry light.
 #[derive(Clone, Copy, Debug)]
 pub struct Connection {

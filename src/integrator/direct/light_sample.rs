@@ -9,8 +9,7 @@
 //! spherical triangle is within 1% of a hemisphere, its edges approach a great circle and the
 //! inversion in Arvo's method loses precision, so area sampling is the safer choice.
 
-use super::connect::{light_point, LightPoint};
-use crate::integrator::{Context, LightRef, Surface};
+use crate::integrator::Context;
 use crate::sampling::SphericalTriangle;
 use crate::scene::Emitter;
 use glam::Vec3;
@@ -19,17 +18,6 @@ use glam::Vec3;
 pub const MIN_SPHERICAL_SOLID_ANGLE: f32 = 1e-4;
 /// Above this solid angle (sr; 2π − 0.06) emitters are sampled by area.
 pub const MAX_SPHERICAL_SOLID_ANGLE: f32 = 2.0 * std::f32::consts::PI - 0.06;
-
-/// A light sample seen from a shading point.
-#[derive(Clone, Copy, Debug)]
-pub struct LightSample {
-    pub light: LightPoint,
-    /// Solid-angle density of the direction (selection probability included); for a point light
-    /// the selection probability alone, with `delta` set.
-    pub pdf: f32,
-    /// A point light: a delta distribution that no BSDF sample can hit.
-    pub delta: bool,
-}
 
 /// Whether spherical sampling applies to a triangle of solid angle `omega` (false for NaN).
 #[inline(always)]
@@ -77,39 +65,6 @@ pub(crate) fn spherical_point(
         valid: st.valid(wi, pdf) && t > 0.0 && t.is_finite(),
         y: p + t * wi,
         pdf,
-    }
-}
-
-/// Draws a light sample for the shading point `s` from `u` (solid-angle strategy, area
-/// fallback); `u.x` chooses the light and is reused for the point.
-pub fn sample(ctx: &Context, s: &Surface, u: glam::Vec2) -> Option<LightSample> {
-    let (light, pmf, u) = ctx.lights.sample_2d(u)?;
-    if let LightRef::Emitter(i) = light {
-        let e = &ctx.scene.emitters[i as usize];
-        let sp = spherical_point(&e.p, e.n, s.p, u);
-        if sp.applies {
-            return sp.valid.then(|| LightSample {
-                light: LightPoint::on_emitter(e, sp.y),
-                pdf: pmf * sp.pdf,
-                delta: false,
-            });
-        }
-    }
-    let (light_point, pdf) = light_point(ctx, light, pmf, u);
-    match light_point.n {
-        None => Some(LightSample {
-            light: light_point,
-            pdf,
-            delta: true,
-        }),
-        Some(n) => {
-            let pdf = area_to_solid_angle(pdf, n, s.p, light_point.y);
-            (pdf.is_finite() && pdf > 0.0).then_some(LightSample {
-                light: light_point,
-                pdf,
-                delta: false,
-            })
-        }
     }
 }
 

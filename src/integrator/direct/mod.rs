@@ -4,26 +4,19 @@
 //! ([`area`], [`solid_angle`]) pick points on the emitters and test visibility with an occlusion
 //! ray; [`mis`] combines light and BSDF samples.
 
-pub mod area;
-mod area_lanes;
 pub mod connect;
 pub mod cosine;
 pub mod directions;
 pub mod fibonacci;
 pub mod grid;
 pub mod light_sample;
-pub mod mis;
-mod mis_lanes;
 pub mod mis_terms;
-pub mod shadow;
-pub mod solid_angle;
 pub mod uniform;
 
 use super::{Bsdf, Context, DirectMethod, Stats, Surface};
 use crate::accel::{PacketQuery, Width};
 use crate::sampling::SampleStream;
 use glam::{DVec3, Vec3};
-use shadow::{Occlusion, ShadowSink, TraceNow};
 
 /// An estimator's mean (1/n) Σ contributions, summed in f64, as f32 radiance: a channel beyond
 /// f32's range saturates at `f32::MAX` instead of becoming ∞ (and ∞ · 0 = NaN further on).
@@ -42,50 +35,6 @@ pub(crate) fn mean_radiance(sum: DVec3, n: u32) -> Vec3 {
 #[inline(always)]
 pub(crate) fn geometry_weight(le_f: Vec3, a: f32, b: f32, c: f32, d: f32) -> DVec3 {
     le_f.as_dvec3() * (f64::from(a) * f64::from(b) / (f64::from(c) * f64::from(d)))
-}
-
-/// The reflected direct light at `s` towards `s.wo`, by the estimator the settings name, with
-/// every occlusion ray traced at once.
-pub fn estimate(ctx: &Context, s: &Surface, stream: &mut SampleStream, stats: &mut Stats) -> Vec3 {
-    let mut now = TraceNow::new(ctx.tracer);
-    let bsdf = Bsdf::at(ctx.scene, s);
-    let mut vis = Occlusion::new(&mut now, Vec3::ONE, ctx.settings.samples);
-    let (l, _) = estimate_with(ctx, s, &bsdf, stream, stats, &mut vis, false);
-    l + now.sum
-}
-
-/// [`estimate`] for a path vertex with BSDF `bsdf` whose throughput β is `vis.beta`: returns β
-/// times the part of the estimate that needs no occlusion ray (traced here, or nothing), and
-/// sends the light samples' occlusion tests, already scaled by β, through `vis`.
-/// `share_bsdf_sample`: the caller will continue the path with a BSDF sample and asks [`mis`] to
-/// count it as its first BSDF sample; the returned flag says whether it did (the estimator ran
-/// and is MIS), i.e. whether the caller must weigh the emitter that sample reaches.
-pub fn estimate_with<S: ShadowSink>(
-    ctx: &Context,
-    s: &Surface,
-    bsdf: &Bsdf,
-    stream: &mut SampleStream,
-    stats: &mut Stats,
-    vis: &mut Occlusion<'_, S>,
-    share_bsdf_sample: bool,
-) -> (Vec3, bool) {
-    if bsdf.is_black() || ctx.lights.is_empty() || !ctx.lights.any_above(s.p, s.ng, s.scale) {
-        stats.skipped_shading_points += 1;
-        return (Vec3::ZERO, false);
-    }
-    let n = vis.n;
-    if n == 0 {
-        return (Vec3::ZERO, false);
-    }
-    let shared = share_bsdf_sample && ctx.settings.direct == DirectMethod::Mis;
-    let beta = vis.beta;
-    let l = match ctx.settings.direct {
-        DirectMethod::Area => area::estimate(ctx, s, bsdf, stream, stats, vis),
-        DirectMethod::SolidAngle => solid_angle::estimate(ctx, s, bsdf, stream, stats, vis),
-        DirectMethod::Mis => mis::estimate(ctx, s, bsdf, stream, stats, vis, shared),
-        _ => estimate_directions::<16>(ctx, s, bsdf, n, stream, stats),
-    };
-    (beta * l, shared)
 }
 
 /// The reflected direct light at `s` by the settings' direction estimator (grid, Fibonacci,

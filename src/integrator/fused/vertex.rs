@@ -1,55 +1,56 @@
-//! The path loop over a packet of W paths with the vertex in lanes, for the light-sample
-//! estimators (area, solid angle, MIS) with emitter triangles and point lights, Lambert + Phong.
-//! The path state (β, L, the ray, the depth, the previous vertex's MIS terms, the active mask)
-//! lives in lane variables of [`trace`]; at each vertex (Kajiya 1986, Veach 1997 ch. 10):
+//! The path loop over a packet of W paths (Kajiya 1986; Veach 1997 ch. 10), for every
+//! direct-light estimator, with emitter triangles and point lights, Lambert + Phong. The path
+//! state (β, L, the ray, the depth, the previous vertex's MIS terms, the active mask) lives in
+//! lane variables of [`paths`]; at each vertex:
 //!
 //! 1. L += β L_e where the camera ray hits an emitter, or, where the ray is MIS's first BSDF
 //!    sample at the previous vertex, β L_e w_bsdf / N ([`super::mis::emitter_reached`]);
+//!    emitters that a continuation ray reaches are not counted otherwise, since the direct
+//!    estimate at the previous vertex holds them;
 //! 2. the shading points and their BSDFs ([`super::shading::set_up`]);
-//! 3. direct light: N light samples per lane, each one's occlusion ray written straight into an
-//!    occlusion packet of W lanes ([`super::light`]), and with MIS its BSDF strategy's samples
-//!    ([`super::mis::bsdf_strategy`]); L += β (1/N) Σ w V;
+//! 3. direct light, L += β L_r: N light samples per lane, each one's occlusion ray written
+//!    straight into an occlusion packet of W lanes ([`super::light`]), and with MIS its BSDF
+//!    strategy's samples ([`super::mis::bsdf_strategy`]); or the lecture's direction estimators,
+//!    each lane's N rays from its shading point W at a time ([`estimate_directions`]);
 //! 4. the BSDF sample ω_i, β *= f_r |cos θ| / p, Russian roulette after
-//!    [`RR_START_DEPTH`] bounces (survival q = min(1, max β), β /= q), and the next ray written
-//!    into the packet's lanes for one closest-hit query.
+//!    [`RR_START_DEPTH`] bounces (survival q = min(1, max β), β /= q, which keeps the estimator
+//!    unbiased), and the next ray written into the packet's lanes for one closest-hit query.
 //!
-//! Each lane draws its numbers from its own stream with the calls, in the order, of
-//! [`crate::integrator::path::Path::step`] (2D requests taken in draw order and computed
-//! together by [`resolve_2d`]), and each lane computes that code's operations, so the image is
-//! the staged loop's up to the order of the sums, and the counters are equal.
+//! Each lane draws its numbers from its own stream in a fixed order (its estimator's, then the
+//! continuation's; 2D requests taken in draw order and computed together by [`resolve_2d`]), and
+//! every lane's arithmetic is the same for any W, so the image does not depend on W.
 
 #![allow(clippy::needless_range_loop)]
 
 use super::light::{self, ShadowLanes};
 use super::mis::{self, SharedSample};
 use super::shading::{self, BsdfLanes, SurfaceLanes};
-use super::{camera_rays, Packet};
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
 use crate::integrator::direct::connect::SHADOW_MARGIN;
 use crate::integrator::direct::estimate_directions;
-use crate::integrator::path::RR_START_DEPTH;
 use crate::integrator::{Context, DirectMethod, Stats};
-use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream, Sampler};
-use crate::scene::Camera;
+use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream};
 use crate::simd::lanes::{F32s, Mask, V3s};
 use crate::simd::Isa;
 use glam::{Vec2, Vec3};
 
-/// Whether [`trace`] runs the estimator `method` (the others run lane by lane).
-pub fn in_lanes(_method: DirectMethod) -> bool {
-    true
-}
+/// Bounces before Russian roulette may end a path: early vertices carry most of the light.
+pub const RR_START_DEPTH: u32 = 3;
 
-/// The radiance of each camera sample of `packet` (lanes `0..packet.n`).
+/// The first-hit layers of a packet's camera samples and the pixels (x, y) of its lanes.
+pub type FirstHits<'a, const W: usize> = (&'a mut LayerTile, (&'a [u32], &'a [u32]));
+
+/// The radiance along each of the camera rays `rays` of lanes `0..n`, each lane drawing from
+/// its stream; with `first_hits`, the camera hits are added to the layers at the pixels given.
 #[inline(always)]
-pub(super) fn trace<const W: usize>(
+pub fn paths<const W: usize>(
     isa: Isa,
     ctx: &Context,
-    camera: &Camera,
-    sampler: &Sampler,
-    packet: &Packet<W>,
-    (stats, mut layers): (&mut Stats, Option<&mut LayerTile>),
+    mut rays: RayLanes<W>,
+    streams: &mut [SampleStream; W],
+    n: usize,
+    (stats, mut first_hits): (&mut Stats, Option<FirstHits<W>>),
 ) -> [Vec3; W]
 where
     Width<W>: PacketQuery<W>,
@@ -57,13 +58,11 @@ where
     let settings = &ctx.settings;
     let max_depth = settings.max_depth;
     let mis = settings.direct == DirectMethod::Mis;
-    let mut rays = RayLanes::<W>::default();
-    let mut streams = camera_rays(isa, camera, sampler, packet, &mut rays);
     let mut active = Mask::splat(false);
-    active.0[..packet.n].fill(true);
+    active.0[..n].fill(true);
     let mut hits = HitLanes::<W>::default();
     Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, true);
-    stats.camera_rays += packet.n as u64;
+    stats.camera_rays += n as u64;
     let mut l = V3s::<W>::default();
     let mut beta = V3s::<W>::splat(Vec3::ONE);
     let mut shared = SharedSample {
@@ -84,11 +83,11 @@ where
         }
         let (s, bsdf) = shading::set_up(ctx, &rays, &hits, active);
         // The camera hits go to the first-hit layers: shading normal and diffuse albedo.
-        if let Some(layers) = layers.take() {
-            for k in 0..packet.n {
+        if let Some((layers, (xs, ys))) = first_hits.take() {
+            for k in 0..n {
                 if active.0[k] {
                     let (ns, kd) = (s.ns.lane(k), bsdf.kd.lane(k));
-                    layers.add_hit(packet.xs[k], packet.ys[k], ns, kd);
+                    layers.add_hit(xs[k], ys[k], ns, kd);
                 }
             }
         }
@@ -130,7 +129,7 @@ where
             beta,
         };
         let next = if last { Mask::splat(false) } else { active };
-        let (ld, u) = vertex.direct(&mut streams, lit, share, next, stats);
+        let (ld, u) = vertex.direct(streams, lit, share, next, stats);
         l = l + ld;
         if last {
             break;
@@ -213,9 +212,7 @@ where
 {
     /// The direct light at the lanes `lit` (β times the estimate, counted in `stats`), and the
     /// numbers of the continuation's BSDF sample at the lanes `next`, each lane's drawn after its
-    /// estimator's, as [`crate::integrator::direct::estimate_with`] and
-    /// [`crate::integrator::path::Path::step`] draw them. `share`: MIS leaves its first BSDF
-    /// sample to the continuation.
+    /// estimator's. `share`: MIS leaves its first BSDF sample to the continuation.
     #[inline(always)]
     fn direct(
         &self,
