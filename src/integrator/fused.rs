@@ -17,7 +17,7 @@
 mod bsdf;
 mod light;
 mod mis;
-mod shading;
+pub(super) mod shading;
 pub mod vertex;
 
 use super::{Context, Stats};

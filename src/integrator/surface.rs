@@ -11,9 +11,8 @@
 //! world winding (see [`Emitter`](crate::scene::Emitter)). Vertex colours are interpolated in the
 //! mesh, as a transform does not change them.
 
-use crate::geometry::{triangle_scale, Hit, Ray};
+use crate::geometry::{Hit, Ray};
 use crate::scene::Scene;
-use crate::scene::{geometric_normal_f32, geometric_normal_f64};
 use glam::Vec3;
 
 /// A shading point.
@@ -43,50 +42,11 @@ pub struct Surface {
 }
 
 impl Surface {
-    #[inline(always)]
+    /// The shading point of `hit`, the closest hit of `ray`: the path loop's set-up of its
+    /// shading points at W = 1 ([`super::fused::shading::surface`]).
+    #[inline]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
-        let tri = scene.geometry.world_triangle(hit.inst_id, hit.prim_id);
-        Self::finish(scene, hit, tri, geometry(tri, hit.u, hit.v, ray.d))
-    }
-
-    /// The set-up after [`geometry`]: the normals' orientation, the shading normal and the
-    /// vertex colour, for the hit on the world triangle `tri`.
-    #[inline(always)]
-    pub(crate) fn finish(scene: &Scene, hit: &Hit, tri: [Vec3; 3], g: Geometry) -> Self {
-        let (mesh, transform) = scene.geometry.get(hit.inst_id);
-        let wo = g.wo;
-        let ng_raw = if g.ng_ok {
-            g.ng_raw
-        } else {
-            geometric_normal_f64(tri)
-        };
-        let front = (ng_raw.dot(wo) >= 0.0) != transform.is_mirrored();
-        // Flips as multiplications by ±1 keep the normals in registers (a branch made the
-        // compiler store them piecewise and reload them whole: a store-forwarding stall).
-        let ng = ng_raw * if ng_raw.dot(wo) >= 0.0 { 1.0 } else { -1.0 };
-        // Without vertex normals the shading normal is the geometric one: reuse it.
-        let ns = match mesh.normals() {
-            Some(_) => {
-                let n = scene.shading_normal_at(hit.inst_id, hit.prim_id, hit.u, hit.v);
-                n * if n.dot(ng) < 0.0 { -1.0 } else { 1.0 }
-            }
-            None => ng,
-        };
-        let albedo = mesh.colors().map(|c| {
-            let [i0, i1, i2] = mesh.indices()[hit.prim_id as usize];
-            (1.0 - hit.u - hit.v) * c[i0 as usize] + hit.u * c[i1 as usize] + hit.v * c[i2 as usize]
-        });
-        Self {
-            p: g.p,
-            ng,
-            ns,
-            wo,
-            prim: hit.prim_id,
-            inst: hit.inst_id,
-            scale: g.scale,
-            front,
-            albedo,
-        }
+        super::fused::shading::surface(scene, ray, hit)
     }
 
     /// Emitted radiance towards the viewer: emitters are one-sided, emitting on their front.
@@ -96,30 +56,5 @@ impl Surface {
             Some(e) if self.front => e.le,
             _ => Vec3::ZERO,
         }
-    }
-}
-
-/// The part of a shading point's set-up with no branch and no load beyond the triangle: the
-/// position (1 − u − v) a + u b + v c, ω_o, the unit winding normal in single precision (and
-/// whether that is right, see [`geometric_normal_f32`]) and the offset scale.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Geometry {
-    p: Vec3,
-    wo: Vec3,
-    ng_raw: Vec3,
-    ng_ok: bool,
-    scale: f32,
-}
-
-#[inline(always)]
-pub(crate) fn geometry(tri: [Vec3; 3], u: f32, v: f32, d: Vec3) -> Geometry {
-    let [a, b, c] = tri;
-    let (ng_raw, ng_ok) = geometric_normal_f32(tri);
-    Geometry {
-        p: (1.0 - u - v) * a + u * b + v * c,
-        wo: -d.normalize(),
-        ng_raw,
-        ng_ok,
-        scale: triangle_scale(tri),
     }
 }

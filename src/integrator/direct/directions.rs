@@ -89,9 +89,9 @@ where
         active[..len].fill(true);
         let mut hits = HitLanes::<W>::default();
         Width::<W>::intersect(ctx.tracer, rays, &active, &mut hits, false);
-        for l in 0..len {
+        for (l, &term) in terms[..len].iter().enumerate() {
             let wi = Vec3::new(rays.d[0][l], rays.d[1][l], rays.d[2][l]);
-            *sum += contribution(ctx, s, bsdf, wi, terms[l], hits.get(l));
+            *sum += contribution(ctx, s, bsdf, wi, term, hits.get(l));
         }
     };
     for u in points {

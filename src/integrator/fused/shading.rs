@@ -8,8 +8,9 @@
 
 use crate::accel::{HitLanes, RayLanes};
 use crate::geometry::offset_ray_origin_lanes;
+use crate::geometry::{Hit, Ray};
 use crate::integrator::{Bsdf, Context, Surface};
-use crate::scene::geometric_normal_f64;
+use crate::scene::{geometric_normal_f64, Scene};
 use crate::simd::lanes::{F32s, Mask, U32s, V3s};
 use glam::Vec3;
 
@@ -72,20 +73,19 @@ impl<const W: usize> BsdfLanes<W> {
     }
 }
 
-/// The shading points of the lanes `live` of the packet (`rays`, their closest `hits`), the
-/// values of [`crate::integrator::Surface::new`], and each one's BSDF ([`Bsdf::at`]). The triangles' corners are
+/// The shading points of the lanes `live` of the packet (`rays`, their closest `hits`), as
+/// [`Surface`]s by component, and each one's BSDF ([`Bsdf::at`]). The triangles' corners are
 /// loaded lane by lane; the point (1 − u − v) a + u b + v c, ω_o = −d/|d|, the winding normal
 /// (b − a) × (c − a) normalized, its orientation towards ω_o and the offset scale run over the
 /// lanes; per lane again only the loads that depend on the mesh (vertex normals and colours,
 /// the material) and the double-precision normal of a degenerate triangle.
 #[inline(always)]
 pub(super) fn set_up<const W: usize>(
-    ctx: &Context,
+    scene: &Scene,
     rays: &RayLanes<W>,
     hits: &HitLanes<W>,
     live: Mask<W>,
 ) -> (SurfaceLanes<W>, BsdfLanes<W>) {
-    let scene = ctx.scene;
     let zero = V3s::<W>::default();
     let (mut a, mut b, mut c) = (zero, zero, zero);
     let mut mirrored = Mask::<W>::splat(false);
@@ -176,6 +176,22 @@ pub(super) fn set_up<const W: usize>(
         front,
     };
     (s, bsdf)
+}
+
+/// The shading point of one hit ([`Surface::new`]): [`set_up`] at W = 1, with the vertex colour
+/// as the albedo where the mesh has colours.
+#[inline]
+pub(crate) fn surface(scene: &Scene, ray: &Ray, hit: &Hit) -> Surface {
+    let mut rays = RayLanes::<1>::default();
+    rays.set(0, ray);
+    let mut hits = HitLanes::<1>::default();
+    hits.set(0, Some(*hit));
+    let (s, bsdf) = set_up(scene, &rays, &hits, Mask([true]));
+    let colored = scene.geometry.get(hit.inst_id).0.colors().is_some();
+    Surface {
+        albedo: colored.then(|| bsdf.kd.lane(0)),
+        ..s.lane(0)
+    }
 }
 
 /// a × b, in glam's order of operations.

@@ -81,7 +81,7 @@ where
         if !active.any() {
             break;
         }
-        let (s, bsdf) = shading::set_up(ctx, &rays, &hits, active);
+        let (s, bsdf) = shading::set_up(ctx.scene, &rays, &hits, active);
         // The camera hits go to the first-hit layers: shading normal and diffuse albedo.
         if let Some((layers, (xs, ys))) = first_hits.take() {
             for k in 0..n {
