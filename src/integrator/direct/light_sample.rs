@@ -82,8 +82,9 @@ pub(crate) fn area_to_solid_angle(pdf_area: f32, n: Vec3, p: Vec3, y: Vec3) -> f
     }
 }
 
-/// The density with which [`sample`] would produce the point `y` on emitter `index` from `p`
-/// (used to weigh a BSDF-sampled ray that hit that emitter).
+/// The density with which the solid-angle strategy (spherical triangle, area fallback) would
+/// produce the point `y` on emitter `index` from `p` (used to weigh a BSDF-sampled ray that hit
+/// that emitter).
 pub fn pdf(ctx: &Context, p: Vec3, index: usize, y: Vec3) -> f32 {
     let e = &ctx.scene.emitters[index];
     let pmf = ctx.lights.emitter_pmf(index);

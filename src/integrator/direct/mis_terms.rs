@@ -1,6 +1,6 @@
 //! The weight of MIS's BSDF strategy (Veach 1997 ch. 9): the power heuristic (eq 9.13) of a BSDF
 //! sample that reached an emitter against the N light samples that could have drawn the same
-//! point ([`crate::integrator::fused::mis`] runs both strategies in lanes).
+//! point (the path loop's `fused/mis.rs` runs both strategies in lanes).
 
 use super::light_sample;
 use crate::integrator::Context;

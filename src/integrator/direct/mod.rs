@@ -1,8 +1,11 @@
-//! Direct light: estimators of L_r = ∫ V L_e f_r |cos θ| dω at a shading point (DESIGN.md §1),
-//! one file per method. Direction estimators ([`grid`], [`fibonacci`], [`uniform`], [`cosine`])
-//! shoot a ray per direction and count light where it hits an emitter; light estimators
-//! ([`area`], [`solid_angle`]) pick points on the emitters and test visibility with an occlusion
-//! ray; [`mis`] combines light and BSDF samples.
+//! Direct light: estimators of L_r = ∫ V L_e f_r |cos θ| dω at a shading point (DESIGN.md §1).
+//! The direction estimators, one file per method ([`grid`], [`fibonacci`], [`uniform`],
+//! [`cosine`], over [`directions`]), shoot a ray per direction and count light where it hits an
+//! emitter. The light-sample estimators pick points on the emitters and test visibility with an
+//! occlusion ray, in lanes inside the path loop's vertex: area sampling (lecture method 5) and
+//! solid-angle sampling in [`crate::integrator::fused`]'s `light.rs`, over the light points of
+//! [`connect`] and [`light_sample`]; MIS, which combines light and BSDF samples, in its `mis.rs`,
+//! with [`mis_terms`].
 
 pub mod connect;
 pub mod cosine;
