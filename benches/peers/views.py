@@ -1,6 +1,10 @@
 """Many views of one large mesh: lumiere in one process (`--cameras`), lumiere in one process
 per view (load and build paid per view), and Mitsuba 3 from one load (mitsuba_views.py), in
-interleaved rounds; whole-process wall times, their medians and the ratios of each round.
+interleaved rounds; whole-process wall times, their medians and the ratios of each round. Each
+lumiere process also writes `--stats`, and every round prints where lumiere's time went (load,
+BVH build, the CPU seconds and the seconds waited for a CPU taken by other processes of the two
+together, the views' render, its CPU seconds and its threads' seconds waited), summed over the
+processes of a runner.
 
     python3 benches/peers/views.py MESH.ply [--views 16] [--size 128] [--spp 4] [--threads 2] \
         [--rounds 3] [--point-light 3,4,5,60,60,60] [--lumiere target/release/lumiere] \
@@ -29,6 +33,20 @@ def wall(cmd):
     return time.perf_counter() - t0
 
 
+def parts(stats_file):
+    """Load, build, their CPU and wait seconds, render, render CPU and render wait seconds of one
+    `--stats` file."""
+    with open(stats_file) as f:
+        s = json.load(f)["seconds"]
+    keys = ["load", "build", "before_views_cpu", "before_views_wait", "render", "render_cpu",
+            "render_wait"]
+    return {k: s.get(k) or 0.0 for k in keys}
+
+
+def add(a, b):
+    return {k: a.get(k, 0.0) + v for k, v in b.items()}
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("mesh")
@@ -52,15 +70,22 @@ def main():
                    + settings, check=True)
     cams = os.path.join(orbit, "transforms.json")
 
+    stats = os.path.join(a.work, "stats.json")
+    breakdown = {}
+
     def one_process():
-        return wall([a.lumiere, "render", a.mesh, "--cameras", cams, "--out-dir",
-                     os.path.join(a.work, "one")] + settings)
+        t = wall([a.lumiere, "render", a.mesh, "--cameras", cams, "--out-dir",
+                  os.path.join(a.work, "one"), "--stats", stats] + settings)
+        breakdown["one process"] = parts(stats)
+        return t
 
     def per_view_processes():
-        t = 0.0
+        t, b = 0.0, {}
         for k in range(a.views):
             t += wall([a.lumiere, "render", a.mesh, "--cameras", cams, "--frames", str(k),
-                       "--out-dir", os.path.join(a.work, "each")] + settings)
+                       "--out-dir", os.path.join(a.work, "each"), "--stats", stats] + settings)
+            b = add(b, parts(stats))
+        breakdown[f"{a.views} processes"] = b
         return t
 
     def mitsuba():
@@ -78,6 +103,8 @@ def main():
             times[name].append(run())
         row = {name: round(t[-1], 2) for name, t in times.items()}
         print(f"round {r + 1}: {json.dumps(row)}", flush=True)
+        for name, b in breakdown.items():
+            print(f"  {name}: " + ", ".join(f"{k} {v:.2f}" for k, v in b.items()), flush=True)
     one = times["lumiere, one process"]
     print(f"\n{a.views} views of {a.mesh}, {a.size}x{a.size}, {a.spp} spp, {a.threads} threads:")
     for name, t in times.items():
