@@ -1,7 +1,8 @@
 //! What Linux's `/proc` says this process has used so far: CPU time (of the calling thread, or of
-//! every thread) and peak resident memory. Each reader returns `None` where the kernel does not
-//! report the value (another system, `/proc` not mounted). `render --stats` and `info` report
-//! them; `bench-accel` times its single-thread tracing by the thread's CPU time.
+//! every thread), the time its threads waited for a CPU, minor page faults and peak resident
+//! memory. Each reader returns `None` where the kernel does not report the value (another system,
+//! `/proc` not mounted). `render --stats` and `info` report them; `bench-accel` times its
+//! single-thread tracing by the thread's CPU time.
 
 /// CPU time this thread has run, in seconds (`/proc/thread-self/schedstat`, nanoseconds), so
 /// that traversal throughput is not deflated by other processes sharing the cores.
@@ -29,11 +30,28 @@ pub fn process_cpu_seconds() -> Option<f64> {
 /// time spent between them when no thread ended in between (a render's worker threads that
 /// live across views).
 pub fn live_threads_cpu_seconds() -> Option<f64> {
-    Some(live_threads()?.iter().map(|&(_, s)| s).sum())
+    Some(live_threads()?.iter().map(|&(_, s, _)| s).sum())
 }
 
-/// Each live thread of this process as (thread id, CPU seconds), from `/proc/self/task`.
-fn live_threads() -> Option<Vec<(u64, f64)>> {
+/// The seconds this process's live threads have spent runnable but waiting for a CPU (the
+/// second field of `/proc/self/task/*/schedstat`, the scheduler's run-queue delay): time lost to
+/// other threads and processes on the same cores, which [`live_threads_cpu_seconds`] does not
+/// count.
+pub fn live_threads_wait_seconds() -> Option<f64> {
+    Some(live_threads()?.iter().map(|&(_, _, w)| w).sum())
+}
+
+/// Minor page faults of the whole process so far (`minflt` of `/proc/self/stat`): pages
+/// touched for the first time (or after being given back to the kernel).
+pub fn minor_faults() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &s[s.rfind(')')? + 1..];
+    rest.split_whitespace().nth(7)?.parse().ok()
+}
+
+/// Each live thread of this process as (thread id, CPU seconds, run-queue wait seconds), from
+/// `/proc/self/task`.
+fn live_threads() -> Option<Vec<(u64, f64, f64)>> {
     let mut threads = Vec::new();
     for task in std::fs::read_dir("/proc/self/task").ok()? {
         let Ok(task) = task else { continue };
@@ -44,8 +62,10 @@ fn live_threads() -> Option<Vec<(u64, f64)>> {
         let Ok(s) = std::fs::read_to_string(task.path().join("schedstat")) else {
             continue;
         };
-        let ns = s.split_whitespace().next()?.parse::<u64>().ok()?;
-        threads.push((tid, ns as f64 * 1e-9));
+        let mut fields = s.split_whitespace();
+        let ns = fields.next()?.parse::<u64>().ok()?;
+        let wait_ns = fields.next()?.parse::<u64>().ok()?;
+        threads.push((tid, ns as f64 * 1e-9, wait_ns as f64 * 1e-9));
     }
     Some(threads)
 }
@@ -89,6 +109,19 @@ mod tests {
     }
 
     #[test]
+    fn minor_faults_count_first_touched_pages() {
+        // 64 MiB of fresh pages, each written once: at least one fault per 2 MiB (a huge page)
+        // and in practice one per 4 kB page.
+        let a = minor_faults().unwrap();
+        let mut v = vec![0u8; 64 << 20];
+        v.iter_mut().step_by(4096).for_each(|x| *x = 1);
+        std::hint::black_box(&v);
+        let b = minor_faults().unwrap();
+        assert!(b >= a + 32, "{a} {b}");
+        assert!(live_threads_wait_seconds().is_some_and(|w| w >= 0.0));
+    }
+
+    #[test]
     fn live_threads_cpu_time_counts_another_thread() {
         // A second thread spins until its own CPU clock has counted 20 ms, then sends its id
         // (from the `/proc/thread-self` link, `PID/task/TID`) and waits to be read before it
@@ -111,7 +144,10 @@ mod tests {
         let total = live_threads_cpu_seconds().unwrap();
         read.0.send(()).unwrap();
         t.join().unwrap();
-        let spun = threads.iter().find(|&&(id, _)| id == tid).map(|&(_, s)| s);
+        let spun = threads
+            .iter()
+            .find(|&&(id, ..)| id == tid)
+            .map(|&(_, s, _)| s);
         assert!(spun.is_some_and(|s| s >= 0.02), "{tid} {threads:?}");
         assert!(total >= spun.unwrap(), "{total} {threads:?}");
     }

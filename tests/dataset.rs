@@ -550,6 +550,32 @@ fn frame_shards_merged_by_listing_are_one_run() {
 }
 
 #[test]
+fn stats_give_each_views_cpu_wait_and_page_faults() {
+    let t = TempDir::new("dataset", "stats");
+    let (dir, stats) = (t.path("v"), t.path("s.json"));
+    run(&orbit_args(s(&dir), "3", &["--stats", s(&stats)]));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let views = v["views"].as_array().unwrap();
+    assert_eq!(views.len(), 3, "{v}");
+    for view in views {
+        let num = |k: &str| view[k].as_f64().unwrap_or_else(|| panic!("{k}: {view}"));
+        assert!(num("cpu_seconds") > 0.0, "{view}");
+        assert!(num("wait_seconds") >= 0.0, "{view}");
+        assert!(view["minor_faults"].is_u64(), "{view}");
+    }
+    let seconds = &v["seconds"];
+    for k in [
+        "render_cpu",
+        "render_wait",
+        "before_views_cpu",
+        "before_views_wait",
+    ] {
+        assert!(seconds[k].as_f64().is_some_and(|x| x >= 0.0), "{k}: {v}");
+    }
+}
+
+#[test]
 fn resume_after_ctrl_c_finishes_the_set_identical_to_one_run() {
     let t = TempDir::new("dataset", "resume");
     let (one, cut) = (t.path("one"), t.path("cut"));

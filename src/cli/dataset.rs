@@ -180,6 +180,11 @@ struct ViewStats {
     render_seconds: f64,
     /// CPU seconds of the render's threads over the view's render (all threads).
     cpu_seconds: Option<f64>,
+    /// Seconds the render's threads were runnable but waiting for a CPU over the view's render
+    /// (time taken by other threads and processes on the same cores).
+    wait_seconds: Option<f64>,
+    /// Minor page faults of the process over the view's render (pages touched the first time).
+    minor_faults: Option<u64>,
     write_seconds: f64,
     rays: u64,
     /// Peak (`VmHWM`) and current (`VmRSS`) resident bytes after the view.
@@ -198,6 +203,12 @@ pub(crate) fn render_views(
     plan: Plan,
     build_seconds: f64,
 ) -> Result<()> {
+    // What the load and the build took of the CPU, and how long the threads that did them
+    // (still alive: the main thread and the build's) waited for a CPU taken by other processes.
+    let before_views = (
+        procstat::process_cpu_seconds(),
+        procstat::live_threads_wait_seconds(),
+    );
     let dir = &plan.dir;
     std::fs::create_dir_all(dir)
         .with_context(|| format!("creating --out-dir {}", dir.display()))?;
@@ -237,6 +248,8 @@ pub(crate) fn render_views(
                 skipped: true,
                 render_seconds: 0.0,
                 cpu_seconds: None,
+                wait_seconds: None,
+                minor_faults: None,
                 write_seconds: 0.0,
                 rays: 0,
                 peak_rss_bytes: None,
@@ -253,6 +266,8 @@ pub(crate) fn render_views(
             layer_film.reset(cam.width(), cam.height());
         }
         let cpu_start = procstat::live_threads_cpu_seconds();
+        let wait_start = procstat::live_threads_wait_seconds();
+        let faults_start = procstat::minor_faults();
         let out = render_in(
             &mut ws,
             ctx,
@@ -264,6 +279,12 @@ pub(crate) fn render_views(
         let cpu_seconds = procstat::live_threads_cpu_seconds()
             .zip(cpu_start)
             .map(|(b, a)| b - a);
+        let wait_seconds = procstat::live_threads_wait_seconds()
+            .zip(wait_start)
+            .map(|(b, a)| b - a);
+        let minor_faults = procstat::minor_faults()
+            .zip(faults_start)
+            .map(|(b, a)| b.saturating_sub(a));
         if out.cancelled {
             return Err(interrupted(rendered, skipped, &plan, k));
         }
@@ -294,6 +315,8 @@ pub(crate) fn render_views(
             skipped: false,
             render_seconds: out.seconds,
             cpu_seconds,
+            wait_seconds,
+            minor_faults,
             write_seconds: write_start.elapsed().as_secs_f64(),
             rays: out.stats.rays(),
             peak_rss_bytes: procstat::peak_rss_bytes(),
@@ -320,6 +343,7 @@ pub(crate) fn render_views(
     if let Some(path) = &a.stats {
         let render_total: f64 = per_view.iter().map(|v| v.render_seconds).sum();
         let render_cpu: f64 = per_view.iter().filter_map(|v| v.cpu_seconds).sum();
+        let render_wait: f64 = per_view.iter().filter_map(|v| v.wait_seconds).sum();
         let json = serde_json::json!({
             "scene": a.scene.scene.display().to_string(),
             "cameras": plan.list.source.display().to_string(),
@@ -334,6 +358,9 @@ pub(crate) fn render_views(
                 "views": views_seconds,
                 "render": render_total,
                 "render_cpu": render_cpu,
+                "render_wait": render_wait,
+                "before_views_cpu": before_views.0,
+                "before_views_wait": before_views.1,
             },
             "rays": totals.rays(),
             "path_loop": { "asked": opts.path_loop.name(), "used": path_loop.name() },
