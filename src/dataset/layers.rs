@@ -190,9 +190,6 @@ pub struct LayerTile {
     y1: u32,
     /// Whether the centre rays were traced (the tile's first pass).
     centres: bool,
-    /// The last instance whose triangles all have one material, and that material's `Kd`: the
-    /// samples' albedo without the material look-up while they hit it.
-    uniform_kd: Option<(u32, Vec3)>,
     pixels: Vec<PixelLayers>,
 }
 
@@ -205,7 +202,6 @@ impl LayerTile {
             x1,
             y1,
             centres: false,
-            uniform_kd: None,
             pixels: vec![PixelLayers::default(); n],
         }
     }
@@ -216,58 +212,11 @@ impl LayerTile {
         &mut self.pixels[(y - self.y0) as usize * w + (x - self.x0) as usize]
     }
 
-    /// The albedo at a surface: the vertex colour, else the material's `Kd`.
-    #[inline(always)]
-    fn albedo(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
-        if let Some(a) = s.albedo {
-            return a;
-        }
-        match self.uniform_kd {
-            Some((inst, kd)) if inst == s.inst => kd,
-            _ => self.albedo_looked_up(ctx, s),
-        }
-    }
-
-    /// [`LayerTile::albedo`] through the scene's material look-up, remembering the instance's
-    /// `Kd` if all its triangles share it.
-    #[inline(never)]
-    fn albedo_looked_up(&mut self, ctx: &Context, s: &Surface) -> Vec3 {
-        let scene = ctx.scene;
-        let kd = scene.material_at(s.inst, s.prim).kd;
-        let shading = &scene.instance_shading[s.inst as usize];
-        let mesh = scene.geometry.instances[s.inst as usize].mesh as usize;
-        let uniform = shading.material != crate::scene::NO_OVERRIDE
-            || scene.geometry.meshes[mesh]
-                .per_triangle_materials()
-                .is_none();
-        if uniform {
-            self.uniform_kd = Some((s.inst, kd));
-        }
-        kd
-    }
-
     /// Counts `n` more camera samples of pixel `(x, y)` (their hits come through
-    /// [`LayerTile::add_hits`]).
+    /// [`LayerTile::add_hit`]).
     #[inline]
     pub fn count_samples(&mut self, x: u32, y: u32, n: u32) {
         self.at(x, y).samples += n;
-    }
-
-    /// Adds the camera samples of the pixels `(xs[k], ys[k])` whose ray hit: `surfaces[k]`
-    /// (nothing for a miss; the samples are counted by [`LayerTile::count_samples`]).
-    #[inline]
-    pub fn add_hits(
-        &mut self,
-        ctx: &Context,
-        (xs, ys): (&[u32], &[u32]),
-        surfaces: &[Option<Surface>],
-    ) {
-        for ((&x, &y), s) in xs.iter().zip(ys).zip(surfaces) {
-            if let Some(s) = s {
-                let kd = self.albedo(ctx, s);
-                self.add_hit(x, y, s.ns, kd);
-            }
-        }
     }
 
     /// Adds one camera sample of pixel `(x, y)` that hit a point with shading normal `ns` and
@@ -278,25 +227,6 @@ impl LayerTile {
         p.hits += 1;
         p.normal_sum += ns;
         p.albedo_sum += kd;
-    }
-
-    /// Traces the ray through every pixel's centre of the tile, a row at a time, and keeps its
-    /// hit's values.
-    pub fn trace_centres(&mut self, ctx: &Context, camera: &Camera) {
-        self.centres = true;
-        const ROW: usize = crate::render::TILE_SIZE as usize;
-        let mut rays = [Ray::new(Vec3::ZERO, Vec3::Z); ROW];
-        let mut hits: [Option<Hit>; ROW] = [None; ROW];
-        let n = (self.x1 - self.x0) as usize;
-        let xs: [u32; ROW] = std::array::from_fn(|k| self.x0 + k as u32);
-        for y in self.y0..self.y1 {
-            for k in 0..n {
-                rays[k] = camera.generate_ray(xs[k] as f32 + 0.5, y as f32 + 0.5);
-            }
-            ctx.tracer.intersect_batch(&rays[..n], &mut hits[..n], true);
-            let ys = [y; ROW];
-            self.keep_centres(ctx, camera, (&xs[..n], &ys[..n]), (&rays, &hits));
-        }
     }
 
     /// Starts a pixel block of the fused loop, whose pixel `(x, y)` takes the samples `r` of
@@ -352,7 +282,7 @@ impl LayerTile {
 
     /// Keeps the values of the centre rays `rays[k]` of the pixels `(xs[k], ys[k])` that hit
     /// (`hits[k]`). Many centre rays of a dataset view miss: the shading point is set up for the
-    /// hits alone ([`Surface::new`]; `surface::set_up` in lanes took more instructions).
+    /// hits alone, one at a time ([`Surface::new`]; a set-up of all the lanes took more instructions).
     #[inline]
     fn keep_centres(
         &mut self,
