@@ -22,6 +22,15 @@ const FLOAT_SCALE: f32 = 1.0 / 65536.0;
 /// Offset in units of the last place, per unit of normal (the paper's `int_scale()`).
 const INT_SCALE: f32 = 256.0;
 
+/// |INT_SCALE n| is clamped to this (2^22) before it is truncated to an integer: the largest
+/// magnitude at which [`MAGIC`] still holds every integer exactly. A normal of length ≤ 2^14
+/// is never clamped.
+const INT_LIMIT: f32 = 4_194_304.0;
+/// 1.5 · 2^23: for |x| ≤ 2^22, x + MAGIC lies in [2^23, 2^24), where the float's ulp is 1, so
+/// the sum is x rounded to an integer, which the low bits of its bit pattern hold (offset by
+/// MAGIC's own bits).
+const MAGIC: f32 = 12_582_912.0;
+
 /// The smallest scale [`offset_ray_origin_scaled`] uses (2^−100): keeps the absolute offset a
 /// normal float, so flush-to-zero cannot erase it, for triangles at or next to the origin.
 const MIN_SCALE: f32 = 7.888_609e-31;
@@ -45,12 +54,40 @@ pub fn offset_ray_origin_scaled(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
         if p.abs() < origin {
             return p + absolute * n;
         }
-        let of_i = (INT_SCALE * n) as i32;
+        let of_i = int_offset_clamped(n) as i32;
         let bits = p.to_bits() as i32;
         let moved = if p < 0.0 { bits - of_i } else { bits + of_i };
         f32::from_bits(moved as u32)
     };
     Vec3::new(axis(p.x, n.x), axis(p.y, n.y), axis(p.z, n.z))
+}
+
+/// INT_SCALE n clamped to ±[`INT_LIMIT`], 0 for a NaN `n`: the offset in ulps before truncation,
+/// which both the scalar and the lane offsets then truncate towards zero (the scalar one with
+/// Rust's cast, the lanes with [`truncate_lanes`]), so that they agree for every `n`.
+#[inline(always)]
+fn int_offset_clamped(n: f32) -> f32 {
+    let x = INT_SCALE * n;
+    let clamped = x.max(-INT_LIMIT).min(INT_LIMIT);
+    // Zero where x is NaN, as a bit mask: with an `if`, LLVM kept a branch in the lane loop,
+    // which stopped it from vectorizing.
+    let keep = u32::from(x == x).wrapping_neg();
+    f32::from_bits(clamped.to_bits() & keep)
+}
+
+/// `x as i32` for |x| ≤ 2^22 in operations that vectorize on every instruction set (Rust's
+/// saturating cast stays one `cvttss2si` and its fix-ups per lane): x rounded to the nearest
+/// integer through the [`MAGIC`] sum, moved one step towards zero where that rounding went away
+/// from zero, and the integer read off the bits of the (exact) sum of that and [`MAGIC`].
+#[inline(always)]
+fn truncate_lanes(x: f32) -> i32 {
+    let r = (x + MAGIC) - MAGIC;
+    let t = if r.abs() > x.abs() {
+        r - 1f32.copysign(x)
+    } else {
+        r
+    };
+    ((t + MAGIC).to_bits() as i32).wrapping_sub(MAGIC.to_bits() as i32)
 }
 
 /// The largest |coordinate| of a triangle's corners: the `scale` of points computed on it.
@@ -77,7 +114,7 @@ pub fn offset_ray_origin_lanes<const W: usize>(
         for l in 0..W {
             let scale = scale[l].max(MIN_SCALE);
             let (p, n) = (p[axis][l], n[axis][l]);
-            let of_i = (INT_SCALE * n) as i32;
+            let of_i = truncate_lanes(int_offset_clamped(n));
             let bits = p.to_bits() as i32;
             let moved = if p < 0.0 {
                 bits.wrapping_sub(of_i)
@@ -111,13 +148,35 @@ mod tests {
                     p[axis][l] = (rng.next_f32() - 0.5) * e;
                     n[axis][l] = rng.next_f32() * 2.0 - 1.0;
                 }
+                // Normals far from unit length, and NaN: the clamp and the truncation must agree.
+                if l == 7 {
+                    let e = (rng.next_f32() * 60.0 - 20.0).exp2();
+                    n[0][l] = (rng.next_f32() - 0.5) * e;
+                    n[1][l] = f32::NAN;
+                    n[2][l] = (rng.next_f32() * 2.0 - 1.0) * 16384.0;
+                }
                 scale[l] = if l == 0 { 0.0 } else { rng.next_f32() * 8.0 };
             }
             let out = offset_ray_origin_lanes(p, n, scale);
             for l in 0..8 {
                 let at = |a: &[[f32; 8]; 3]| Vec3::new(a[0][l], a[1][l], a[2][l]);
                 let want = offset_ray_origin_scaled(at(&p), at(&n), scale[l]);
-                assert_eq!(at(&out), want, "lane {l}");
+                let same = (0..3).all(|a| out[a][l].to_bits() == want[a].to_bits());
+                assert!(same, "lane {l}: {:?} vs {want:?}", at(&out));
+            }
+        }
+    }
+
+    #[test]
+    fn truncation_in_lanes_is_the_cast() {
+        // Every half-integer step of [-2^22, 2^22] near zero and near the ends, and random values.
+        let mut rng = crate::sampling::Rng::new(3, 0, 0);
+        let steps = (-2048..=2048).map(|k| k as f32 * 0.25);
+        let ends = (0..4096).map(|k| INT_LIMIT - k as f32 * 0.5);
+        let random = (0..100_000).map(|_| (rng.next_f32() * 2.0 - 1.0) * INT_LIMIT);
+        for x in steps.chain(ends).chain(random) {
+            for x in [x, -x] {
+                assert_eq!(truncate_lanes(x), x as i32, "{x}");
             }
         }
     }
