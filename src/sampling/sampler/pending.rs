@@ -11,7 +11,7 @@
 
 use super::sobol_stream::{low_mask_32, pair_key, point_32, set_key, SobolStream};
 use crate::sampling::sobol::{directions_reversed, scramble_index_32};
-use crate::simd::{for_lanes, Isa};
+use crate::simd::Isa;
 use glam::Vec2;
 
 /// A 2D request whose values may not be computed yet.
@@ -66,14 +66,26 @@ impl pulp::WithSimd for Resolve<'_> {
                     _ => (0, 0, 0, 0),
                 };
             }
-            for_lanes!(m, LANES, |l| {
-                // SobolStream::get_pair at dimension 4 · set, for an index of ≤ 32 bits.
-                let set_key = set_key(key[l], set[l]);
-                let shuffled = scramble_index_32(index[l], set_key) & low_mask_32(bits[l]);
-                let keys = pair_key(set_key, 0);
-                x[l] = point_32(shuffled, &v0, keys as u32);
-                y[l] = point_32(shuffled, &v1, (keys >> 32) as u32);
-            });
+            // A loop of constant trip count, which LLVM vectorizes whole (one of `0..m` stays
+            // scalar): half a chunk when that holds the requests, else a whole one. The lanes
+            // past `m` hold earlier or placeholder requests; their values are not read.
+            macro_rules! points {
+                ($lanes:expr) => {
+                    for l in 0..$lanes {
+                        // SobolStream::get_pair at dimension 4 · set, for an index of ≤ 32 bits.
+                        let set_key = set_key(key[l], set[l]);
+                        let shuffled = scramble_index_32(index[l], set_key) & low_mask_32(bits[l]);
+                        let keys = pair_key(set_key, 0);
+                        x[l] = point_32(shuffled, &v0, keys as u32);
+                        y[l] = point_32(shuffled, &v1, (keys >> 32) as u32);
+                    }
+                };
+            }
+            if m <= LANES / 2 {
+                points!(LANES / 2);
+            } else {
+                points!(LANES);
+            }
             for (l, (p, out)) in chunk[..m].iter().zip(out.iter_mut()).enumerate() {
                 *out = match *p {
                     Pending2d::Sobol(s, _) if s.bits <= 32 => Vec2::new(x[l], y[l]),
