@@ -189,6 +189,24 @@ fn embree_valid(ray: &Ray) -> bool {
         && !ray.tfar.is_nan()
 }
 
+/// The lanes `active` whose rays Embree accepts ([`embree_valid`] of each lane), in one loop
+/// over the lanes with no branch (every comparison made, `&` in place of `&&`), so that it
+/// vectorizes.
+#[inline(always)]
+fn valid_lanes<const W: usize>(rays: &RayLanes<W>, active: &[bool; W]) -> [bool; W] {
+    const FLT_LARGE: f32 = 1.844e18;
+    let mut on = *active;
+    for l in 0..W {
+        let small = |v: &[f32; W]| v[l].abs() <= FLT_LARGE;
+        let (o, d) = (&rays.o, &rays.d);
+        let finite = small(&o[0]) & small(&o[1]) & small(&o[2]);
+        let finite = finite & small(&d[0]) & small(&d[1]) & small(&d[2]);
+        let t = (rays.tnear[l], rays.tfar[l]);
+        on[l] &= finite & (t.0 == t.0) & (t.1 == t.1);
+    }
+    on
+}
+
 /// A valid ray with an empty range, in place of an invalid one in a packet: Embree misses it.
 const EMPTY_RAY: Ray = Ray {
     o: glam::Vec3::ZERO,
@@ -215,14 +233,8 @@ macro_rules! packet_query {
     ($t:expr, $rays:expr, $active:expr, $hits:expr, $coherent:expr, $packet:ident, $valid:ident, $f:ident) => {{
         let (rays, hits) = ($rays, $hits);
         let mut p = rtc::$packet::default();
-        let mut on = *$active;
-        for (l, on) in on.iter_mut().enumerate() {
-            let r = rays.get(l);
-            *on = *on && embree_valid(&r);
-            if *on {
-                p.set_ray(l, r.o, r.d, r.tnear, r.tfar);
-            }
-        }
+        let on = valid_lanes(rays, $active);
+        p.set_rays(&rays.o, &rays.d, (&rays.tnear, &rays.tfar), &on);
         $t.scene
             .$f(&mut p, &rtc::$valid::from_active(&on), $coherent);
         for (l, &on) in on.iter().enumerate() {
@@ -236,14 +248,8 @@ macro_rules! occluded_query {
     ($t:expr, $rays:expr, $active:expr, $out:expr, $coherent:expr, $packet:ident, $valid:ident, $f:ident) => {{
         let (rays, out) = ($rays, $out);
         let mut p = rtc::$packet::default();
-        let mut on = *$active;
-        for (l, on) in on.iter_mut().enumerate() {
-            let r = rays.get(l);
-            *on = *on && embree_valid(&r);
-            if *on {
-                p.set_ray(l, r.o, r.d, r.tnear, r.tfar);
-            }
-        }
+        let on = valid_lanes(rays, $active);
+        p.set_rays(&rays.o, &rays.d, (&rays.tnear, &rays.tfar), &on);
         $t.scene
             .$f(&mut p, &rtc::$valid::from_active(&on), $coherent);
         for (l, &on) in on.iter().enumerate() {

@@ -59,6 +59,26 @@ macro_rules! set_lane {
     }};
 }
 
+/// Stores every lane's ray of an `RTCRay8/16` from arrays of lanes, the empty ray where `$on`
+/// is false ([`set_lane`]'s fields, with selects in place of the lane index).
+macro_rules! set_lanes {
+    ($p:expr, $o:expr, $d:expr, $t:expr, $on:expr) => {{
+        let (p, o, d, (tnear, tfar), on) = (&mut $p, $o, $d, $t, $on);
+        for l in 0..on.len() {
+            let pick = |v: f32, empty: f32| if on[l] { v } else { empty };
+            (p.org_x[l], p.org_y[l]) = (pick(o[0][l], 0.0), pick(o[1][l], 0.0));
+            p.org_z[l] = pick(o[2][l], 0.0);
+            (p.dir_x[l], p.dir_y[l]) = (pick(d[0][l], 0.0), pick(d[1][l], 0.0));
+            p.dir_z[l] = pick(d[2][l], 1.0);
+            (p.tnear[l], p.tfar[l]) = (pick(tnear[l], 1.0), pick(tfar[l], 0.0));
+            p.time[l] = 0.0;
+            p.mask[l] = u32::MAX;
+            p.id[l] = l as u32;
+            p.flags[l] = 0;
+        }
+    }};
+}
+
 macro_rules! packets {
     ($rayhit:ident, $ray:ident, $sys_rayhit:ident, $sys_ray:ident, $w:expr) => {
         /// A packet of rays and their closest hits for Embree's packet intersection.
@@ -83,6 +103,20 @@ macro_rules! packets {
                 self.0.hit.geomID[l] = sys::LUMIERE_RTC_INVALID_GEOMETRY_ID;
                 self.0.hit.primID[l] = sys::LUMIERE_RTC_INVALID_GEOMETRY_ID;
                 self.0.hit.instID[0][l] = sys::LUMIERE_RTC_INVALID_GEOMETRY_ID;
+            }
+
+            /// Every lane's ray from arrays of lanes, in one loop with no branch: lane `l` gets
+            /// `o`, `d`, `tnear`, `tfar` at `l` where `on[l]`, else the empty ray (o = 0, d = +z,
+            /// t in [1, 0]), which Embree accepts and misses.
+            #[inline(always)]
+            pub fn set_rays(
+                &mut self,
+                o: &[[f32; $w]; 3],
+                d: &[[f32; $w]; 3],
+                t: (&[f32; $w], &[f32; $w]),
+                on: &[bool; $w],
+            ) {
+                set_lanes!(self.0.ray, o, d, t, on);
             }
 
             /// Lane `l`'s closest hit after the query, with Embree's ids (`None` for a miss or
@@ -117,6 +151,20 @@ macro_rules! packets {
             #[inline(always)]
             pub fn set_ray(&mut self, l: usize, o: Vec3, d: Vec3, tnear: f32, tfar: f32) {
                 set_lane!(self.0, l, o, d, tnear, tfar);
+            }
+
+            /// Every lane's ray from arrays of lanes, in one loop with no branch: lane `l` gets
+            /// `o`, `d`, `tnear`, `tfar` at `l` where `on[l]`, else the empty ray (o = 0, d = +z,
+            /// t in [1, 0]), which Embree accepts and misses.
+            #[inline(always)]
+            pub fn set_rays(
+                &mut self,
+                o: &[[f32; $w]; 3],
+                d: &[[f32; $w]; 3],
+                t: (&[f32; $w], &[f32; $w]),
+                on: &[bool; $w],
+            ) {
+                set_lanes!(self.0, o, d, t, on);
             }
 
             /// Whether lane `l` was occluded (Embree sets its `tfar` to -∞); false for an
