@@ -202,7 +202,7 @@ fn valid_lanes<const W: usize>(rays: &RayLanes<W>, active: &[bool; W]) -> [bool;
         let finite = small(&o[0]) & small(&o[1]) & small(&o[2]);
         let finite = finite & small(&d[0]) & small(&d[1]) & small(&d[2]);
         let t = (rays.tnear[l], rays.tfar[l]);
-        on[l] &= finite & (t.0 == t.0) & (t.1 == t.1);
+        on[l] &= finite & !t.0.is_nan() & !t.1.is_nan();
     }
     on
 }

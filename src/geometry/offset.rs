@@ -71,7 +71,7 @@ fn int_offset_clamped(n: f32) -> f32 {
     let clamped = x.max(-INT_LIMIT).min(INT_LIMIT);
     // Zero where x is NaN, as a bit mask: with an `if`, LLVM kept a branch in the lane loop,
     // which stopped it from vectorizing.
-    let keep = u32::from(x == x).wrapping_neg();
+    let keep = u32::from(!x.is_nan()).wrapping_neg();
     f32::from_bits(clamped.to_bits() & keep)
 }
 
