@@ -68,7 +68,7 @@ pub fn offset_ray_origin_scaled(p: Vec3, n: Vec3, scale: f32) -> Vec3 {
 #[inline(always)]
 fn int_offset_clamped(n: f32) -> f32 {
     let x = INT_SCALE * n;
-    let clamped = x.max(-INT_LIMIT).min(INT_LIMIT);
+    let clamped = x.clamp(-INT_LIMIT, INT_LIMIT);
     // Zero where x is NaN, as a bit mask: with an `if`, LLVM kept a branch in the lane loop,
     // which stopped it from vectorizing.
     let keep = u32::from(!x.is_nan()).wrapping_neg();
