@@ -187,7 +187,6 @@ pub struct LayerTile {
     x0: u32,
     y0: u32,
     x1: u32,
-    y1: u32,
     /// Whether the centre rays were traced (the tile's first pass).
     centres: bool,
     pixels: Vec<PixelLayers>,
@@ -200,7 +199,6 @@ impl LayerTile {
             x0,
             y0,
             x1,
-            y1,
             centres: false,
             pixels: vec![PixelLayers::default(); n],
         }

@@ -79,25 +79,6 @@ impl Isa {
     }
 }
 
-/// `for_lanes!(m, L, |l| body)` runs `body` for the lanes `l` in `0..m` of a chunk of `L`, as
-/// two loops: a full chunk's has a constant trip count, which LLVM vectorizes whole. A macro, not
-/// a function taking a closure: with the closure, the kernels' loops were left scalar (measured:
-/// the AVX-512 instructions of the light-sample kernels fell from 791 to 301).
-macro_rules! for_lanes {
-    ($m:expr, $lanes:expr, |$l:ident| $body:expr) => {
-        if $m == $lanes {
-            for $l in 0..$lanes {
-                $body;
-            }
-        } else {
-            for $l in 0..$m {
-                $body;
-            }
-        }
-    };
-}
-pub(crate) use for_lanes;
-
 impl Default for Isa {
     fn default() -> Isa {
         Isa::detect()
