@@ -1,5 +1,5 @@
 //! The path loop: W camera samples traced from the camera ray to the film by one function
-//! ([`trace_packet`], then [`vertex::paths`]), generic over W (16 lanes under AVX-512, 8 under
+//! ([`render_tile`], then [`vertex::paths`]), generic over W (16 lanes under AVX-512, 8 under
 //! AVX2, 1 for the scalar instruction set and for [`crate::integrator::li`]), as Mitsuba 3's LLVM
 //! megakernel and Embree's `pathtracer_ispc` run their path loops: the packet's path state (β, L,
 //! the ray, the depth, the previous vertex's MIS terms, the active mask) stays in local lane
@@ -15,7 +15,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod bsdf;
-mod light;
+pub(crate) mod light;
 mod mis;
 pub(super) mod shading;
 pub mod vertex;
@@ -49,11 +49,11 @@ pub fn width(isa: Isa) -> usize {
 }
 
 /// The camera samples of one packet: lane `k` < `n` is sample `sample` of pixel `(xs[k], ys[k])`.
-pub struct Packet<const W: usize> {
-    pub xs: [u32; W],
-    pub ys: [u32; W],
-    pub n: usize,
-    pub sample: u32,
+struct Packet<const W: usize> {
+    xs: [u32; W],
+    ys: [u32; W],
+    n: usize,
+    sample: u32,
 }
 
 /// Renders the samples `samples(x, y)` of the pixels of `tile` with the fused loop of width W:
@@ -109,8 +109,15 @@ pub fn render_tile<const W: usize>(
                 if p.n == 0 {
                     continue;
                 }
-                let io = (&mut *stats, layers.as_deref_mut());
-                let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
+                let l = isa.run(Fused {
+                    isa,
+                    ctx,
+                    camera,
+                    sampler,
+                    packet: &p,
+                    stats: &mut *stats,
+                    layers: layers.as_deref_mut(),
+                });
                 for k in 0..p.n {
                     tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));
                 }
@@ -121,28 +128,6 @@ pub fn render_tile<const W: usize>(
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`), traced by the fused
 /// loop inside a function compiled for `isa` (the camera hits added to `layers`).
-pub fn trace_packet<const W: usize>(
-    isa: Isa,
-    ctx: &Context,
-    camera: &Camera,
-    sampler: &Sampler,
-    packet: &Packet<W>,
-    (stats, layers): (&mut Stats, Option<&mut LayerTile>),
-) -> [Vec3; W]
-where
-    Width<W>: PacketQuery<W>,
-{
-    isa.run(Fused {
-        isa,
-        ctx,
-        camera,
-        sampler,
-        packet,
-        stats,
-        layers,
-    })
-}
-
 struct Fused<'a, const W: usize> {
     isa: Isa,
     ctx: &'a Context<'a>,
@@ -161,20 +146,12 @@ where
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> [Vec3; W] {
-        let Fused {
-            isa,
-            ctx,
-            camera,
-            sampler,
-            packet,
-            stats,
-            layers,
-        } = self;
+        let (isa, packet) = (self.isa, self.packet);
         let mut rays = RayLanes::<W>::default();
-        let mut streams = camera_rays(isa, camera, sampler, packet, &mut rays);
+        let mut streams = camera_rays(isa, self.camera, self.sampler, packet, &mut rays);
         let px = (&packet.xs[..packet.n], &packet.ys[..packet.n]);
-        let first_hits = layers.map(|l| (l, px));
-        vertex::paths(isa, ctx, rays, &mut streams, packet.n, (stats, first_hits))
+        let io = (self.stats, self.layers.map(|l| (l, px)));
+        vertex::paths(isa, self.ctx, rays, &mut streams, packet.n, io)
     }
 }
 

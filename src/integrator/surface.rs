@@ -11,7 +11,7 @@
 //! world winding (see [`Emitter`](crate::scene::Emitter)). Vertex colours are interpolated in the
 //! mesh, as a transform does not change them.
 
-use crate::geometry::{Hit, Ray};
+use crate::geometry::{offset_ray_origin_scaled, Hit, Ray};
 use crate::scene::Scene;
 use glam::Vec3;
 
@@ -47,6 +47,13 @@ impl Surface {
     #[inline]
     pub fn new(scene: &Scene, ray: &Ray, hit: &Hit) -> Self {
         super::fused::shading::surface(scene, ray, hit)
+    }
+
+    /// The origin of every ray leaving the point: p offset off its surface, relative to the
+    /// scale of its triangle (see [`offset_ray_origin_scaled`]).
+    #[inline(always)]
+    pub fn spawn_origin(&self) -> Vec3 {
+        offset_ray_origin_scaled(self.p, self.ng, self.scale)
     }
 
     /// Emitted radiance towards the viewer: emitters are one-sided, emitting on their front.

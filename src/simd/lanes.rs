@@ -257,6 +257,13 @@ impl<const W: usize> V3s<W> {
         Self::new(self.x * s, self.y * s, self.z * s)
     }
 
+    /// The lanes whose three components are all zero.
+    #[inline(always)]
+    pub fn is_zero(self) -> Mask<W> {
+        let zero = F32s::splat(0.0);
+        self.x.eq(zero) & self.y.eq(zero) & self.z.eq(zero)
+    }
+
     /// The largest component of each lane (glam's `max_element`: `x.max(y).max(z)`).
     #[inline(always)]
     pub fn max_element(self) -> F32s<W> {
@@ -277,6 +284,20 @@ impl<const W: usize> V3s<W> {
 impl<const W: usize> Default for V3s<W> {
     fn default() -> Self {
         Self::splat(glam::Vec3::ZERO)
+    }
+}
+
+/// Zero in every lane.
+impl<const W: usize> Default for F32s<W> {
+    fn default() -> Self {
+        Self([0.0; W])
+    }
+}
+
+/// No lane set.
+impl<const W: usize> Default for Mask<W> {
+    fn default() -> Self {
+        Self([false; W])
     }
 }
 

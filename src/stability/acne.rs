@@ -2,9 +2,9 @@
 //! transformed in code (in f64, rounded once), the light keeps its radiance, so the image of the
 //! area estimator is the same at every placement.
 //!
-//! For every first hit, light samples are drawn exactly as the area estimator draws them and the
-//! samples that could carry light ([`prepare`]) are tested with the estimator's own
-//! [`shadow_ray`]. An occluded one is traced again with a closest-hit query on the same segment
+//! For every first hit, light samples are drawn by the path loop's own area-estimator code at one
+//! lane ([`area_shadow_ray`]), and the samples that could carry light are tested with the
+//! occlusion ray that code builds. An occluded one is traced again with a closest-hit query on the same segment
 //! and counted as acne when the blocker is
 //! - the receiver's own triangle, a coplanar neighbour of it, or anything at t below
 //!   [`TINY_T`] (receiver-side acne), or
@@ -19,8 +19,8 @@ use std::sync::Arc;
 use glam::{DVec3, Vec3};
 
 use crate::geometry::{Ray, TriangleMesh};
-use crate::integrator::direct::connect::{prepare, sample_light_point, shadow_ray, spawn_origin};
-use crate::integrator::{Bsdf, Context, Stats, Surface};
+use crate::integrator::fused::light::area_shadow_ray;
+use crate::integrator::{Bsdf, Context, LightRef, Stats, Surface};
 use crate::sampling::{sample_cosine_hemisphere, Frame, Rng, SampleStream};
 use crate::scene::{load_mesh, Camera, PointLight, Scene, SceneError, SceneFile};
 
@@ -203,15 +203,15 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                 }
                 r.shading_points += 1;
                 for _ in 0..ctx.settings.samples {
-                    let Some((light, _pdf)) = sample_light_point(ctx, stream.get_2d()) else {
+                    let u = stream.get_2d();
+                    let Some((light, _, _)) = ctx.lights.sample_2d(u) else {
                         break;
                     };
-                    let Some(_) = prepare(&sp, &bsdf, &light, &mut stats) else {
+                    let Some(sray) = area_shadow_ray(ctx, (&ray, &hit), u, &mut stats) else {
                         continue;
                     };
                     r.light_samples += 1;
                     r.shadow_rays += 1;
-                    let sray = shadow_ray(&sp, &light);
                     if !ctx.tracer.occluded(&sray) {
                         continue;
                     }
@@ -224,11 +224,10 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     };
                     if coplanar(scene, h.prim_id, sp.prim) || h.t < TINY_T {
                         r.acne_receiver += 1;
-                    } else if light
-                        .prim
-                        .is_some_and(|(_, lp)| coplanar(scene, h.prim_id, lp))
-                    {
-                        r.acne_light += 1;
+                    } else if let LightRef::Emitter(i) = light {
+                        if coplanar(scene, h.prim_id, scene.emitters[i as usize].prim) {
+                            r.acne_light += 1;
+                        }
                     }
                 }
                 // One closest-hit direction ray from the same offset origin.
@@ -238,7 +237,7 @@ pub fn measure_acne(ctx: &Context, camera: &Camera, spp: u32) -> AcneReport {
                     continue;
                 }
                 r.direction_rays += 1;
-                let dray = Ray::new(spawn_origin(&sp), wi);
+                let dray = Ray::new(sp.spawn_origin(), wi);
                 if let Some(h) = ctx.tracer.intersect(&dray) {
                     if coplanar(scene, h.prim_id, sp.prim) || h.t < TINY_T * diag {
                         r.direction_self_hits += 1;

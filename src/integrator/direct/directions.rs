@@ -1,7 +1,6 @@
 //! The common step of every direction estimator: trace ω_i from the shading point and, if the
 //! ray reaches the front of an emitter, return L_e f_r |cos θ| / pdf(ω_i).
 
-use super::connect::spawn_origin;
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::geometry::Hit;
 use crate::integrator::{Bsdf, Context, Stats, Surface};
@@ -73,7 +72,7 @@ pub fn estimate_points<const W: usize>(
 where
     Width<W>: PacketQuery<W>,
 {
-    let origin = spawn_origin(s);
+    let origin = s.spawn_origin();
     let mut sum = Vec3::ZERO;
     let mut count = 0u32;
     let mut rays = RayLanes::<W>::default();

@@ -32,8 +32,9 @@ fn spherical_triangle(e: &Emitter, p: Vec3) -> Option<SphericalTriangle> {
     spherical_applies(st.solid_angle()).then_some(st)
 }
 
-/// The spherical-triangle step of [`sample`] for an emitter triangle (`corners`, emitting-side
-/// normal `n`) seen from `p`, without a branch so that the light-sample lanes run it per lane.
+/// The spherical-triangle step of a solid-angle light sample for an emitter triangle (`corners`,
+/// emitting-side normal `n`) seen from `p`, without a branch so that the light-sample lanes run
+/// it per lane.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct SphericalPoint {
     /// The solid angle is in the range where spherical sampling applies (else: area sampling).

@@ -3,11 +3,10 @@
 //! [`cosine`], over [`directions`]), shoot a ray per direction and count light where it hits an
 //! emitter. The light-sample estimators pick points on the emitters and test visibility with an
 //! occlusion ray, in lanes inside the path loop's vertex: area sampling (lecture method 5) and
-//! solid-angle sampling in [`crate::integrator::fused`]'s `light.rs`, over the light points of
-//! [`connect`] and [`light_sample`]; MIS, which combines light and BSDF samples, in its `mis.rs`,
+//! solid-angle sampling in [`crate::integrator::fused`]'s `light.rs`, over the spherical-triangle
+//! points of [`light_sample`]; MIS, which combines light and BSDF samples, in its `mis.rs`,
 //! with [`mis_terms`].
 
-pub mod connect;
 pub mod cosine;
 pub mod directions;
 pub mod fibonacci;

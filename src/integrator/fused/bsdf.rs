@@ -14,7 +14,7 @@ use glam::{Vec2, Vec3};
 use std::f32::consts::FRAC_1_PI;
 
 /// A BSDF sample in each lane: ω_i, f_r(ω_o → ω_i), its density and whether it exists.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct SampleLanes<const W: usize> {
     pub wi: V3s<W>,
     pub f: V3s<W>,
@@ -60,12 +60,7 @@ impl<const W: usize> BsdfLanes<W> {
         onb: OnbKind,
         on: Mask<W>,
     ) -> SampleLanes<W> {
-        let mut out = SampleLanes {
-            wi: V3s::default(),
-            f: V3s::default(),
-            pdf: F32s::splat(0.0),
-            valid: Mask::splat(false),
-        };
+        let mut out = SampleLanes::default();
         for l in 0..W {
             // The Lambert lobe of every lane (glossy lanes are redone below).
             let diffuse = Bsdf {

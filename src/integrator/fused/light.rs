@@ -6,24 +6,30 @@
 //! L_e f_r |cos θ| / p_ω), alone or weighed by MIS's power heuristic (Veach 1997 eq 9.13).
 //! Point lights: I f_r |cos θ| / (d² P(light)).
 //!
-//! Every lane runs the one-sample code's operations in its order
-//! ([`crate::integrator::direct::connect::prepare`]'s checks, [`geometry_weight`] in f64,
-//! [`mean_radiance`]), so each lane gives the bits the one-sample estimators give.
+//! Every lane runs the same operations in the same order (the checks of [`connect`] and
+//! [`count`], [`geometry_weight`] in f64, [`mean_radiance`]), so a lane's bits do not depend on
+//! W, and the path loop at W = 1 is the one-sample estimator.
 
 #![allow(clippy::needless_range_loop)]
 
-use super::shading::{offset_lanes, BsdfLanes, SurfaceLanes};
+use super::shading::{self, offset_lanes, BsdfLanes, SurfaceLanes};
+use crate::accel::{HitLanes, RayLanes};
+use crate::geometry::{Hit, Ray};
 use crate::integrator::direct::light_sample::{area_to_solid_angle, spherical_point};
 use crate::integrator::direct::{geometry_weight, mean_radiance};
 use crate::integrator::{Context, LightRef, Stats};
 use crate::sampling::{power_heuristic, sample_uniform_triangle, triangle_point};
 use crate::simd::lanes::{F32s, Mask, V3s};
-use glam::Vec2;
+use glam::{Vec2, Vec3};
+
+/// Shadow rays stop this fraction of the distance short of the light point, so that the light's
+/// own triangle (or one touching it) never occludes the sample. Relative, hence scale-free.
+pub const SHADOW_MARGIN: f32 = 1e-4;
 
 /// The chosen light of each lane: an emitter triangle (corners `a`, `b`, `c`, emitting-side
 /// normal `n`) or a point light (at `a`), with its emission, choice probability P and area (1
 /// for a point light); `u` is what the choice left of the lane's number, for the point.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct LightLanes<const W: usize> {
     pub emitter: Mask<W>,
     pub on_self: Mask<W>,
@@ -47,19 +53,9 @@ pub(super) fn choose<const W: usize>(
     on: Mask<W>,
     (ux, uy): (F32s<W>, F32s<W>),
 ) -> LightLanes<W> {
-    let zero = V3s::<W>::default();
     let mut c = LightLanes {
-        emitter: Mask::splat(false),
-        on_self: Mask::splat(false),
-        a: zero,
-        b: zero,
-        c: zero,
-        n: zero,
-        le: zero,
-        pmf: F32s::splat(0.0),
         area: F32s::splat(1.0),
-        scale: F32s::splat(0.0),
-        u: (F32s::splat(0.0), F32s::splat(0.0)),
+        ..LightLanes::default()
     };
     for l in 0..W {
         if !on.0[l] {
@@ -101,8 +97,33 @@ pub(super) struct ShadowLanes<const W: usize> {
     pub carries: Mask<W>,
 }
 
-/// A light point y seen from the shading points: the checks of
-/// [`crate::integrator::direct::connect::prepare`], in its order, and the geometry.
+/// The area estimator's light sample from `u` at the shading point of `hit` (the closest hit of
+/// `ray`), drawn by the path loop's own code at W = 1: its occlusion ray from the offset origin,
+/// when the sample can carry light (the reason counted in `stats` when not). The stability
+/// tests check these rays for self-intersection.
+pub fn area_shadow_ray(
+    ctx: &Context,
+    (ray, hit): (&Ray, &Hit),
+    u: Vec2,
+    stats: &mut Stats,
+) -> Option<Ray> {
+    let mut rays = RayLanes::<1>::default();
+    rays.set(0, ray);
+    let mut hits = HitLanes::<1>::default();
+    hits.set(0, Some(*hit));
+    let on = Mask([true]);
+    let (s, bsdf) = shading::set_up(ctx.scene, &rays, &hits, on);
+    let lights = choose(ctx, &s, on, (F32s([u.x]), F32s([u.y])));
+    let origin = shading::spawn_origin(&s);
+    let beta = V3s::splat(Vec3::ONE);
+    let sample = area(&lights, &s, &bsdf, (origin, beta, 1), on, stats);
+    let (o, d) = (origin.lane(0), sample.d.lane(0));
+    sample.carries.0[0].then(|| Ray::segment(o, d, 0.0, 1.0 - SHADOW_MARGIN))
+}
+
+/// A light point y seen from the shading points: the checks that need no ray (y on the
+/// receiver's own triangle or not at a finite positive distance, the emitter facing away, y
+/// below the receiver's horizon), in that order, and the geometry.
 #[derive(Clone, Copy, Debug)]
 struct Connection<const W: usize> {
     wi: V3s<W>,
@@ -144,8 +165,8 @@ fn connect<const W: usize>(
     }
 }
 
-/// Counts the lanes `on`'s outcomes as [`crate::integrator::direct::connect::prepare`] and the
-/// occlusion test count them; the lanes that carry light.
+/// Counts the lanes `on`'s outcomes (on the receiver, emitter facing away, below the horizon,
+/// L_e f_r = 0, each counted once, in that order); the lanes that carry light.
 #[inline(always)]
 fn count<const W: usize>(
     k: &Connection<W>,
@@ -159,13 +180,6 @@ fn count<const W: usize>(
     let checked = on & !k.on_self & !k.away & !k.below;
     stats.skipped_zero_contribution += (checked & zero).count();
     checked & !zero
-}
-
-/// Whether L_e f_r is zero in every channel.
-#[inline(always)]
-fn is_zero<const W: usize>(v: V3s<W>) -> Mask<W> {
-    let zero = F32s::splat(0.0);
-    v.x.eq(zero) & v.y.eq(zero) & v.z.eq(zero)
 }
 
 /// β (1/N) w of each lane, `w` = L_e f_r · (a b) / (c d) in f64 ([`geometry_weight`],
@@ -185,15 +199,15 @@ fn value<const W: usize>(
     out
 }
 
-/// The direction of the occlusion ray from `origin` to y, offset off an emitter's surface
-/// ([`crate::integrator::direct::connect::shadow_ray`]).
+/// The direction of the occlusion ray from `origin` to y, offset off an emitter's surface (the
+/// segment's end; the ray stops [`SHADOW_MARGIN`] of it short).
 #[inline(always)]
 fn towards<const W: usize>(origin: V3s<W>, y: V3s<W>, lights: &LightLanes<W>) -> V3s<W> {
     let off = offset_lanes(y, lights.n, lights.scale);
     V3s::select(lights.emitter, off, y) - origin
 }
 
-/// The area estimator's sample at each lane `on` ([`crate::integrator::direct::area`]): y
+/// The area estimator's sample at each lane `on` (the lecture's method 5): y
 /// uniform on the triangle (β = (1 − u₂)√u₁, γ = u₂√u₁), or the point light's position.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
@@ -217,7 +231,7 @@ pub(super) fn area<const W: usize>(
     let k = connect(s, y, lights);
     let (f, _) = bsdf.f_pdf(s.wo, k.wi, on & !k.on_self & !k.away & !k.below, false);
     let le_f = lights.le * f;
-    let carries = count(&k, is_zero(le_f), on, stats);
+    let carries = count(&k, le_f.is_zero(), on, stats);
     stats.shadow_rays += carries.count();
     // L_e f_r |cos θ| |cos θ_y| / (d² p_A), p_A = P(e)/A_e.
     let pdf = lights.pmf / lights.area;
@@ -229,11 +243,11 @@ pub(super) fn area<const W: usize>(
     }
 }
 
-/// The solid-angle strategy's sample at each lane `on` ([`crate::integrator::direct::light_sample::sample`]):
+/// The solid-angle strategy's sample at each lane `on` ([`crate::integrator::direct::light_sample`]):
 /// on an emitter, the direction uniform in its spherical triangle where that applies (else the
 /// area point, p_ω = p_A d²/|cos θ_y|); a point light's position with density P. With `mis`,
 /// weighed by the power heuristic against the BSDF's density (a point light's weight is 1),
-/// as [`crate::integrator::direct::mis`]'s light strategy; else the solid-angle estimator's.
+/// MIS's light strategy; else the solid-angle estimator's.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn solid_angle<const W: usize>(
@@ -270,7 +284,7 @@ pub(super) fn solid_angle<const W: usize>(
     let checked = valid & !k.on_self & !k.away & !k.below;
     let (f, p_bsdf) = bsdf.f_pdf(s.wo, k.wi, checked, mis);
     let le_f = lights.le * f;
-    let mut carries = count(&k, is_zero(le_f), valid, stats);
+    let mut carries = count(&k, le_f.is_zero(), valid, stats);
     let one = F32s::splat(1.0);
     let delta = !lights.emitter;
     // A point light: I f_r |cos θ| / (d² P); an emitter: L_e f_r w |cos θ| / p_ω.

@@ -7,8 +7,8 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use super::shading::{BsdfLanes, SurfaceLanes};
-use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
+use super::shading::{self, BsdfLanes, SurfaceLanes};
+use crate::accel::{HitLanes, PacketQuery, Width};
 use crate::integrator::direct::mis_terms::bsdf_weight;
 use crate::integrator::direct::{geometry_weight, mean_radiance};
 use crate::integrator::{Context, Stats};
@@ -16,7 +16,7 @@ use crate::simd::lanes::{F32s, Mask, V3s};
 
 /// The previous vertex of each lane whose continuation is MIS's first BSDF sample there: its
 /// position and the sample's density, at the lanes `on`.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct SharedSample<const W: usize> {
     pub on: Mask<W>,
     pub p: V3s<W>,
@@ -72,8 +72,7 @@ where
     let n = ctx.settings.samples;
     let zero = F32s::splat(0.0);
     let bs = bsdf.sample(s.wo, u, ctx.settings.onb, on);
-    let black = bs.f.x.eq(zero) & bs.f.y.eq(zero) & bs.f.z.eq(zero);
-    let dead = bs.valid & (bs.wi.dot(s.ng).le(zero) | black);
+    let dead = bs.valid & (bs.wi.dot(s.ng).le(zero) | bs.f.is_zero());
     stats.skipped_zero_contribution += dead.count();
     let traced = bs.valid & !dead;
     stats.direction_rays += traced.count();
@@ -81,12 +80,7 @@ where
     if !traced.any() {
         return l_e;
     }
-    let rays = RayLanes {
-        o: [origin.x.0, origin.y.0, origin.z.0],
-        d: [bs.wi.x.0, bs.wi.y.0, bs.wi.z.0],
-        tnear: [0.0; W],
-        tfar: [f32::INFINITY; W],
-    };
+    let rays = shading::rays(origin, bs.wi, f32::INFINITY);
     let mut hits = HitLanes::<W>::default();
     Width::<W>::intersect(ctx.tracer, &rays, &traced.0, &mut hits, false);
     for l in 0..W {

@@ -48,7 +48,7 @@ impl<const W: usize> SurfaceLanes<W> {
 
 /// W BSDFs ([`Bsdf`] by component): Lambert k_d/π plus the Phong lobe k_s, n around the shading
 /// normal `n` (the surface's `ns`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 pub(super) struct BsdfLanes<const W: usize> {
     pub kd: V3s<W>,
     pub ks: V3s<W>,
@@ -131,14 +131,7 @@ pub(super) fn set_up<const W: usize>(
     let m = V3s::new(big(m.x, ac.x), big(m.y, ac.y), big(m.z, ac.z));
     let scale = big(big(m.x, m.y), m.z);
     let mut ns = ng;
-    let mut bsdf = BsdfLanes {
-        kd: zero,
-        ks: zero,
-        exponent: F32s::splat(0.0),
-        n: zero,
-        glossy: Mask::splat(false),
-        black: Mask::splat(false),
-    };
+    let mut bsdf = BsdfLanes::default();
     for l in 0..W {
         if !live.0[l] {
             continue;
@@ -224,10 +217,21 @@ pub(super) fn emission<const W: usize>(
 }
 
 /// The origin of every ray leaving the shading points: p offset off the surface, relative to its
-/// triangle's scale (as [`crate::integrator::direct::connect::spawn_origin`]).
+/// triangle's scale (as [`Surface::spawn_origin`]).
 #[inline(always)]
 pub(super) fn spawn_origin<const W: usize>(s: &SurfaceLanes<W>) -> V3s<W> {
     offset_lanes(s.p, s.ng, s.scale)
+}
+
+/// The rays from `o` along `d` over t in [0, `tfar`], for one packet query.
+#[inline(always)]
+pub(super) fn rays<const W: usize>(o: V3s<W>, d: V3s<W>, tfar: f32) -> RayLanes<W> {
+    RayLanes {
+        o: [o.x.0, o.y.0, o.z.0],
+        d: [d.x.0, d.y.0, d.z.0],
+        tnear: [0.0; W],
+        tfar: [tfar; W],
+    }
 }
 
 /// [`crate::geometry::offset_ray_origin_scaled`] of each lane.

@@ -22,12 +22,11 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use super::light::{self, ShadowLanes};
+use super::light::{self, ShadowLanes, SHADOW_MARGIN};
 use super::mis::{self, SharedSample};
 use super::shading::{self, BsdfLanes, SurfaceLanes};
 use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
-use crate::integrator::direct::connect::SHADOW_MARGIN;
 use crate::integrator::direct::estimate_directions;
 use crate::integrator::{Context, DirectMethod, Stats};
 use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream};
@@ -65,11 +64,7 @@ where
     stats.camera_rays += n as u64;
     let mut l = V3s::<W>::default();
     let mut beta = V3s::<W>::splat(Vec3::ONE);
-    let mut shared = SharedSample {
-        on: Mask::splat(false),
-        p: V3s::default(),
-        pdf: F32s::splat(0.0),
-    };
+    let mut shared = SharedSample::default();
     let zero = F32s::splat(0.0);
     let mut depth = 0;
     loop {
@@ -137,8 +132,7 @@ where
         // 4. The BSDF sample, β *= f_r |cos θ| / p, Russian roulette.
         let bs = bsdf.sample(s.wo, u, settings.onb, active);
         let cos = bs.wi.dot(s.ns);
-        let black = bs.f.x.eq(zero) & bs.f.y.eq(zero) & bs.f.z.eq(zero);
-        let mut go = bs.valid & !(bs.wi.dot(s.ng).le(zero) | cos.le(zero) | black);
+        let mut go = bs.valid & !(bs.wi.dot(s.ng).le(zero) | cos.le(zero) | bs.f.is_zero());
         stats.paths_ended_zero_throughput += (active & !go).count();
         beta = V3s::select(go, beta * bs.f.scale(cos / bs.pdf), beta);
         if depth + 1 >= RR_START_DEPTH && settings.russian_roulette {
@@ -160,12 +154,7 @@ where
             p: s.p,
             pdf: bs.pdf,
         };
-        rays = RayLanes {
-            o: [origin.x.0, origin.y.0, origin.z.0],
-            d: [bs.wi.x.0, bs.wi.y.0, bs.wi.z.0],
-            tnear: [0.0; W],
-            tfar: [f32::INFINITY; W],
-        };
+        rays = shading::rays(origin, bs.wi, f32::INFINITY);
         active = go;
         if !active.any() {
             break;
@@ -340,13 +329,7 @@ where
         if !shadow.carries.any() {
             return V3s::default();
         }
-        let o = self.origin;
-        let rays = RayLanes {
-            o: [o.x.0, o.y.0, o.z.0],
-            d: [shadow.d.x.0, shadow.d.y.0, shadow.d.z.0],
-            tnear: [0.0; W],
-            tfar: [1.0 - SHADOW_MARGIN; W],
-        };
+        let rays = shading::rays(self.origin, shadow.d, 1.0 - SHADOW_MARGIN);
         let mut occluded = [false; W];
         Width::<W>::occluded(
             self.ctx.tracer,
