@@ -57,10 +57,11 @@ pub struct Packet<const W: usize> {
 }
 
 /// Renders the samples `samples(x, y)` of the pixels of `tile` with the fused loop of width W:
-/// the tile in blocks of [`block`]`(W)` pixels, each block's samples in index order, a packet of
-/// the block's pixels that take that sample at a time; each pixel receives its samples in index
-/// order, so the film does not depend on W. With `layers`, each camera sample's first hit is
-/// added to them at the camera vertex.
+/// sample index by sample index, a packet of the next W pixels that take that sample, the tile's
+/// pixels in blocks of [`block`]`(W)` (so that where every pixel takes it, a packet is a block);
+/// where pixels take different counts, a packet fills its lanes from the whole tile, not from one
+/// block. Each pixel receives its samples in index order, so the film does not depend on W. With
+/// `layers`, each camera sample's first hit is added to them at the camera vertex.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile<const W: usize>(
     isa: Isa,
@@ -76,44 +77,42 @@ pub fn render_tile<const W: usize>(
 {
     let (x0, y0, x1, y1) = tile.bounds();
     let (bw, bh) = block(W);
+    let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
     for by in (y0..y1).step_by(bh as usize) {
         for bx in (x0..x1).step_by(bw as usize) {
-            let mut ranges: [(u32, u32, std::ops::Range<u32>); W] =
-                std::array::from_fn(|_| (0, 0, 0..0));
-            let mut m = 0;
+            let first = pixels.len();
             for y in by..(by + bh).min(y1) {
                 for x in bx..(bx + bw).min(x1) {
-                    ranges[m] = (x, y, samples(x, y));
-                    m += 1;
+                    pixels.push((x, y, samples(x, y)));
                 }
             }
             if let Some(l) = layers.as_deref_mut() {
-                l.start_block::<W>(ctx, camera, &ranges[..m]);
+                l.start_block::<W>(ctx, camera, &pixels[first..]);
             }
-            let lo = ranges[..m].iter().map(|r| r.2.start).min().unwrap_or(0);
-            let hi = ranges[..m].iter().map(|r| r.2.end).max().unwrap_or(0);
-            let batch_of = |s| sampler.batch_of(s);
-            for s in lo..hi {
-                let mut p = Packet {
-                    xs: [0; W],
-                    ys: [0; W],
-                    n: 0,
-                    sample: s,
-                };
-                for (x, y, r) in &ranges[..m] {
-                    if r.contains(&s) {
-                        (p.xs[p.n], p.ys[p.n]) = (*x, *y);
-                        p.n += 1;
-                    }
-                }
-                if p.n == 0 {
-                    continue;
-                }
-                let io = (&mut *stats, layers.as_deref_mut());
-                let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
-                for k in 0..p.n {
-                    tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));
-                }
+        }
+    }
+    let lo = pixels.iter().map(|r| r.2.start).min().unwrap_or(0);
+    let hi = pixels.iter().map(|r| r.2.end).max().unwrap_or(0);
+    let mut p = Packet {
+        xs: [0; W],
+        ys: [0; W],
+        n: 0,
+        sample: 0,
+    };
+    for s in lo..hi {
+        p.sample = s;
+        let mut todo = pixels.iter().filter(|r| r.2.contains(&s)).peekable();
+        while todo.peek().is_some() {
+            p.n = 0;
+            for (x, y, _) in todo.by_ref().take(W) {
+                (p.xs[p.n], p.ys[p.n]) = (*x, *y);
+                p.n += 1;
+            }
+            stats.camera_packets += 1;
+            let io = (&mut *stats, layers.as_deref_mut());
+            let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
+            for k in 0..p.n {
+                tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], sampler.batch_of(s));
             }
         }
     }

@@ -7,6 +7,8 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Stats {
     pub camera_rays: u64,
+    /// Packets of camera rays: `camera_rays` over W of them is the lanes' occupancy.
+    pub camera_packets: u64,
     /// Camera rays that hit nothing (the pixel sample stops at once).
     pub camera_misses: u64,
     /// Occlusion rays towards sampled light points.
@@ -42,6 +44,7 @@ impl Stats {
     /// Adds another tile's counters.
     pub fn add(&mut self, o: &Stats) {
         self.camera_rays += o.camera_rays;
+        self.camera_packets += o.camera_packets;
         self.camera_misses += o.camera_misses;
         self.shadow_rays += o.shadow_rays;
         self.direction_rays += o.direction_rays;

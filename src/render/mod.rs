@@ -316,13 +316,11 @@ pub fn render_in(
                 }
             }
         }
-        Some((a, Goal::ImageError(e))) => {
-            let scale = plan::Scale::RelMse(e * e);
-            (plan_report, cancelled) =
-                planned_passes(&pass, pool, film, layers, &mut stats, a, scale);
-        }
-        Some((a, Goal::MeanSpp(n))) => {
-            let scale = plan::Scale::MeanSpp(n);
+        Some((a, goal)) => {
+            let scale = match goal {
+                Goal::MeanSpp(n) => plan::Scale::MeanSpp(n),
+                Goal::ImageError(e) | Goal::PixelError(e) => plan::Scale::RelMse(e * e),
+            };
             (plan_report, cancelled) =
                 planned_passes(&pass, pool, film, layers, &mut stats, a, scale);
         }
@@ -498,17 +496,12 @@ impl Pass<'_> {
                     let samples = |x: u32, y: u32| work.of(y as usize * width + x as usize);
                     let (ctx, camera, sampler) = (self.ctx, self.camera, self.sampler);
                     let (t, l) = (&mut tile, layer_tile.as_mut());
-                    match fused::width(self.isa) {
-                        16 => fused::render_tile::<16>(
-                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                        ),
-                        8 => fused::render_tile::<8>(
-                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                        ),
-                        _ => fused::render_tile::<1>(
-                            self.isa, ctx, camera, sampler, &samples, t, l, &mut stats,
-                        ),
-                    }
+                    let render_tile = match fused::width(self.isa) {
+                        16 => fused::render_tile::<16>,
+                        8 => fused::render_tile::<8>,
+                        _ => fused::render_tile::<1>,
+                    };
+                    render_tile(self.isa, ctx, camera, sampler, &samples, t, l, &mut stats);
                     bar.inc(1);
                     (tile, layer_tile, stats, true)
                 })
