@@ -877,3 +877,140 @@ fn layer_exrs_of_every_packet_width_are_equal() {
         }
     }
 }
+
+/// A subset of the layers writes only their channels, each equal bit for bit to the same channel
+/// of `--layers all`, though each subset skips the work no layer of it needs (`alpha,albedo`:
+/// the pixel-centre rays; `depth,material-id`: the camera hits' sums and the centre hits'
+/// shading points); and the RGB images are the same bytes with every subset and with no layers.
+#[test]
+fn a_subset_of_layers_writes_only_its_channels_with_the_values_of_all() {
+    let t = TempDir::new("dataset", "subsets");
+    let sets = [
+        "all",
+        "alpha,albedo",
+        "depth,material-id",
+        "prim-id,position",
+    ];
+    let render = |name: &str, layers: Option<&str>| {
+        let mut args = orbit_args(s(&t.path(name)), "2", &["--view-format", "exr"]);
+        let i = args.iter().position(|a| a == "--layers").unwrap();
+        match layers {
+            Some(l) => args[i + 1] = l.into(),
+            None => {
+                args.drain(i..i + 2);
+            }
+        }
+        run(&args);
+        files(&t.path(name))
+    };
+    let none = render("none", None);
+    let all = render("all", Some("all"));
+    let images = |fs: &[(PathBuf, Vec<u8>)]| -> Vec<(PathBuf, Vec<u8>)> {
+        fs.iter()
+            .filter(|(p, _)| {
+                let n = p.to_string_lossy();
+                n.ends_with(".exr") && !n.ends_with(".layers.exr")
+            })
+            .cloned()
+            .collect()
+    };
+    assert_eq!(images(&none).len(), 2);
+    assert!(
+        images(&all) == images(&none),
+        "--layers all changed the RGB"
+    );
+    let all_exrs: Vec<PathBuf> = all
+        .iter()
+        .map(|f| f.0.clone())
+        .filter(|p| p.to_string_lossy().ends_with(".layers.exr"))
+        .collect();
+    assert_eq!(all_exrs.len(), 2);
+    for (k, set) in sets[1..].iter().enumerate() {
+        let name = format!("subset{k}");
+        let got = render(&name, Some(set));
+        assert!(
+            images(&got) == images(&none),
+            "--layers {set} changed the RGB"
+        );
+        let want: Vec<&str> = lumiere::dataset::layers::parse_layers(set)
+            .unwrap()
+            .iter()
+            .flat_map(|l| l.channels().iter().copied())
+            .collect();
+        for exr in &all_exrs {
+            let sub = read_channels(&t.path(&name).join(exr)).unwrap();
+            let full = read_channels(&t.path("all").join(exr)).unwrap();
+            let mut names: Vec<&str> = sub.iter().map(|(n, _)| n.as_str()).collect();
+            names.sort_unstable();
+            let mut want = want.clone();
+            want.sort_unstable();
+            assert_eq!(names, want, "--layers {set}: channels of {exr:?}");
+            for (n, data) in &sub {
+                let f = &full.iter().find(|(m, _)| m == n).unwrap().1;
+                assert!(
+                    data == f,
+                    "--layers {set}: {n} of {exr:?} differs from all's"
+                );
+            }
+        }
+    }
+}
+
+/// The work a layer set does not need is not done: with `alpha,albedo` no centre ray is traced
+/// (depth and ids keep their miss values where the plane is hit), with `depth` the camera hits
+/// are not summed and the centre hits' shading points not set up; what is computed equals the
+/// film of every layer.
+#[test]
+fn a_layer_film_of_a_subset_computes_only_what_the_subset_needs() {
+    use lumiere::dataset::LayerKind::*;
+    let (scene, tracer) = half_plane();
+    let settings = Settings {
+        direct: DirectMethod::Area,
+        samples: 1,
+        max_depth: 1,
+        ..Settings::default()
+    };
+    let ctx = Context::new(&scene, &tracer, settings);
+    let camera = Camera::from_frame(
+        Vec3::new(0.0, 0.0, 3.0),
+        [Vec3::X, Vec3::Y, Vec3::NEG_Z],
+        [20.0, 20.0],
+        [8.0, 6.0],
+        16,
+        12,
+    )
+    .unwrap();
+    let opts = RenderOptions {
+        samples: 0..4,
+        spp: 4,
+        error_batches: 1,
+        ..RenderOptions::default()
+    };
+    let film_of = |layers: &[lumiere::dataset::LayerKind]| {
+        let mut film = LayerFilm::of(16, 12, layers);
+        render_with_layers(&ctx, &camera, &opts, None, Some(&mut film)).unwrap();
+        film
+    };
+    let all = film_of(&ALL_LAYERS);
+    let sums = film_of(&[Alpha, Albedo]);
+    let depth = film_of(&[Depth]);
+    let mut hit = 0;
+    for (k, a) in all.pixels().iter().enumerate() {
+        let (s, d) = (&sums.pixels()[k], &depth.pixels()[k]);
+        assert_eq!((s.samples, s.hits), (a.samples, a.hits));
+        assert_eq!((s.normal_sum, s.albedo_sum), (a.normal_sum, a.albedo_sum));
+        assert!(s.depth.is_infinite() && s.prim == NO_ID && s.material == NO_ID);
+        assert_eq!((d.depth, d.distance), (a.depth, a.distance));
+        assert_eq!((d.prim, d.inst), (a.prim, a.inst));
+        assert_eq!((d.hits, d.normal_sum), (0, Vec3::ZERO));
+        assert_eq!(
+            (d.position, d.normal, d.material),
+            (Vec3::ZERO, Vec3::ZERO, NO_ID)
+        );
+        if a.prim != NO_ID {
+            hit += 1;
+            assert!(a.hits > 0 && a.normal.length() > 0.5 && a.material == 0);
+        }
+    }
+    assert!(hit > 16 && hit < 16 * 12, "{hit} centre hits");
+}

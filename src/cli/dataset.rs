@@ -230,7 +230,7 @@ pub(crate) fn render_views(
     // One set of worker threads, one film and one layer film for every view: each render
     // clears and refills them.
     let mut ws = Workspace::new(opts.threads)?;
-    let mut layer_film = LayerFilm::new(0, 0);
+    let mut layer_film = LayerFilm::of(0, 0, &plan.layers);
     let mut per_view = Vec::new();
     let mut totals = Stats::default();
     let (mut rendered, mut skipped) = (0usize, 0usize);

@@ -123,6 +123,45 @@ pub fn parse_layers(s: &str) -> Result<Vec<LayerKind>, String> {
     Ok(out)
 }
 
+/// What a render computes for the layers asked for: the work of a layer nobody asked for is
+/// skipped (its channels are not written, and its values stay at [`PixelLayers::default`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LayerNeeds {
+    /// The camera hits' sums: `N`, albedo and `A`'s count of hits.
+    pub sums: bool,
+    /// The pixel-centre ray: depth, distance, position, `Nunit` and the ids.
+    pub centres: bool,
+    /// The centre hit's shading point: position and `Nunit`.
+    pub surface: bool,
+    /// The centre hit's material index.
+    pub material: bool,
+}
+
+impl LayerNeeds {
+    /// Every layer's work.
+    pub const ALL: LayerNeeds = LayerNeeds {
+        sums: true,
+        centres: true,
+        surface: true,
+        material: true,
+    };
+
+    /// The work the layers `layers` need. `normal` holds both the mean over the samples (`N`)
+    /// and the centre ray's unit normal (`Nunit`), so it needs the sums and the centre ray.
+    pub fn of(layers: &[LayerKind]) -> LayerNeeds {
+        let has = |ks: &[LayerKind]| layers.iter().any(|l| ks.contains(l));
+        use LayerKind::*;
+        LayerNeeds {
+            sums: has(&[Normal, Albedo, Alpha]),
+            centres: has(&[
+                Depth, Distance, Normal, Position, PrimId, InstanceId, MaterialId,
+            ]),
+            surface: has(&[Normal, Position]),
+            material: has(&[MaterialId]),
+        }
+    }
+}
+
 /// One pixel's layers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PixelLayers {
@@ -189,19 +228,29 @@ pub struct LayerTile {
     x1: u32,
     /// Whether the centre rays were traced (the tile's first pass).
     centres: bool,
+    needs: LayerNeeds,
     pixels: Vec<PixelLayers>,
 }
 
 impl LayerTile {
-    pub fn new((x0, y0, x1, y1): (u32, u32, u32, u32)) -> LayerTile {
+    /// The layers of the pixels `x0..x1` × `y0..y1`, computing only what `needs` names.
+    pub fn new((x0, y0, x1, y1): (u32, u32, u32, u32), needs: LayerNeeds) -> LayerTile {
         let n = (x1 - x0) as usize * (y1 - y0) as usize;
         LayerTile {
             x0,
             y0,
             x1,
             centres: false,
+            needs,
             pixels: vec![PixelLayers::default(); n],
         }
+    }
+
+    /// Whether the camera hits are wanted ([`LayerTile::add_hit`]); if not, the render loop
+    /// need not hand them over.
+    #[inline]
+    pub fn wants_hits(&self) -> bool {
+        self.needs.sums
     }
 
     #[inline(always)]
@@ -228,9 +277,9 @@ impl LayerTile {
     }
 
     /// Starts a pixel block of the fused loop, whose pixel `(x, y)` takes the samples `r` of
-    /// `pixels` (at most W of them): counts the samples, and traces the centre rays of the
-    /// pixels that take their first sample here as one packet, just before the block's own
-    /// camera rays (which then find much of the same BVH in the caches).
+    /// `pixels` (at most W of them): counts the samples, and (if a layer needs them) traces the
+    /// centre rays of the pixels that take their first sample here as one packet, just before
+    /// the block's own camera rays (which then find much of the same BVH in the caches).
     pub fn start_block<const W: usize>(
         &mut self,
         ctx: &Context,
@@ -247,7 +296,7 @@ impl LayerTile {
                 c += 1;
             }
         }
-        if c > 0 {
+        if c > 0 && self.needs.centres {
             self.trace_centre_packet::<W>(ctx, camera, (&cx[..c], &cy[..c]));
         }
     }
@@ -280,7 +329,8 @@ impl LayerTile {
 
     /// Keeps the values of the centre rays `rays[k]` of the pixels `(xs[k], ys[k])` that hit
     /// (`hits[k]`). Many centre rays of a dataset view miss: the shading point is set up for the
-    /// hits alone, one at a time ([`Surface::new`]; a set-up of all the lanes took more instructions).
+    /// hits alone, one at a time ([`Surface::new`]; a set-up of all the lanes took more
+    /// instructions), and only if the position or the normal is asked for.
     #[inline]
     fn keep_centres(
         &mut self,
@@ -293,14 +343,23 @@ impl LayerTile {
         for k in 0..xs.len() {
             let Some(hit) = &hits[k] else { continue };
             let ray = &rays[k];
-            let s = Surface::new(ctx.scene, ray, hit);
-            let material = ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32;
+            let needs = self.needs;
+            let surface = needs.surface.then(|| {
+                let s = Surface::new(ctx.scene, ray, hit);
+                (s.p, s.ns.normalize())
+            });
+            let material = if needs.material {
+                ctx.scene.material_index_at(hit.inst_id, hit.prim_id) as u32
+            } else {
+                NO_ID
+            };
             let p = self.at(xs[k], ys[k]);
             // The direction is unit length: t is the distance, t (d · forward) the depth.
             p.distance = hit.t;
             p.depth = hit.t * ray.d.dot(forward);
-            p.position = s.p;
-            p.normal = s.ns.normalize();
+            if let Some((position, normal)) = surface {
+                (p.position, p.normal) = (position, normal);
+            }
             p.prim = hit.prim_id;
             p.inst = hit.inst_id;
             p.material = material;
@@ -313,16 +372,30 @@ impl LayerTile {
 pub struct LayerFilm {
     width: u32,
     height: u32,
+    needs: LayerNeeds,
     pixels: Vec<PixelLayers>,
 }
 
 impl LayerFilm {
+    /// A film of every layer.
     pub fn new(width: u32, height: u32) -> LayerFilm {
+        LayerFilm::of(width, height, &ALL_LAYERS)
+    }
+
+    /// A film of the layers `layers` alone: a render computes only what they need
+    /// ([`LayerNeeds::of`]); the other values stay at their defaults.
+    pub fn of(width: u32, height: u32, layers: &[LayerKind]) -> LayerFilm {
         LayerFilm {
             width,
             height,
+            needs: LayerNeeds::of(layers),
             pixels: vec![PixelLayers::default(); width as usize * height as usize],
         }
+    }
+
+    /// What a render computes into this film.
+    pub fn needs(&self) -> LayerNeeds {
+        self.needs
     }
 
     /// Clears every pixel for the next view of the same size (the allocation is kept).
@@ -393,5 +466,26 @@ mod tests {
         assert!(parse_layers("all,depth")
             .unwrap_err()
             .contains("unknown layer \"all\""));
+    }
+
+    #[test]
+    fn each_layer_needs_only_its_own_work() {
+        use LayerKind::*;
+        let n = |ls: &[LayerKind]| {
+            let n = LayerNeeds::of(ls);
+            (n.sums, n.centres, n.surface, n.material)
+        };
+        assert_eq!(n(&ALL_LAYERS), (true, true, true, true));
+        assert_eq!(LayerNeeds::of(&ALL_LAYERS), LayerNeeds::ALL);
+        assert_eq!(n(&[Alpha, Albedo]), (true, false, false, false));
+        // `normal` holds the samples' mean and the centre ray's unit normal.
+        assert_eq!(n(&[Normal]), (true, true, true, false));
+        assert_eq!(
+            n(&[Depth, Distance, PrimId, InstanceId]),
+            (false, true, false, false)
+        );
+        assert_eq!(n(&[Position]), (false, true, true, false));
+        assert_eq!(n(&[MaterialId]), (false, true, false, true));
+        assert_eq!(n(&[]), (false, false, false, false));
     }
 }

@@ -14,7 +14,7 @@ pub mod toml_cameras;
 pub mod transforms;
 pub mod views;
 
-pub use layers::{LayerFilm, LayerKind, LayerTile, ALL_LAYERS};
+pub use layers::{LayerFilm, LayerKind, LayerNeeds, LayerTile, ALL_LAYERS};
 pub use transforms::{CameraList, Intrinsics, View};
 
 use std::fmt;

@@ -109,7 +109,9 @@ pub fn render_tile<const W: usize>(
                 if p.n == 0 {
                     continue;
                 }
-                let io = (&mut *stats, layers.as_deref_mut());
+                // The camera hits go to the layers only if some layer sums them.
+                let hits_to = layers.as_deref_mut().filter(|l| l.wants_hits());
+                let io = (&mut *stats, hits_to);
                 let l = trace_packet::<W>(isa, ctx, camera, sampler, &p, io);
                 for k in 0..p.n {
                     tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], batch_of(s));

@@ -484,14 +484,14 @@ impl Pass<'_> {
         } else {
             ProgressBar::hidden()
         };
-        let with_layers = layers.is_some();
+        let needs = layers.as_ref().map(|f| f.needs());
         type Done = (FilmTile, Option<LayerTile>, Stats, bool);
         let done: Vec<Done> = pool.install(|| {
             tiles
                 .into_par_iter()
                 .map(|mut tile| {
                     let mut stats = Stats::default();
-                    let mut layer_tile = with_layers.then(|| LayerTile::new(tile.bounds()));
+                    let mut layer_tile = needs.map(|n| LayerTile::new(tile.bounds(), n));
                     if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                         return (tile, layer_tile, stats, false);
                     }
