@@ -116,7 +116,8 @@ pub fn render_tile<const W: usize>(
                 sampler,
                 packet: &p,
                 stats: &mut *stats,
-                layers: layers.as_deref_mut(),
+                // The camera hits go to the layers only if some layer sums them.
+                layers: layers.as_deref_mut().filter(|l| l.wants_hits()),
             });
             for k in 0..p.n {
                 tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], sampler.batch_of(s));
