@@ -259,6 +259,17 @@ fn axes_a_marker_at_plus_x_is_on_the_right_and_plus_y_is_up() {
     );
 }
 
+/// The settings of the layer tests: the area estimator, one light sample, the camera vertex
+/// only (the layers come from the camera hits; the RGB is not what these tests check).
+fn first_hit_settings() -> Settings {
+    Settings {
+        direct: DirectMethod::Area,
+        samples: 1,
+        max_depth: 1,
+        ..Settings::default()
+    }
+}
+
 /// The half plane x ≤ 0 of z = 0 (x from −50 to 0, y from −50 to 50), diffuse.
 fn half_plane() -> (Scene, EmbreeTracer) {
     let (mut p, mut i, mut m) = (Vec::new(), Vec::new(), Vec::new());
@@ -301,12 +312,7 @@ fn layers_of(ctx: &Context, camera: &Camera, spp: u32) -> LayerFilm {
 #[test]
 fn depth_distance_normal_and_alpha_against_closed_forms() {
     let (scene, tracer) = half_plane();
-    let settings = Settings {
-        direct: DirectMethod::Area,
-        samples: 1,
-        max_depth: 1,
-        ..Settings::default()
-    };
+    let settings = first_hit_settings();
     let ctx = Context::new(&scene, &tracer, settings);
     // Looking straight down from height d, with an off-centre principal point and non-square
     // pixels, so that most pixels are far off the axis.
@@ -385,12 +391,7 @@ fn ids_are_embrees_hits_of_the_pixel_centre_rays_and_stay_u32_in_the_exr() {
     let scene = load_scene_file(&file, &file.load_options()).unwrap();
     let tracer =
         build_instances(Backend::Embree, &scene.geometry, &EmbreeOptions::default()).unwrap();
-    let settings = Settings {
-        direct: DirectMethod::Area,
-        samples: 1,
-        max_depth: 1,
-        ..Settings::default()
-    };
+    let settings = first_hit_settings();
     let ctx = Context::new(&scene, tracer.as_ref(), settings);
     let c = &file.camera;
     let camera = Camera::look_at(
@@ -964,12 +965,7 @@ fn a_subset_of_layers_writes_only_its_channels_with_the_values_of_all() {
 fn a_layer_film_of_a_subset_computes_only_what_the_subset_needs() {
     use lumiere::dataset::LayerKind::*;
     let (scene, tracer) = half_plane();
-    let settings = Settings {
-        direct: DirectMethod::Area,
-        samples: 1,
-        max_depth: 1,
-        ..Settings::default()
-    };
+    let settings = first_hit_settings();
     let ctx = Context::new(&scene, &tracer, settings);
     let camera = Camera::from_frame(
         Vec3::new(0.0, 0.0, 3.0),

@@ -138,14 +138,6 @@ pub struct LayerNeeds {
 }
 
 impl LayerNeeds {
-    /// Every layer's work.
-    pub const ALL: LayerNeeds = LayerNeeds {
-        sums: true,
-        centres: true,
-        surface: true,
-        material: true,
-    };
-
     /// The work the layers `layers` need. `normal` holds both the mean over the samples (`N`)
     /// and the centre ray's unit normal (`Nunit`), so it needs the sums and the centre ray.
     pub fn of(layers: &[LayerKind]) -> LayerNeeds {
@@ -476,7 +468,6 @@ mod tests {
             (n.sums, n.centres, n.surface, n.material)
         };
         assert_eq!(n(&ALL_LAYERS), (true, true, true, true));
-        assert_eq!(LayerNeeds::of(&ALL_LAYERS), LayerNeeds::ALL);
         assert_eq!(n(&[Alpha, Albedo]), (true, false, false, false));
         // `normal` holds the samples' mean and the centre ray's unit normal.
         assert_eq!(n(&[Normal]), (true, true, true, false));
