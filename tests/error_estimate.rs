@@ -7,10 +7,10 @@
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
-use lumiere::film::variance::image_rel_mse;
+use lumiere::film::variance::{image_rel_mse, image_rel_mse_corrected};
 use lumiere::film::{ErrorModel, Film};
 use lumiere::integrator::{Context, DirectMethod, Settings};
-use lumiere::render::{render, Adaptive, Goal, RenderOptions};
+use lumiere::render::{render, Adaptive, Goal, RenderOptions, RenderOutput};
 use lumiere::sampling::{SamplerKind, ALL_SAMPLERS};
 use lumiere::scene::{load_obj, Camera, LoadOptions, Scene};
 use std::path::Path;
@@ -68,6 +68,16 @@ impl Fixture {
         opts: RenderOptions,
         max_depth: u32,
     ) -> Film {
+        self.render_output(sampler, seed, opts, max_depth).film
+    }
+
+    fn render_output(
+        &self,
+        sampler: SamplerKind,
+        seed: u64,
+        opts: RenderOptions,
+        max_depth: u32,
+    ) -> RenderOutput {
         let settings = Settings {
             direct: DirectMethod::Mis,
             samples: 1,
@@ -77,7 +87,7 @@ impl Fixture {
             ..Settings::default()
         };
         let ctx = Context::new(&self.scene, &self.tracer, settings);
-        render(&ctx, &self.camera, &opts, None).unwrap().film
+        render(&ctx, &self.camera, &opts, None).unwrap()
     }
 }
 
@@ -272,11 +282,12 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
             threads: Some(threads),
             ..Default::default()
         };
-        let (mut measured, mut estimated) = (Vec::new(), Vec::new());
+        let (mut measured, mut estimated, mut corrected) = (Vec::new(), Vec::new(), Vec::new());
         let mut spread_counts = false;
         for seed in 0..PLAN_SEEDS {
-            let film =
-                fx.render_to_depth(sampler, seed, opts(Goal::ImageError(target), 2), PLAN_DEPTH);
+            let out =
+                fx.render_output(sampler, seed, opts(Goal::ImageError(target), 2), PLAN_DEPTH);
+            let (film, factors) = (&out.film, out.selection.as_deref().unwrap());
             let counts = film.counts();
             let b = if sampler.is_quasi_random() { 2 } else { 1 };
             assert!(counts
@@ -304,6 +315,8 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
                 .collect();
             let window = [0, 0, PLAN_SIDE, PLAN_SIDE];
             estimated.push(image_rel_mse(PLAN_SIDE, window, &gray, &var).unwrap());
+            corrected
+                .push(image_rel_mse_corrected(PLAN_SIDE, window, &gray, &var, factors).unwrap());
             let all: Vec<_> = gv.iter().map(|(_, v)| *v).collect();
             let whole = film.estimated_rel_mse(window).unwrap();
             assert!(
@@ -312,13 +325,10 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
             );
             if seed == 0 {
                 // Deterministic for any thread count.
-                let one = fx.render_to_depth(
-                    sampler,
-                    seed,
-                    opts(Goal::ImageError(target), 1),
-                    PLAN_DEPTH,
-                );
-                assert!(one.sums() == film.sums() && one.counts() == film.counts());
+                let one =
+                    fx.render_output(sampler, seed, opts(Goal::ImageError(target), 1), PLAN_DEPTH);
+                assert!(one.film.sums() == film.sums() && one.film.counts() == film.counts());
+                assert_eq!(one.selection.as_deref(), Some(factors));
                 // A budget is a mean over the image, within one batch per pixel.
                 let budget =
                     fx.render_to_depth(sampler, seed, opts(Goal::MeanSpp(48.0), 2), PLAN_DEPTH);
@@ -328,19 +338,38 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
         }
         assert!(spread_counts, "{sampler}: every pixel took the same count");
         let n = measured.len() as f64;
-        let (sm, se) = (measured.iter().sum::<f64>(), estimated.iter().sum::<f64>());
-        let ratio = sm / se;
-        let spread: f64 = measured
-            .iter()
-            .zip(&estimated)
-            .map(|(m, e)| (m - ratio * e).powi(2))
-            .sum();
-        let ratio_se = spread.sqrt() / se;
+        let sm = measured.iter().sum::<f64>();
+        // Pooled measured over pooled estimated, and its standard error from the seeds' spread.
+        let ratio_of = |estimated: &[f64]| {
+            let se = estimated.iter().sum::<f64>();
+            let ratio = sm / se;
+            let spread: f64 = measured
+                .iter()
+                .zip(estimated)
+                .map(|(m, e)| (m - ratio * e).powi(2))
+                .sum();
+            (ratio, spread.sqrt() / se)
+        };
+        let (ratio, ratio_se) = ratio_of(&estimated);
+        let (ratio_c, ratio_c_se) = ratio_of(&corrected);
         eprintln!(
-            "{sampler}: image relMSE measured / estimated = {ratio:.4} ± {ratio_se:.4}; mean measured {:.3e}, target {:.3e}",
+            "{sampler}: image relMSE measured / estimated = {ratio:.4} ± {ratio_se:.4}, corrected for selection {ratio_c:.4} ± {ratio_c_se:.4}; mean measured {:.3e}, target {:.3e}",
             sm / n,
             target * target
         );
+        // The render's reported estimate is the corrected one: within ±0.15 of the measured
+        // error, and nearer to it than the uncorrected one where the correction is material
+        // (2 error batches: up to 9/8 inside the image; i.i.d. samples' 135/134 is not).
+        assert!(
+            (ratio_c - 1.0).abs() <= 0.15,
+            "{sampler}: corrected {ratio_c} ± {ratio_c_se}"
+        );
+        if sampler.is_quasi_random() {
+            assert!(
+                (ratio_c - 1.0).abs() < (ratio - 1.0).abs(),
+                "{sampler}: corrected {ratio_c}, uncorrected {ratio}"
+            );
+        }
         assert!(
             ratio_se < 0.05,
             "{sampler}: too noisy to check ±0.15 ({ratio_se})"

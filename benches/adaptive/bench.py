@@ -17,8 +17,11 @@ Y = (r + g + b)/3 that the renderer's error estimate is about:
 
 The mask leaves out the emitter (reference Y above `--emitter-above`) and the pixels next to it.
 The estimate is the render's own (`error.image_rel_mse` of `--stats`: sigma_i^2 over the median
-of the pixel's 3x3 neighbourhood of means, `src/film/variance.rs`) taken over the same pixels,
-from its `--error-out` image. Time is the render loop's,
+of the pixel's 3x3 neighbourhood of means, `src/film/variance.rs`, corrected for the plan's
+selection, `plan::selection_factors`) taken over the same pixels, from its `--error-out` image
+(which carries the correction). The uncorrected column scales that masked estimate by the
+render's own uncorrected / corrected image estimate over the whole image
+(`error.image_rel_mse_uncorrected` over `error.image_rel_mse`). Time is the render loop's,
 wall (`seconds.render` of `--stats`) and processor (`cpu_seconds.render`: user + system of all
 threads, which load from other processes moves less). The time (and the samples) uniform sampling
 needs for an adaptive run's relMSE comes from a least-squares line through (log relMSE, log
@@ -153,6 +156,8 @@ def main():
             _, _, d = read_pfm(img)
             r["estimated"] = estimated_rel_mse(gray(d), e)
             r["reported"] = s["error"]["image_rel_mse"]
+            u = s["error"].get("image_rel_mse_uncorrected")
+            r["uncorrected"] = r["estimated"] * (u / r["reported"] if u else 1.0)
             r["at_max"] = s["adaptive"]["pixels_at_max_spp"]
         return r
 
@@ -179,7 +184,8 @@ def main():
             ad = res[("adaptive", t)][r]
             e = ad["relmse"]
             ratios[t].append((ad["seconds"] / fit("seconds")(e), ad["relmse"] / ad["estimated"],
-                              ad["cpu"] / fit("cpu")(e), ad["mean_spp"] / spp(e)))
+                              ad["cpu"] / fit("cpu")(e), ad["mean_spp"] / spp(e),
+                              ad["relmse"] / ad["uncorrected"]))
 
     lo_hi = lambda v: f"{min(v):.2f}–{max(v):.2f}"
     lines = [f"Scene {os.path.relpath(a.scene, ROOT)} {' '.join(a.extra)}, {size}, sampler "
@@ -187,18 +193,19 @@ def main():
              f"reference {a.reference_spp} spp (its estimated relMSE {ref_noise:.2e}, subtracted); "
              f"{w * h - len(keep)} emitter pixels and neighbours left out.",
              "", "| run | mean spp | render s | cpu s | relMSE (gray) | measured / estimated | "
-             "adaptive / uniform time at equal relMSE | processor time | samples |",
-             "|---|--:|--:|--:|--:|--:|--:|--:|--:|"]
+             "uncorrected | adaptive / uniform time at equal relMSE | processor time | samples |",
+             "|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|"]
     for n in uniform:
         k = ("uniform", n)
         lines.append(f"| uniform {n} spp | {n} | {med(k, 'seconds'):.3f} | {med(k, 'cpu'):.2f} | "
-                     f"{med(k, 'relmse'):.3e} | | | | |")
+                     f"{med(k, 'relmse'):.3e} | | | | | |")
     for t in targets:
         k = ("adaptive", t)
-        tr, er, cr, sr = ([x[j] for x in ratios[t]] for j in range(4))
+        tr, er, cr, sr, ur = ([x[j] for x in ratios[t]] for j in range(5))
         lines.append(f"| adaptive E = {t} | {med(k, 'mean_spp'):.1f} | {med(k, 'seconds'):.3f} | "
                      f"{med(k, 'cpu'):.2f} | {med(k, 'relmse'):.3e} | "
                      f"{statistics.median(er):.2f} ({lo_hi(er)}) | "
+                     f"{statistics.median(ur):.2f} ({lo_hi(ur)}) | "
                      f"**{statistics.median(tr):.2f}** ({lo_hi(tr)}) | "
                      f"**{statistics.median(cr):.2f}** ({lo_hi(cr)}) | "
                      f"{statistics.median(sr):.2f} ({lo_hi(sr)}) |")

@@ -110,7 +110,8 @@ pub(crate) struct RenderArgs {
     #[arg(long = "sample-range", value_name = "A..B")]
     pub(crate) sample_range: Option<String>,
     /// Write each pixel's estimated relative standard error (of its gray value) as a linear
-    /// image (.exr or .pfm); pixels without an estimate are NaN.
+    /// image (.exr or .pfm); pixels without an estimate are NaN. With --target-error and
+    /// --budget-spp, corrected for the plan's selection as the image estimate is.
     #[arg(long = "error-out", value_name = "FILE.exr")]
     pub(crate) error_out: Option<PathBuf>,
     /// Independently scrambled batches per pixel for the Sobol samplers' error estimate
@@ -435,11 +436,13 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
                 .with_context(|| format!("writing {}", path.display()))?;
         }
     }
-    // Per-pixel error estimates over the window, when the film's model gives them.
+    // Per-pixel error estimates over the window, when the film's model gives them; a planned
+    // render's corrected for the plan's selection (`RenderSummary::selection`).
+    let selection = out.selection.as_deref();
     let errors = out.film.model().can_estimate().then(|| {
         let e = out.film.relative_errors();
         lumiere::film::part::window_indices(window, width)
-            .map(|i| e[i])
+            .map(|i| e[i].map(|e| e * selection.map_or(1.0, |f| f[i].sqrt())))
             .collect::<Vec<_>>()
     });
     if let Some(path) = &a.error_out {
@@ -465,8 +468,17 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .map(|e| lumiere::film::summarize(e.iter().copied()));
     let image_rel_mse = errors
         .is_some()
-        .then(|| out.film.estimated_rel_mse(window))
+        .then(|| out.film.estimated_rel_mse_corrected(window, selection))
         .flatten();
+    // The estimate without that correction, and how many of the window's pixels it corrects.
+    let uncorrected = selection
+        .filter(|_| errors.is_some())
+        .and_then(|_| out.film.estimated_rel_mse(window));
+    let corrected_pixels = selection.map(|f| {
+        lumiere::film::part::window_indices(window, width)
+            .filter(|&i| f[i] > 1.0)
+            .count()
+    });
     let rays = out.stats.rays();
     let mrays = rays as f64 / out.seconds.max(1e-9) / 1e6;
     if !a.quiet {
@@ -484,6 +496,11 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             eprintln!(
                 "estimated image relMSE (gray value): {e:.3e} (relative error {:.3e})",
                 e.sqrt()
+            );
+        }
+        if let (Some(u), Some(k)) = (uncorrected, corrected_pixels) {
+            eprintln!(
+                "  corrected for the plan's selection on {k} pixels whose count followed their own reading (uncorrected {u:.3e})"
             );
         }
     }
@@ -543,7 +560,9 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
             "quantity": "relative standard error of the pixel's gray value (r+g+b)/3: sigma / (|mean| + 0.01)",
             "summary": summary,
             "image_rel_mse": image_rel_mse,
-            "image_rel_mse_quantity": "estimated relMSE of the gray value over the window: mean of sigma^2 / (|mean of the 3x3 neighbourhood| + 0.01)^2",
+            "image_rel_mse_quantity": "estimated relMSE of the gray value over the window: mean of sigma^2 / (|mean of the 3x3 neighbourhood| + 0.01)^2; for --target-error and --budget-spp, each pixel's sigma^2 times nu / (nu - w), nu the degrees of freedom of its 3x3 pool and w the share of its samples that the last re-plan read in deciding its count (0 where the count did not follow the reading; docs/sampling.md)",
+            "image_rel_mse_uncorrected": uncorrected,
+            "pixels_corrected_for_selection": corrected_pixels,
         });
         if let Some(ad) = &adaptive {
             let counts: Vec<u64> = lumiere::film::part::window_indices(window, width)

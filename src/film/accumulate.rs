@@ -247,6 +247,20 @@ impl Film {
         super::variance::image_rel_mse(self.width, window, &gray, &var)
     }
 
+    /// [`Film::estimated_rel_mse`] with pixel i's estimated variance multiplied by `factors[i]`
+    /// ([`super::variance::image_rel_mse_corrected`]); the plain estimate when `None`.
+    pub fn estimated_rel_mse_corrected(
+        &self,
+        window: [u32; 4],
+        factors: Option<&[f64]>,
+    ) -> Option<f64> {
+        let (gray, var) = self.gray_and_variances();
+        match factors {
+            Some(f) => super::variance::image_rel_mse_corrected(self.width, window, &gray, &var, f),
+            None => super::variance::image_rel_mse(self.width, window, &gray, &var),
+        }
+    }
+
     fn buffers(&mut self) -> Buffers<'_> {
         Buffers {
             sums: &mut self.sums,

@@ -169,6 +169,29 @@ pub fn image_rel_mse(
     gray: &[Option<f64>],
     variances: &[Option<f64>],
 ) -> Option<f64> {
+    weighted_image_rel_mse(width, window, gray, variances, None)
+}
+
+/// [`image_rel_mse`] with pixel i's σ̂_i² multiplied by `factors[i]` (whole image, row-major):
+/// the adaptive planner's correction for pixels whose count was decided on their own reading
+/// (`crate::render::plan::selection_factors`).
+pub fn image_rel_mse_corrected(
+    width: u32,
+    window: [u32; 4],
+    gray: &[Option<f64>],
+    variances: &[Option<f64>],
+    factors: &[f64],
+) -> Option<f64> {
+    weighted_image_rel_mse(width, window, gray, variances, Some(factors))
+}
+
+fn weighted_image_rel_mse(
+    width: u32,
+    window: [u32; 4],
+    gray: &[Option<f64>],
+    variances: &[Option<f64>],
+    factors: Option<&[f64]>,
+) -> Option<f64> {
     let [x0, y0, x1, y1] = window;
     let median = neighbourhood_median(width, window, gray);
     let (mut sum, mut k) = (0.0, 0u64);
@@ -177,7 +200,8 @@ pub fn image_rel_mse(
             let i = y as usize * width as usize + x as usize;
             if let Some(var) = variances[i] {
                 let m = median[i].unwrap_or(0.0);
-                sum += var.max(0.0) / (m.abs() + REL_MSE_EPSILON).powi(2);
+                let f = factors.map_or(1.0, |f| f[i]);
+                sum += f * var.max(0.0) / (m.abs() + REL_MSE_EPSILON).powi(2);
                 k += 1;
             }
         }

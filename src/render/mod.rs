@@ -154,6 +154,12 @@ pub struct RenderSummary {
     pub cancelled: bool,
     /// The plan of the adaptive pilot pass, for goals that plan.
     pub plan: Option<PlanReport>,
+    /// For goals that plan, the factor by which each pixel's estimated variance is multiplied in
+    /// the error the render reports (whole image, row-major; [`plan::selection_factors`]): a
+    /// pixel whose count the last re-plan decided on a reading of its samples took that count
+    /// partly because of how the reading came out, and its estimate reads low by about that
+    /// factor. 1 where the count did not follow the pixel's reading.
+    pub selection: Option<Vec<f64>>,
 }
 
 /// Why a render could not start.
@@ -283,6 +289,7 @@ pub fn render_in(
         cancel,
     };
     let mut plan_report = None;
+    let mut selection = None;
     match opts.adaptive.as_ref().map(|a| (a, a.goal)) {
         None => {
             let work = Work::Every(opts.samples.clone());
@@ -321,7 +328,7 @@ pub fn render_in(
                 Goal::MeanSpp(n) => plan::Scale::MeanSpp(n),
                 Goal::ImageError(e) | Goal::PixelError(e) => plan::Scale::RelMse(e * e),
             };
-            (plan_report, cancelled) =
+            (plan_report, selection, cancelled) =
                 planned_passes(&pass, pool, film, layers, &mut stats, a, scale);
         }
     }
@@ -331,6 +338,7 @@ pub fn render_in(
         threads: pool.current_num_threads(),
         cancelled,
         plan: plan_report,
+        selection,
     })
 }
 
@@ -341,7 +349,9 @@ pub fn render_in(
 /// pass is the last. Every pass but the last covers the whole image (also for a crop), so every
 /// re-plan reads the same film and every part plans as the whole render; the last pass covers the
 /// window.
-/// Returns the last plan (`None` if cancelled in the pilot) and whether the render was cancelled.
+/// Returns the last plan (`None` if cancelled in the pilot), the selection factors of the image
+/// estimate read at the last re-plan ([`plan::selection_factors`]; `None` if cancelled before it)
+/// and whether the render was cancelled.
 fn planned_passes(
     pass: &Pass,
     pool: &rayon::ThreadPool,
@@ -350,7 +360,7 @@ fn planned_passes(
     stats: &mut Stats,
     a: &Adaptive,
     scale: plan::Scale,
-) -> (Option<PlanReport>, bool) {
+) -> (Option<PlanReport>, Option<Vec<f64>>, bool) {
     let (w, h) = (film.width(), film.height());
     let model = film.model();
     let whole = Pass {
@@ -361,7 +371,7 @@ fn planned_passes(
     let label = format!("pass 1 (pilot): {} pixels, {} spp; ", all.len(), a.min_spp);
     let l = layers.as_deref_mut();
     if whole.run(pool, film, l, stats, &Work::PerPixel(&all), &label) {
-        return (None, true);
+        return (None, None, true);
     }
     let mut taken = vec![a.min_spp; all.len()];
     let mut index = 2;
@@ -369,6 +379,12 @@ fn planned_passes(
         let (gray, var) = film.gray_and_variances();
         let q = plan::pooled_relative_variance(w, h, &gray, &var, film.counts());
         let step = plan::step(&q, &taken, scale, a.min_spp, a.max_spp, model);
+        let last = step.last || step.next == taken;
+        // The last re-plan decides which pixels stop on a reading of all their samples.
+        let selection = last.then(|| {
+            let shares = plan::read_shares(&step, &taken, a.max_spp);
+            plan::selection_factors(w, h, &var, film.counts(), &shares, model)
+        });
         let this = if step.last { pass } else { &whole };
         let [x0, y0, x1, y1] = this.window;
         let mut ranges = vec![0..0; all.len()];
@@ -401,10 +417,10 @@ fn planned_passes(
         };
         let l = layers.as_deref_mut();
         if left > 0 && this.run(pool, film, l, stats, &Work::PerPixel(&ranges), &label) {
-            return (Some(report), true);
+            return (Some(report), selection, true);
         }
-        if step.last || step.next == taken {
-            return (Some(report), false);
+        if last {
+            return (Some(report), selection, false);
         }
         // Not the last pass: it covered the whole image.
         taken = step.next;

@@ -420,6 +420,85 @@ pub fn step(
     }
 }
 
+/// The share w_i of pixel i's final samples that the final re-plan `step` (made when the pixels
+/// had taken `taken`) read in deciding its count, for the pixels whose count follows that
+/// reading: taken_i / next_i (1 for a pixel the re-plan stopped, which has no sample the decision
+/// did not see). 0 where the count does not follow the pixel's reading: a uniform plan, or a
+/// count at `max_spp` (a higher reading gives the same count).
+pub fn read_shares(step: &Step, taken: &[u32], max_spp: u32) -> Vec<f64> {
+    step.next
+        .iter()
+        .zip(taken)
+        .map(|(&n, &t)| {
+            if step.uniform || n >= max_spp || n == 0 {
+                0.0
+            } else {
+                f64::from(t) / f64::from(n)
+            }
+        })
+        .collect()
+}
+
+/// The factor by which the image estimate of a pixel reads low where its count was decided on
+/// its own samples, on a model of the selection (docs/sampling.md, "The image estimate under
+/// selection"). Pixel j's estimate is X_j σ_j² with X_j ~ χ²_ν_j / ν_j independent, and pixel
+/// i's count is ∝ √P_i, P_i the mean of X_j over its pool of k pixels (eq. (1) on the pooled
+/// reading); its error is σ_i² / n_i and its estimate X_i σ_i² / n_i, so measured over estimated
+/// is E[P^−1/2] / E[X_i P^−1/2]. With equal ν_j and ν = Σ ν_j, ν_j X_j / 2 are Gamma(ν_j / 2) and
+/// X_i is a Beta(ν_j / 2, (ν − ν_j) / 2) share of their sum S ~ Gamma(ν / 2), independent of it,
+/// so the ratio is (ν / 2) E[S^−1/2] / E[S^1/2] = (ν / 2) Γ((ν − 1) / 2) / Γ((ν + 1) / 2) =
+/// ν / (ν − 1): 9/8 for 2 error batches over 3×3 pixels, 27/26 for 4. Where the decision read
+/// only a share w of the pixel's samples (`shares`, [`read_shares`]), the final estimate is
+/// w X_read + (1 − w) X_unread for i.i.d. samples, the unread part unselected, and the ratio is
+/// 1 / (w (ν − 1) / ν + 1 − w) = ν / (ν − w).
+///
+/// Returns ν / (ν − w_i) for every pixel (ν summed over the pool of
+/// [`pooled_relative_variance`]: the pixels within the image that had an estimate in
+/// `variances`, each with B − 1 degrees of freedom for B error batches, n − 1 for n i.i.d.
+/// samples): 1 where w_i = 0 or the pixel had no estimate, and where ν ≤ w_i (no finite factor).
+pub fn selection_factors(
+    width: u32,
+    height: u32,
+    variances: &[Option<f64>],
+    counts: &[u64],
+    shares: &[f64],
+    model: ErrorModel,
+) -> Vec<f64> {
+    let dof: Vec<f64> = variances
+        .iter()
+        .zip(counts)
+        .map(|(v, &n)| match (v, model) {
+            (None, _) => 0.0,
+            (Some(_), ErrorModel::Iid) => n.saturating_sub(1) as f64,
+            (Some(_), ErrorModel::Batches(b)) => f64::from(b.saturating_sub(1)),
+        })
+        .collect();
+    let (w, h) = (i64::from(width), i64::from(height));
+    let mut out = vec![1.0; dof.len()];
+    for y in 0..h {
+        for x in 0..w {
+            let i = (y * w + x) as usize;
+            let share = shares[i].clamp(0.0, 1.0);
+            if share == 0.0 || dof[i] == 0.0 {
+                continue;
+            }
+            let mut nu = 0.0;
+            for dy in -POOL_RADIUS..=POOL_RADIUS {
+                for dx in -POOL_RADIUS..=POOL_RADIUS {
+                    let (u, v) = (x + dx, y + dy);
+                    if u >= 0 && v >= 0 && u < w && v < h {
+                        nu += dof[(v * w + u) as usize];
+                    }
+                }
+            }
+            if nu > share {
+                out[i] = nu / (nu - share);
+            }
+        }
+    }
+    out
+}
+
 /// A λ at which every pixel with a non-zero r_i reaches `max_spp`.
 fn lambda_saturating(relative_variance: &[f64], max_spp: u32) -> f64 {
     let r_min = relative_variance
@@ -608,6 +687,209 @@ mod tests {
         let (c, _) = uniform(&q, &taken, Scale::MeanSpp(50.0), 16, 256, model);
         assert_eq!(c[0], 128);
         assert_eq!(c[1..], vec![40; 9][..]);
+    }
+
+    /// A standard normal draw (Box–Muller).
+    fn normal(rng: &mut crate::sampling::Rng) -> f64 {
+        let (u, v) = (1.0 - rng.next_f64(), rng.next_f64());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    /// Ratio of means Σa / Σc and its standard error (delta method) over paired draws.
+    fn ratio_and_se(a: &[f64], c: &[f64]) -> (f64, f64) {
+        let (sa, sc) = (a.iter().sum::<f64>(), c.iter().sum::<f64>());
+        let r = sa / sc;
+        let spread: f64 = a.iter().zip(c).map(|(a, c)| (a - r * c).powi(2)).sum();
+        (r, spread.sqrt() / sc)
+    }
+
+    #[test]
+    fn the_selection_factor_is_that_of_the_chi_square_model() {
+        // Pools of k estimates X_j ~ χ²_{B−1} / (B − 1), P their mean: Monte Carlo of
+        // E[P^−1/2] / E[X_1 P^−1/2] against ν / (ν − 1), ν = k (B − 1), within 4 standard errors
+        // (and far enough from 1 that an uncorrected ratio of 1 would fail).
+        let mut rng = crate::sampling::Rng::new(11, 0, 0);
+        for (b, k) in [(2u32, 9usize), (4, 9), (2, 4)] {
+            let (mut a, mut c) = (Vec::new(), Vec::new());
+            for _ in 0..200_000 {
+                let x: Vec<f64> = (0..k)
+                    .map(|_| {
+                        (0..b - 1).map(|_| normal(&mut rng).powi(2)).sum::<f64>() / f64::from(b - 1)
+                    })
+                    .collect();
+                let p = x.iter().sum::<f64>() / k as f64;
+                a.push(p.powf(-0.5));
+                c.push(x[0] * p.powf(-0.5));
+            }
+            let (r, se) = ratio_and_se(&a, &c);
+            let nu = (k as f64) * f64::from(b - 1);
+            let want = nu / (nu - 1.0);
+            assert!(
+                (r - want).abs() < 4.0 * se,
+                "B {b}, k {k}: {r} ± {se} vs {want}"
+            );
+            assert!(want - 1.0 > 8.0 * se, "B {b}, k {k}: too noisy ({se})");
+            let f = selection_factors(
+                k as u32,
+                1,
+                &vec![Some(1.0); k],
+                &vec![16; k],
+                &vec![1.0; k],
+                ErrorModel::Batches(b),
+            );
+            // A 1-pixel-high image: only the pixel and its two neighbours pool.
+            let nu3 = 3.0 * f64::from(b - 1);
+            assert!((f[1] - nu3 / (nu3 - 1.0)).abs() < 1e-12, "{f:?}");
+        }
+    }
+
+    #[test]
+    fn selection_factors_follow_the_pools_and_the_share_read() {
+        // 4×3 pixels, 2 batches (1 degree of freedom each); pixel 5 (x 1, y 1) has no estimate.
+        let mut var = vec![Some(0.5); 12];
+        var[5] = None;
+        let mut shares = vec![1.0; 12];
+        shares[6] = 0.0;
+        shares[10] = 0.25;
+        let f = selection_factors(4, 3, &var, &[8; 12], &shares, ErrorModel::Batches(2));
+        // Corner 0: pool {0, 1, 4, 5}, 5 without an estimate: ν = 3, 3 / 2. Pixel 1: pool of 6
+        // less pixel 5: ν = 5, 5 / 4. Pixel 10 (x 2, y 2): pool {5, 6, 7, 9, 10, 11}: ν = 5,
+        // a quarter of its samples read: 5 / 4.75.
+        assert!((f[0] - 1.5).abs() < 1e-12, "{f:?}");
+        assert!((f[1] - 1.25).abs() < 1e-12, "{f:?}");
+        assert!((f[10] - 5.0 / 4.75).abs() < 1e-12, "{f:?}");
+        assert_eq!((f[5], f[6]), (1.0, 1.0));
+        // i.i.d. samples: n − 1 degrees of freedom each; 9 × 15 in an inner pool.
+        let f = selection_factors(3, 3, &[Some(1.0); 9], &[16; 9], &[1.0; 9], ErrorModel::Iid);
+        assert!((f[4] - 135.0 / 134.0).abs() < 1e-12);
+        // The last re-plan's shares: stopped 1, grown taken / next, at the maximum or in a
+        // uniform plan 0.
+        let mut s = step(
+            &[1.0, 4.0, 9.0],
+            &[16, 16, 64],
+            Scale::MeanSpp(40.0),
+            16,
+            64,
+            ErrorModel::Batches(2),
+        );
+        s.uniform = false;
+        s.next = vec![16, 64, 64];
+        assert_eq!(read_shares(&s, &[16, 16, 64], 64), vec![1.0, 0.0, 0.0]);
+        s.next = vec![16, 32, 64];
+        assert_eq!(read_shares(&s, &[16, 16, 32], 128), vec![1.0, 0.5, 0.5]);
+        s.uniform = true;
+        assert_eq!(read_shares(&s, &[16, 16, 64], 128), vec![0.0; 3]);
+    }
+
+    #[test]
+    fn the_corrected_image_estimate_of_a_synthetic_planned_film_is_unbiased() {
+        // A 48×48 film of gray value 1 whose pixels' samples are normal with σ rising
+        // log-uniformly from 0.25 to 4 across the image, 2 error batches (sample s in batch
+        // s mod 2), planned as the renderer plans: pilot of 16, re-plans by `step` until the last,
+        // the selection factors read at the last re-plan. Over seeds, measured relMSE (of the
+        // means against the true 1) over estimated, with standard errors from the seeds' spread.
+        const SIDE: u32 = 48;
+        const SEEDS: u64 = 32;
+        let (min, max, model) = (16, 1024, ErrorModel::Batches(2));
+        let p = (SIDE * SIDE) as usize;
+        let sigma: Vec<f64> = (0..p)
+            .map(|i| 0.25 * 16f64.powf((i % SIDE as usize) as f64 / f64::from(SIDE - 1)))
+            .collect();
+        let eps2 = (1.0 + REL_MSE_EPSILON).powi(2);
+        let window = [0, 0, SIDE, SIDE];
+        let (mut measured, mut uncorrected, mut corrected) = (vec![], vec![], vec![]);
+        let mut stopped = vec![];
+        for seed in 0..SEEDS {
+            let mut rng = crate::sampling::Rng::new(seed, 0, 0);
+            let mut batch = vec![[0.0f64; 2]; p];
+            let mut add = |i: usize, from: u32, to: u32, batch: &mut Vec<[f64; 2]>| {
+                for s in from..to {
+                    batch[i][(s % 2) as usize] += 1.0 + sigma[i] * normal(&mut rng);
+                }
+            };
+            for i in 0..p {
+                add(i, 0, min, &mut batch);
+            }
+            let mut taken = vec![min; p];
+            let read = |batch: &[[f64; 2]], taken: &[u32]| {
+                let (gray, var): (Vec<_>, Vec<_>) = batch
+                    .iter()
+                    .zip(taken)
+                    .map(|(m, &n)| {
+                        let sum = m[0] + m[1];
+                        let v = model.variance_of_mean(m, sum, u64::from(n));
+                        (Some(sum / f64::from(n)), v)
+                    })
+                    .unzip();
+                (gray, var)
+            };
+            let factors = loop {
+                let (gray, var) = read(&batch, &taken);
+                let counts: Vec<u64> = taken.iter().map(|&n| u64::from(n)).collect();
+                let q = pooled_relative_variance(SIDE, SIDE, &gray, &var, &counts);
+                let s = step(&q, &taken, Scale::RelMse(0.08f64.powi(2)), min, max, model);
+                assert!(!s.uniform, "{}", s.gain);
+                for i in 0..p {
+                    add(i, taken[i], s.next[i], &mut batch);
+                }
+                let last = s.last || s.next == taken;
+                let f = last.then(|| {
+                    let shares = read_shares(&s, &taken, max);
+                    // The stopped pixels alone, for the record (printed).
+                    let stopped: Vec<f64> = shares
+                        .iter()
+                        .map(|&w| if w == 1.0 { 1.0 } else { 0.0 })
+                        .collect();
+                    (
+                        selection_factors(SIDE, SIDE, &var, &counts, &shares, model),
+                        selection_factors(SIDE, SIDE, &var, &counts, &stopped, model),
+                    )
+                });
+                taken = s.next;
+                if let Some(f) = f {
+                    break f;
+                }
+            };
+            let (factors, stopped_only) = factors;
+            let (gray, var) = read(&batch, &taken);
+            stopped.push(
+                crate::film::variance::image_rel_mse_corrected(
+                    SIDE,
+                    window,
+                    &gray,
+                    &var,
+                    &stopped_only,
+                )
+                .unwrap(),
+            );
+            let m = gray
+                .iter()
+                .map(|g| (g.unwrap() - 1.0).powi(2) / eps2)
+                .sum::<f64>()
+                / p as f64;
+            measured.push(m);
+            uncorrected
+                .push(crate::film::variance::image_rel_mse(SIDE, window, &gray, &var).unwrap());
+            corrected.push(
+                crate::film::variance::image_rel_mse_corrected(SIDE, window, &gray, &var, &factors)
+                    .unwrap(),
+            );
+        }
+        let (ru, su) = ratio_and_se(&measured, &uncorrected);
+        let (rc, sc) = ratio_and_se(&measured, &corrected);
+        let (rs, ss) = ratio_and_se(&measured, &stopped);
+        eprintln!("measured / estimated: uncorrected {ru:.4} ± {su:.4}, corrected {rc:.4} ± {sc:.4}, the stopped pixels alone corrected {rs:.4} ± {ss:.4}");
+        // The uncorrected estimate reads low; the correction removes more than 3 standard errors
+        // of that and meets the ±0.15 asked of the reported estimate. It does not remove all of
+        // it (measured: 1.157 ± 0.014 uncorrected, 1.069 ± 0.013 corrected, 1.100 ± 0.013 with
+        // the stopped pixels alone corrected): a stop is a threshold on the reading, which
+        // selects harder than the model's count ∝ √P (docs/sampling.md).
+        assert!(ru - 1.0 > 3.0 * su, "uncorrected {ru} ± {su}");
+        assert!(
+            (ru - 1.0) - (rc - 1.0).abs() > 3.0 * su.max(sc),
+            "corrected {rc} ± {sc}, uncorrected {ru} ± {su}"
+        );
+        assert!((rc - 1.0).abs() <= 0.15, "corrected {rc} ± {sc}");
     }
 
     #[test]
