@@ -32,13 +32,14 @@ pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
 /// noisier, and a pixel stops when its estimate reads low, so the image estimate of the pixels
 /// that stopped reads low: by Tweedie's formula by about Var(x) times the slope of the log
 /// density of the reading x, and a 3×3 pool of (B − 1)-degree estimates has relative variance
-/// 2 / (9 (B − 1)), a third at B = 4 of that at B = 2. Measured on the 128² boxes of
-/// `benches/adaptive/` (3 seeds, two targets each), 4 batches against 2: measured / estimated
-/// image relMSE 0.98–1.04 against 1.06–1.16; adaptive samples over uniform's at equal relMSE
-/// point light 0.66 and 0.80 against 0.70 and 0.82, glossy 0.37 and 0.39 against 0.34 and 0.36,
-/// diffuse 0.99 and 0.96 against 0.93 and 0.93, which took 1.11–1.14× uniform's processor time
-/// with 4 batches (and passes of at most 2×). 2 stays the default, for the diffuse box;
-/// `--error-batches 4` gives the better estimate.
+/// 2 / (9 (B − 1)), a third at B = 4 of that at B = 2 (the reported estimate is corrected for
+/// part of it, `plan::selection_factors`; the numbers here are uncorrected). Measured on the
+/// 128² boxes of `benches/adaptive/` (3 seeds, two targets each), 4 batches against 2:
+/// measured / estimated image relMSE 0.98–1.04 against 1.06–1.16; adaptive samples over
+/// uniform's at equal relMSE point light 0.66 and 0.80 against 0.70 and 0.82, glossy 0.37 and
+/// 0.39 against 0.34 and 0.36, diffuse 0.99 and 0.96 against 0.93 and 0.93, which took
+/// 1.11–1.14× uniform's processor time with 4 batches (and passes of at most 2×). 2 stays the
+/// default, for the diffuse box; with it the corrected estimate reads 0.94–1.03 on those boxes.
 pub(crate) const PLANNED_ERROR_BATCHES: u32 = 2;
 /// Samples every pixel takes before adaptive sampling looks at its error.
 pub(crate) const DEFAULT_MIN_SPP: u32 = 16;

@@ -782,7 +782,7 @@ mod tests {
     }
 
     #[test]
-    fn the_corrected_image_estimate_of_a_synthetic_planned_film_is_unbiased() {
+    fn the_correction_reduces_the_selection_bias_of_a_synthetic_planned_film() {
         // A 48×48 film of gray value 1 whose pixels' samples are normal with σ rising
         // log-uniformly from 0.25 to 4 across the image, 2 error batches (sample s in batch
         // s mod 2), planned as the renderer plans: pilot of 16, re-plans by `step` until the last,
@@ -829,8 +829,8 @@ mod tests {
                 let q = pooled_relative_variance(SIDE, SIDE, &gray, &var, &counts);
                 let s = step(&q, &taken, Scale::RelMse(0.08f64.powi(2)), min, max, model);
                 assert!(!s.uniform, "{}", s.gain);
-                for i in 0..p {
-                    add(i, taken[i], s.next[i], &mut batch);
+                for (i, (&t, &n)) in taken.iter().zip(&s.next).enumerate() {
+                    add(i, t, n, &mut batch);
                 }
                 let last = s.last || s.next == taken;
                 let f = last.then(|| {
