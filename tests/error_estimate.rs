@@ -7,7 +7,7 @@
 
 use glam::Vec3;
 use lumiere::accel::{EmbreeOptions, EmbreeTracer};
-use lumiere::film::variance::{image_rel_mse, image_rel_mse_corrected};
+use lumiere::film::variance::image_rel_mse;
 use lumiere::film::{ErrorModel, Film};
 use lumiere::integrator::{Context, DirectMethod, Settings};
 use lumiere::render::{render, Adaptive, Goal, RenderOptions, RenderOutput};
@@ -314,13 +314,12 @@ fn image_plan_reports_the_relmse_it_reaches_and_keeps_its_budget() {
                 .map(|((_, v), &out)| if out { None } else { *v })
                 .collect();
             let window = [0, 0, PLAN_SIDE, PLAN_SIDE];
-            estimated.push(image_rel_mse(PLAN_SIDE, window, &gray, &var).unwrap());
-            corrected
-                .push(image_rel_mse_corrected(PLAN_SIDE, window, &gray, &var, factors).unwrap());
+            estimated.push(image_rel_mse(PLAN_SIDE, window, &gray, &var, None).unwrap());
+            corrected.push(image_rel_mse(PLAN_SIDE, window, &gray, &var, Some(factors)).unwrap());
             let all: Vec<_> = gv.iter().map(|(_, v)| *v).collect();
-            let whole = film.estimated_rel_mse(window).unwrap();
+            let whole = film.estimated_rel_mse(window, None).unwrap();
             assert!(
-                (whole - image_rel_mse(PLAN_SIDE, window, &gray, &all).unwrap()).abs()
+                (whole - image_rel_mse(PLAN_SIDE, window, &gray, &all, None).unwrap()).abs()
                     <= 1e-9 * whole
             );
             if seed == 0 {

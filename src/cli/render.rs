@@ -469,12 +469,12 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
         .map(|e| lumiere::film::summarize(e.iter().copied()));
     let image_rel_mse = errors
         .is_some()
-        .then(|| out.film.estimated_rel_mse_corrected(window, selection))
+        .then(|| out.film.estimated_rel_mse(window, selection))
         .flatten();
     // The estimate without that correction, and how many of the window's pixels it corrects.
     let uncorrected = selection
         .filter(|_| errors.is_some())
-        .and_then(|_| out.film.estimated_rel_mse(window));
+        .and_then(|_| out.film.estimated_rel_mse(window, None));
     let corrected_pixels = selection.map(|f| {
         lumiere::film::part::window_indices(window, width)
             .filter(|&i| f[i] > 1.0)

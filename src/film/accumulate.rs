@@ -240,25 +240,12 @@ impl Film {
             .unzip()
     }
 
-    /// The estimated relMSE of the gray value over `window` ([`super::variance::image_rel_mse`]);
-    /// `None` without estimates.
-    pub fn estimated_rel_mse(&self, window: [u32; 4]) -> Option<f64> {
+    /// The estimated relMSE of the gray value over `window` ([`super::variance::image_rel_mse`]),
+    /// each pixel's estimated variance multiplied by `factors[i]` where given; `None` without
+    /// estimates.
+    pub fn estimated_rel_mse(&self, window: [u32; 4], factors: Option<&[f64]>) -> Option<f64> {
         let (gray, var) = self.gray_and_variances();
-        super::variance::image_rel_mse(self.width, window, &gray, &var)
-    }
-
-    /// [`Film::estimated_rel_mse`] with pixel i's estimated variance multiplied by `factors[i]`
-    /// ([`super::variance::image_rel_mse_corrected`]); the plain estimate when `None`.
-    pub fn estimated_rel_mse_corrected(
-        &self,
-        window: [u32; 4],
-        factors: Option<&[f64]>,
-    ) -> Option<f64> {
-        let (gray, var) = self.gray_and_variances();
-        match factors {
-            Some(f) => super::variance::image_rel_mse_corrected(self.width, window, &gray, &var, f),
-            None => super::variance::image_rel_mse(self.width, window, &gray, &var),
-        }
+        super::variance::image_rel_mse(self.width, window, &gray, &var, factors)
     }
 
     fn buffers(&mut self) -> Buffers<'_> {

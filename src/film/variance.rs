@@ -159,33 +159,14 @@ pub fn neighbourhood_median(
 }
 
 /// The image's estimated relMSE of the gray value over the pixels of `window` that have an
-/// estimate: the mean of σ̂_i² / (|m_i| + ε)², the expectation of
+/// estimate: the mean of f_i σ̂_i² / (|m_i| + ε)², the expectation of
 /// `1/P Σ (Y_i − Y_ref,i)² / (|Y_ref,i| + ε)²`, with m_i the [`neighbourhood_median`] of the gray
-/// values `gray` and σ̂_i² = `variances[i]` the estimated variance of the pixel's mean. `None` when
-/// no pixel of the window has an estimate.
+/// values `gray`, σ̂_i² = `variances[i]` the estimated variance of the pixel's mean and f_i =
+/// `factors[i]` (whole image, row-major; 1 without `factors`): the adaptive planner's correction
+/// for pixels whose count was decided on their own reading
+/// (`crate::render::plan::selection_factors`). `None` when no pixel of the window has an
+/// estimate.
 pub fn image_rel_mse(
-    width: u32,
-    window: [u32; 4],
-    gray: &[Option<f64>],
-    variances: &[Option<f64>],
-) -> Option<f64> {
-    weighted_image_rel_mse(width, window, gray, variances, None)
-}
-
-/// [`image_rel_mse`] with pixel i's σ̂_i² multiplied by `factors[i]` (whole image, row-major):
-/// the adaptive planner's correction for pixels whose count was decided on their own reading
-/// (`crate::render::plan::selection_factors`).
-pub fn image_rel_mse_corrected(
-    width: u32,
-    window: [u32; 4],
-    gray: &[Option<f64>],
-    variances: &[Option<f64>],
-    factors: &[f64],
-) -> Option<f64> {
-    weighted_image_rel_mse(width, window, gray, variances, Some(factors))
-}
-
-fn weighted_image_rel_mse(
     width: u32,
     window: [u32; 4],
     gray: &[Option<f64>],
@@ -278,12 +259,15 @@ mod tests {
             Some(100.0),
         ];
         let var = [Some(0.5), None, Some(7.0), Some(0.5), Some(2.0), Some(7.0)];
-        let e = image_rel_mse(3, [0, 0, 2, 2], &gray, &var).unwrap();
+        let e = image_rel_mse(3, [0, 0, 2, 2], &gray, &var, None).unwrap();
         // Every pixel's neighbourhood is the whole window: median of 1, 1, 3, 300 = 2, however
         // bright the firefly.
         let d = (2.0f64 + REL_MSE_EPSILON).powi(2);
         assert!((e - (0.5 + 0.5 + 2.0) / d / 3.0).abs() < 1e-12, "{e}");
-        assert_eq!(image_rel_mse(3, [0, 0, 1, 1], &gray, &[None; 6]), None);
+        assert_eq!(
+            image_rel_mse(3, [0, 0, 1, 1], &gray, &[None; 6], None),
+            None
+        );
         // 3×3 neighbourhoods: the corner sees 4 pixels, the centre 9 (odd: the middle value).
         let g: Vec<_> = (0..9).map(|k| Some(f64::from(k))).collect();
         let m = neighbourhood_median(3, [0, 0, 3, 3], &g);

@@ -71,17 +71,9 @@ pub fn pooled_relative_variance(
     for y in 0..h {
         for x in 0..w {
             let (mut sum, mut k) = (0.0, 0u32);
-            for dy in -POOL_RADIUS..=POOL_RADIUS {
-                for dx in -POOL_RADIUS..=POOL_RADIUS {
-                    let (u, v) = (x + dx, y + dy);
-                    if u < 0 || v < 0 || u >= w || v >= h {
-                        continue;
-                    }
-                    if let Some(q) = per_sample[(v * w + u) as usize] {
-                        sum += q;
-                        k += 1;
-                    }
-                }
+            for q in pool(w, h, x, y).filter_map(|j| per_sample[j]) {
+                sum += q;
+                k += 1;
             }
             if k > 0 {
                 out[(y * w + x) as usize] = sum / f64::from(k);
@@ -89,6 +81,14 @@ pub fn pooled_relative_variance(
         }
     }
     out
+}
+
+/// The indices of pixel (x, y)'s pooling neighbourhood within the `w` × `h` image, the pixel
+/// included, row by row.
+fn pool(w: i64, h: i64, x: i64, y: i64) -> impl Iterator<Item = usize> {
+    let ys = (y - POOL_RADIUS).max(0)..=(y + POOL_RADIUS).min(h - 1);
+    let xs = (x - POOL_RADIUS).max(0)..=(x + POOL_RADIUS).min(w - 1);
+    ys.flat_map(move |v| xs.clone().map(move |u| (v * w + u) as usize))
 }
 
 /// The sample counts of eq. (1) for scale `lambda`: n_i = λ r_i clamped to
@@ -482,15 +482,7 @@ pub fn selection_factors(
             if share == 0.0 || dof[i] == 0.0 {
                 continue;
             }
-            let mut nu = 0.0;
-            for dy in -POOL_RADIUS..=POOL_RADIUS {
-                for dx in -POOL_RADIUS..=POOL_RADIUS {
-                    let (u, v) = (x + dx, y + dy);
-                    if u >= 0 && v >= 0 && u < w && v < h {
-                        nu += dof[(v * w + u) as usize];
-                    }
-                }
-            }
+            let nu: f64 = pool(w, h, x, y).map(|j| dof[j]).sum();
             if nu > share {
                 out[i] = nu / (nu - share);
             }
@@ -853,12 +845,12 @@ mod tests {
             let (factors, stopped_only) = factors;
             let (gray, var) = read(&batch, &taken);
             stopped.push(
-                crate::film::variance::image_rel_mse_corrected(
+                crate::film::variance::image_rel_mse(
                     SIDE,
                     window,
                     &gray,
                     &var,
-                    &stopped_only,
+                    Some(&stopped_only),
                 )
                 .unwrap(),
             );
@@ -868,10 +860,11 @@ mod tests {
                 .sum::<f64>()
                 / p as f64;
             measured.push(m);
-            uncorrected
-                .push(crate::film::variance::image_rel_mse(SIDE, window, &gray, &var).unwrap());
+            uncorrected.push(
+                crate::film::variance::image_rel_mse(SIDE, window, &gray, &var, None).unwrap(),
+            );
             corrected.push(
-                crate::film::variance::image_rel_mse_corrected(SIDE, window, &gray, &var, &factors)
+                crate::film::variance::image_rel_mse(SIDE, window, &gray, &var, Some(&factors))
                     .unwrap(),
             );
         }
