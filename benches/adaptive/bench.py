@@ -18,7 +18,7 @@ Y = (r + g + b)/3 that the renderer's error estimate is about:
 The mask leaves out the emitter (reference Y above `--emitter-above`) and the pixels next to it.
 The estimate is the render's own (`error.image_rel_mse` of `--stats`: sigma_i^2 over the median
 of the pixel's 3x3 neighbourhood of means, `src/film/variance.rs`, corrected for the plan's
-selection, `plan::selection_factors`) taken over the same pixels, from its `--error-out` image
+selection, `film::pooled::selection_factors`) taken over the same pixels, from its `--error-out` image
 (which carries the correction). The uncorrected column scales that masked estimate by the
 render's own uncorrected / corrected image estimate over the whole image
 (`error.image_rel_mse_uncorrected` over `error.image_rel_mse`). Time is the render loop's,

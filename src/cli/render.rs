@@ -7,6 +7,7 @@ use anyhow::{anyhow, bail, Context as _, Result};
 use clap::Args;
 use glam::Vec3;
 use lumiere::accel::Tracer;
+use lumiere::film::variance::image_rel_mse;
 use lumiere::film::write_image;
 use lumiere::integrator::{Context, DirectMethod, Settings, Stats};
 use lumiere::procstat;
@@ -33,7 +34,7 @@ pub(crate) const DEFAULT_ERROR_BATCHES: u32 = 8;
 /// that stopped reads low: by Tweedie's formula by about Var(x) times the slope of the log
 /// density of the reading x, and a 3×3 pool of (B − 1)-degree estimates has relative variance
 /// 2 / (9 (B − 1)), a third at B = 4 of that at B = 2 (the reported estimate is corrected for
-/// part of it, `plan::selection_factors`; the numbers here are uncorrected). Measured on the
+/// part of it, `film::pooled::selection_factors`; the numbers here are uncorrected). Measured on the
 /// 128² boxes of `benches/adaptive/` (3 seeds, two targets each), 4 batches against 2:
 /// measured / estimated image relMSE 0.98–1.04 against 1.06–1.16; adaptive samples over
 /// uniform's at equal relMSE point light 0.66 and 0.80 against 0.70 and 0.82, glossy 0.37 and
@@ -467,14 +468,16 @@ pub(crate) fn cmd_render(a: RenderArgs) -> Result<()> {
     let summary = errors
         .as_ref()
         .map(|e| lumiere::film::summarize(e.iter().copied()));
-    let image_rel_mse = errors
-        .is_some()
-        .then(|| out.film.estimated_rel_mse(window, selection))
-        .flatten();
-    // The estimate without that correction, and how many of the window's pixels it corrects.
-    let uncorrected = selection
-        .filter(|_| errors.is_some())
-        .and_then(|_| out.film.estimated_rel_mse(window, None));
+    // The image estimate, corrected for the plan's selection where it has factors, and without
+    // that correction; both from one read of the film's gray values and variances.
+    let gray_var = errors.is_some().then(|| out.film.gray_and_variances());
+    let estimate = |factors| {
+        let (gray, var) = gray_var.as_ref()?;
+        image_rel_mse(out.film.width(), window, gray, var, factors)
+    };
+    let image_rel_mse = estimate(selection);
+    let uncorrected = selection.and_then(|_| estimate(None));
+    // How many of the window's pixels the correction changes.
     let corrected_pixels = selection.map(|f| {
         lumiere::film::part::window_indices(window, width)
             .filter(|&i| f[i] > 1.0)

@@ -9,6 +9,8 @@
 //!   writes are atomic (temporary file in the same directory, then `rename`).
 //! - [`part`] writes and reads the parts of a split render (`--crop`, `--sample-range`) and
 //!   merges them exactly.
+//! - [`pooled`] reads each pixel's error from its 3×3 neighbourhood (the adaptive planner's
+//!   input) and corrects the image's error estimate for the planner's selection.
 
 mod accumulate;
 mod error;
@@ -16,6 +18,7 @@ mod image;
 mod io;
 pub mod part;
 mod pfm;
+pub mod pooled;
 pub mod tonemap;
 pub mod variance;
 

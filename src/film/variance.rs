@@ -164,7 +164,7 @@ pub fn neighbourhood_median(
 /// values `gray`, σ̂_i² = `variances[i]` the estimated variance of the pixel's mean and f_i =
 /// `factors[i]` (whole image, row-major; 1 without `factors`): the adaptive planner's correction
 /// for pixels whose count was decided on their own reading
-/// (`crate::render::plan::selection_factors`). `None` when no pixel of the window has an
+/// ([`super::pooled::selection_factors`]). `None` when no pixel of the window has an
 /// estimate.
 pub fn image_rel_mse(
     width: u32,

@@ -9,7 +9,7 @@ pub mod plan;
 
 use crate::dataset::{LayerFilm, LayerTile};
 use crate::embree::enable_flush_to_zero;
-use crate::film::{ErrorModel, Film, FilmTile};
+use crate::film::{pooled, ErrorModel, Film, FilmTile};
 use crate::integrator::{fused, Context, Stats};
 use crate::sampling::{Sampler, SamplerError};
 use crate::scene::Camera;
@@ -155,7 +155,7 @@ pub struct RenderSummary {
     /// The plan of the adaptive pilot pass, for goals that plan.
     pub plan: Option<PlanReport>,
     /// For goals that plan, the factor by which each pixel's estimated variance is multiplied in
-    /// the error the render reports (whole image, row-major; [`plan::selection_factors`]): a
+    /// the error the render reports (whole image, row-major; [`pooled::selection_factors`]): a
     /// pixel whose count the last re-plan decided on a reading of its samples took that count
     /// partly because of how the reading came out, and its estimate reads low by about that
     /// factor. 1 where the count did not follow the pixel's reading.
@@ -350,7 +350,7 @@ pub fn render_in(
 /// re-plan reads the same film and every part plans as the whole render; the last pass covers the
 /// window.
 /// Returns the last plan (`None` if cancelled in the pilot), the selection factors of the image
-/// estimate read at the last re-plan ([`plan::selection_factors`]; `None` if cancelled before it)
+/// estimate read at the last re-plan ([`pooled::selection_factors`]; `None` if cancelled before it)
 /// and whether the render was cancelled.
 fn planned_passes(
     pass: &Pass,
@@ -377,13 +377,13 @@ fn planned_passes(
     let mut index = 2;
     loop {
         let (gray, var) = film.gray_and_variances();
-        let q = plan::pooled_relative_variance(w, h, &gray, &var, film.counts());
+        let q = pooled::pooled_relative_variance(w, h, &gray, &var, film.counts());
         let step = plan::step(&q, &taken, scale, a.min_spp, a.max_spp, model);
         let last = step.last || step.next == taken;
         // The last re-plan decides which pixels stop on a reading of all their samples.
         let selection = last.then(|| {
             let shares = plan::read_shares(&step, &taken, a.max_spp);
-            plan::selection_factors(w, h, &var, film.counts(), &shares, model)
+            pooled::selection_factors(w, h, &var, film.counts(), &shares, model)
         });
         let this = if step.last { pass } else { &whole };
         let [x0, y0, x1, y1] = this.window;
