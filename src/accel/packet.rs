@@ -143,7 +143,7 @@ pub struct Width<const W: usize>;
 /// The packet queries of width W: [`Tracer`]'s packets of 8 and 16, and one ray for W = 1.
 pub trait PacketQuery<const W: usize> {
     /// Closest hits of the active lanes of `rays`; inactive lanes miss. `coherent` hints that the
-    /// rays are similar (camera rays of a pixel block).
+    /// rays are similar (camera rays).
     fn intersect(
         tracer: &dyn Tracer,
         rays: &RayLanes<W>,

@@ -768,7 +768,7 @@ impl Scene {
     }
 
     /// The closest hits of the active lanes of `p` (`valid`), through `rtcIntersect8`.
-    /// `coherent` sets Embree's COHERENT flag (rays of a pixel block), else INCOHERENT.
+    /// `coherent` sets Embree's COHERENT flag (camera rays), else INCOHERENT.
     #[inline]
     pub fn intersect_packet8(&self, p: &mut RayHitPacket8, valid: &Valid8, coherent: bool) {
         if valid.is_empty() {

@@ -68,7 +68,7 @@ struct Buffers<'a> {
 impl Buffers<'_> {
     /// Adds `l` (of error batch `batch`) to pixel `i`, or only counts it if invalid (a zero for
     /// the error statistics too). Returns whether it was rejected.
-    #[inline]
+    #[inline(always)]
     fn accumulate(&mut self, i: usize, l: Vec3, batch: u32) -> bool {
         self.counts[i] += 1;
         if is_valid_sample(l) {

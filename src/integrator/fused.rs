@@ -5,7 +5,7 @@
 //! the ray, the depth, the previous vertex's MIS terms, the active mask) stays in local lane
 //! variables from the camera ray to the film; a lane whose path ended is masked, not compacted.
 //! Each bounce is one packet closest-hit query ([`PacketQuery::intersect`], COHERENT for the
-//! camera rays of a pixel block, INCOHERENT after), and the vertex's light samples, MIS's BSDF
+//! camera rays, INCOHERENT after), and the vertex's light samples, MIS's BSDF
 //! samples and the direction estimators' rays are packets of W too ([`vertex`]). Each lane draws
 //! its random numbers from its own stream keyed by (seed, pixel, sample), so the image depends
 //! neither on W nor on the tile order.
@@ -48,20 +48,27 @@ pub fn width(isa: Isa) -> usize {
     }
 }
 
-/// The camera samples of one packet: lane `k` < `n` is sample `sample` of pixel `(xs[k], ys[k])`.
+/// The camera samples of one packet: lane `k` < `n` is sample `samples[k]` of pixel
+/// `(xs[k], ys[k])`.
 struct Packet<const W: usize> {
     xs: [u32; W],
     ys: [u32; W],
+    samples: [u32; W],
     n: usize,
-    sample: u32,
 }
 
 /// Renders the samples `samples(x, y)` of the pixels of `tile` with the fused loop of width W:
-/// sample index by sample index, a packet of the next W pixels that take that sample, the tile's
-/// pixels in blocks of [`block`]`(W)` (so that where every pixel takes it, a packet is a block);
-/// where pixels take different counts, a packet fills its lanes from the whole tile, not from one
-/// block. Each pixel receives its samples in index order, so the film does not depend on W. With
-/// `layers`, each camera sample's first hit is added to them at the camera vertex.
+/// pixel by pixel (the tile's pixels in blocks of [`block`]`(W)`), each pixel's samples in index
+/// order, a packet of the next W of those camera samples. Where a pixel takes W samples or a
+/// multiple of W, a packet is W samples of one pixel (as Mitsuba 3's LLVM wavefronts pack
+/// consecutive samples of a pixel): its camera rays, their first hits and those hits' light
+/// samples lie close together, which Embree traverses as almost one ray. On a 14M-triangle mesh
+/// (covering a quarter of a 512² image, so hundreds of triangles per pixel it covers; 16 spp) the
+/// path render took 0.77× the time of packets
+/// of a 4 × 4 pixel block at one sample index (docs/performance.md). Where pixels take different
+/// counts, packets run on across pixels, every lane filled but the tile's last packet's. Each
+/// pixel receives its samples in index order, so the film depends neither on W nor on the packing.
+/// With `layers`, each camera sample's first hit is added to them at the camera vertex.
 #[allow(clippy::too_many_arguments)]
 pub fn render_tile<const W: usize>(
     isa: Isa,
@@ -91,38 +98,40 @@ pub fn render_tile<const W: usize>(
             }
         }
     }
-    let lo = pixels.iter().map(|r| r.2.start).min().unwrap_or(0);
-    let hi = pixels.iter().map(|r| r.2.end).max().unwrap_or(0);
     let mut p = Packet {
         xs: [0; W],
         ys: [0; W],
+        samples: [0; W],
         n: 0,
-        sample: 0,
     };
-    for s in lo..hi {
-        p.sample = s;
-        let mut todo = pixels.iter().filter(|r| r.2.contains(&s)).peekable();
-        while todo.peek().is_some() {
-            p.n = 0;
-            for (x, y, _) in todo.by_ref().take(W) {
-                (p.xs[p.n], p.ys[p.n]) = (*x, *y);
-                p.n += 1;
-            }
-            stats.camera_packets += 1;
-            let l = isa.run(Fused {
-                isa,
-                ctx,
-                camera,
-                sampler,
-                packet: &p,
-                stats: &mut *stats,
-                // The camera hits go to the layers only if some layer sums them.
-                layers: layers.as_deref_mut().filter(|l| l.wants_hits()),
-            });
-            for k in 0..p.n {
-                tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], sampler.batch_of(s));
+    let mut trace = |p: &Packet<W>, stats: &mut Stats, layers: Option<&mut LayerTile>| {
+        stats.camera_packets += 1;
+        let l = isa.run(Fused {
+            isa,
+            ctx,
+            camera,
+            sampler,
+            packet: p,
+            stats: &mut *stats,
+            // The camera hits go to the layers only if some layer sums them.
+            layers: layers.filter(|l| l.wants_hits()),
+        });
+        for k in 0..p.n {
+            tile.add_sample_in_batch(p.xs[k], p.ys[k], l[k], sampler.batch_of(p.samples[k]));
+        }
+    };
+    for (x, y, range) in &pixels {
+        for s in range.clone() {
+            (p.xs[p.n], p.ys[p.n], p.samples[p.n]) = (*x, *y, s);
+            p.n += 1;
+            if p.n == W {
+                trace(&p, stats, layers.as_deref_mut());
+                p.n = 0;
             }
         }
+    }
+    if p.n > 0 {
+        trace(&p, stats, layers);
     }
 }
 
@@ -174,7 +183,7 @@ fn camera_rays<const W: usize>(
     let (mut ux, mut uy) = ([0f32; W], [0f32; W]);
     let first = (&mut index[..n], &mut ux[..n], &mut uy[..n]);
     let jitter = (&mut jx[..n], &mut jy[..n]);
-    let lanes = sampler.pixel_jitters(isa, packet.sample, px, jitter, first);
+    let lanes = sampler.pixel_jitters(isa, &packet.samples[..n], px, jitter, first);
     if let Some(tile) = lanes {
         let mut d = [[0f32; W]; 3];
         let [dx, dy, dz] = &mut d;
@@ -187,7 +196,7 @@ fn camera_rays<const W: usize>(
         std::array::from_fn(|k| tile.stream(index[k], Vec2::new(ux[k], uy[k])))
     } else {
         let mut streams: [SampleStream; W] =
-            std::array::from_fn(|k| sampler.stream(packet.xs[k], packet.ys[k], packet.sample));
+            std::array::from_fn(|k| sampler.stream(packet.xs[k], packet.ys[k], packet.samples[k]));
         for (k, stream) in streams[..n].iter_mut().enumerate() {
             let (x, y) = (packet.xs[k], packet.ys[k]);
             let j = stream.get_pixel_2d();

@@ -25,28 +25,26 @@ pub(super) struct JitterKeys {
     pub pair_key: u64,
     /// Those of dimensions 0 and 1.
     pub first_key: u64,
-    /// The sample's index inside the pixel's block of the sequence.
-    pub j: u32,
     pub sample_bits: u32,
     /// The index's bits: the scrambled index is masked to them.
     pub mask: u32,
 }
 
 impl JitterKeys {
-    pub fn new(stream_key: u64, j: u32, sample_bits: u32, bits: u32) -> JitterKeys {
+    pub fn new(stream_key: u64, sample_bits: u32, bits: u32) -> JitterKeys {
         let set_key = set_key(stream_key, 0);
         JitterKeys {
             set_key,
             pair_key: pair_key(set_key, PIXEL_DIMS),
             first_key: pair_key(set_key, 0),
-            j,
             sample_bits,
             mask: low_mask_32(bits),
         }
     }
 }
 
-/// Jitter of pixels (xs[i], ys[i]) into (jx[i], jy[i]), and each one's sequence index.
+/// Jitter of pixels (xs[i], ys[i]) into (jx[i], jy[i]), and each one's sequence index; `index[i]`
+/// holds the sample's index inside its pixel's block of the sequence on entry.
 struct Jitter<'a> {
     keys: JitterKeys,
     xs: &'a [u32],
@@ -71,7 +69,7 @@ impl pulp::WithSimd for Jitter<'_> {
         let indices = &mut self.index[..n];
         let (ux, uy) = (&mut self.ux[..n], &mut self.uy[..n]);
         for i in 0..n {
-            let index = (morton_2d(self.xs[i], ys[i]) << k.sample_bits) | k.j;
+            let index = (morton_2d(self.xs[i], ys[i]) << k.sample_bits) | indices[i];
             indices[i] = index;
             let shuffled = scramble_index_32(index, k.set_key) & k.mask;
             // Written out: the same four calls through a closure were not vectorized (the
@@ -84,7 +82,8 @@ impl pulp::WithSimd for Jitter<'_> {
     }
 }
 
-/// Runs the jitter kernel with `isa`.
+/// Runs the jitter kernel with `isa`; `index[i]` holds lane `i`'s sample index inside its
+/// pixel's block of the sequence on entry (its sequence index on return).
 pub(super) fn jitter(
     isa: Isa,
     keys: JitterKeys,

@@ -177,33 +177,51 @@ impl Sampler {
         SampleStream::new(source)
     }
 
-    /// The pixel jitter of camera sample `sample` of the pixels `(xs[i], ys[i])`, computed in
-    /// lanes with `isa`: `(jx[i], jy[i])` is what [`SampleStream::get_pixel_2d`] of that pixel's
-    /// stream returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i], uy[i]))` is
-    /// that stream, `(ux[i], uy[i])` its dimensions 0–1 of set 0, which the jitter's scrambled
-    /// index also gives. `None`, leaving the outputs alone, where there are no lanes: `isa` has none,
-    /// the sampler is not zsobol (independent and sobol streams have a key per pixel), the index
-    /// has more than 32 bits, or the sample lies beyond the samples per pixel the sampler was
-    /// made for. The jitter needs no stream state, so callers that take these values do not
-    /// draw them again.
+    /// The pixel jitter of camera sample `samples[i]` of the pixels `(xs[i], ys[i])`, computed
+    /// in lanes with `isa`: `(jx[i], jy[i])` is what [`SampleStream::get_pixel_2d`] of that
+    /// sample's stream returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i],
+    /// uy[i]))` is that stream, `(ux[i], uy[i])` its dimensions 0–1 of set 0, which the jitter's
+    /// scrambled index also gives. The lanes may be samples of one pixel or of several, and
+    /// different samples, as long as they all belong to one error batch (one scramble).
+    /// `None`, leaving the outputs alone, where there are no lanes: `isa` has none, the sampler is
+    /// not zsobol (independent and sobol streams have a key per pixel), the index has more than
+    /// 32 bits, the samples lie in different error batches, or one lies beyond the samples per
+    /// pixel the sampler was made for. The jitter needs no stream state, so callers that take
+    /// these values do not draw them again.
     pub fn pixel_jitters(
         &self,
         isa: crate::simd::Isa,
-        sample: u32,
+        samples: &[u32],
         pixels: (&[u32], &[u32]),
         jitter: (&mut [f32], &mut [f32]),
         (index, ux, uy): (&mut [u32], &mut [f32], &mut [f32]),
     ) -> Option<TileStreams> {
         let bits = self.pixel_bits + self.sample_bits;
-        let j = sample / self.batches;
         if !isa.has_lanes() || self.kind != SamplerKind::ZSobol || bits > 32 {
             return None;
         }
-        if j >> self.sample_bits != 0 {
-            return None;
+        let n = pixels.0.len();
+        let samples = samples.get(..n)?;
+        let batch = self.batch_of(*samples.first()?);
+        if self.batches == 1 {
+            // One batch: the sample is its own index in the pixel's block (no division).
+            if samples.iter().any(|&s| s >> self.sample_bits != 0) {
+                return None;
+            }
+            index[..n].copy_from_slice(samples);
+        } else {
+            let shared = samples
+                .iter()
+                .all(|&s| self.batch_of(s) == batch && (s / self.batches) >> self.sample_bits == 0);
+            if !shared {
+                return None;
+            }
+            for (i, &s) in index[..n].iter_mut().zip(samples) {
+                *i = s / self.batches;
+            }
         }
-        let key = self.zsobol_stream_key(0, u64::from(self.batch_of(sample)));
-        let keys = lanes::JitterKeys::new(key, j, self.sample_bits, bits);
+        let key = self.zsobol_stream_key(0, u64::from(batch));
+        let keys = lanes::JitterKeys::new(key, self.sample_bits, bits);
         lanes::jitter(isa, keys, pixels, jitter, (index, ux, uy));
         Some(TileStreams { key, bits })
     }
@@ -228,7 +246,7 @@ impl Sampler {
     }
 }
 
-/// What the zsobol streams of one camera sample index share across pixels, from
+/// What the zsobol streams of the camera samples of one error batch share, from
 /// [`Sampler::pixel_jitters`].
 #[derive(Clone, Copy, Debug)]
 pub struct TileStreams {

@@ -203,7 +203,7 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
                 let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
                 let first = (&mut index[..], &mut ux[..], &mut uy[..]);
                 let tile = sampler
-                    .pixel_jitters(isa, s, (&xs, &ys), (&mut jx, &mut jy), first)
+                    .pixel_jitters(isa, &vec![s; n], (&xs, &ys), (&mut jx, &mut jy), first)
                     .unwrap();
                 for i in 0..n {
                     let mut stream = sampler.stream(xs[i], ys[i], s);
@@ -225,15 +225,48 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
             let jitter = (&mut jx[..], &mut jy[..]);
             let first = (&mut index[..], &mut ux[..], &mut uy[..]);
             assert!(sampler
-                .pixel_jitters(isa, beyond, (&xs, &ys), jitter, first)
+                .pixel_jitters(isa, &vec![beyond; n], (&xs, &ys), jitter, first)
                 .is_none());
+            // Lanes of different samples, one pixel's or several pixels', in one error batch:
+            // each lane is its own sample's stream.
+            let samples: Vec<u32> = (0..n as u32)
+                .map(|i| (i % (spp / batches).max(1)) * batches + batches - 1)
+                .collect();
+            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
+            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+            let tile = sampler
+                .pixel_jitters(isa, &samples, (&xs, &ys), (&mut jx, &mut jy), first)
+                .unwrap();
+            for i in 0..n {
+                let mut stream = sampler.stream(xs[i], ys[i], samples[i]);
+                let j = stream.get_pixel_2d();
+                assert_eq!(
+                    (jx[i], jy[i]),
+                    (j.x, j.y),
+                    "{isa} pixel {i} sample {}",
+                    samples[i]
+                );
+                let mut lane = tile.stream(index[i], Vec2::new(ux[i], uy[i]));
+                assert_eq!(lane.get_2d(), stream.get_2d());
+            }
+            // Lanes in two error batches share no scramble: no lanes.
+            if batches > 1 {
+                let mixed: Vec<u32> = (0..n as u32).map(|i| i % 2).collect();
+                let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+                let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
+                let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+                assert!(sampler
+                    .pixel_jitters(isa, &mixed, (&xs, &ys), (&mut jx, &mut jy), first)
+                    .is_none());
+            }
         }
         let independent = Sampler::new(SamplerKind::Independent, 1, (4, 4), 4, 1).unwrap();
         let (mut a, mut b, mut i) = ([0.0f32; 1], [0.0f32; 1], [0u32; 1]);
         let (mut c, mut d) = ([0.0f32; 1], [0.0f32; 1]);
         let px: (&[u32], &[u32]) = (&[0], &[0]);
         assert!(independent
-            .pixel_jitters(isa, 0, px, (&mut a, &mut b), (&mut i, &mut c, &mut d))
+            .pixel_jitters(isa, &[0], px, (&mut a, &mut b), (&mut i, &mut c, &mut d))
             .is_none());
     }
     let z = Sampler::new(SamplerKind::ZSobol, 1, (4, 4), 4, 1).unwrap();
@@ -243,7 +276,7 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
     assert!(z
         .pixel_jitters(
             Isa::Scalar,
-            0,
+            &[0],
             px,
             (&mut a, &mut b),
             (&mut i, &mut c, &mut d)
