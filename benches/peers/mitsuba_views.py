@@ -2,10 +2,13 @@
 `lumiere render MESH.ply --cameras transforms.json` does, and print the times as JSON.
 
     python3 mitsuba_views.py MESH.ply transforms.json --point-light X,Y,Z,R,G,B \
-        --spp 4 --threads 2 [--variant llvm_ad_rgb] [--out-dir DIR]
+        --spp 4 --threads 2 [--variant llvm_ad_rgb] [--out-dir DIR] \
+        [--integrator direct|path --max-depth 6 --rr-depth 100]
 
 The mesh is diffuse (Mitsuba's default reflectance 0.5), lit by one point light, rendered with
-Mitsuba's `direct` integrator (one emitter sample, no BSDF sample), the `independent` sampler and a
+Mitsuba's `direct` integrator (one emitter sample, no BSDF sample) or its `path` integrator
+(`--max-depth` counts vertices from the camera, so 6 is lumiere's `--max-depth 5`; roulette from
+`--rr-depth` on, so a depth beyond the maximum turns it off), the `independent` sampler and a
 box filter, one sensor per frame (pinhole: `camera_angle_x` or `fl_x` as the horizontal field of
 view; OpenGL camera-to-world matrices, looking down -Z with +Y up). Timed: `load_dict` (the
 PLY read and the BVH build) and each `mi.render` with its evaluation (Dr.Jit is lazy).
@@ -27,6 +30,9 @@ def main():
     ap.add_argument("--spp", type=int, default=4)
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--out-dir")
+    ap.add_argument("--integrator", choices=["direct", "path"], default="direct")
+    ap.add_argument("--max-depth", type=int, default=6)
+    ap.add_argument("--rr-depth", type=int, default=5)
     a = ap.parse_args()
 
     import drjit as dr
@@ -38,7 +44,9 @@ def main():
     light = [float(v) for v in a.point_light.split(",")]
     scene = {
         "type": "scene",
-        "integrator": {"type": "direct", "emitter_samples": 1, "bsdf_samples": 0},
+        "integrator": ({"type": "direct", "emitter_samples": 1, "bsdf_samples": 0}
+                       if a.integrator == "direct" else
+                       {"type": "path", "max_depth": a.max_depth, "rr_depth": a.rr_depth}),
         "mesh": {"type": "ply", "filename": os.path.abspath(a.mesh),
                  "bsdf": {"type": "diffuse"}},
         "light": {"type": "point", "position": light[:3],
