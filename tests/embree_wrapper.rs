@@ -7,7 +7,15 @@ use lumiere::geometry::{Ray, TriangleMesh};
 use rayon::prelude::*;
 use std::sync::Arc;
 
-/// One triangle in the plane z = 0: (0,0,0), (1,0,0), (0,1,0).
+/// The flags of the exactness and watertightness tests: robust, as the renderer builds by
+/// default. Embree's fast triangle test is not watertight: with Embree 3.13.5's AVX2 kernels (a
+/// machine without AVX-512) it missed 150 of the 1 800 edge rays below.
+const ROBUST: SceneFlags = SceneFlags {
+    compact: false,
+    robust: true,
+};
+
+/// One triangle in the plane z = 0: (0,0,0), (1,0,0), (0,1,0), robust.
 fn unit_triangle() -> Scene {
     let mesh = TriangleMesh::new(
         vec![Vec3::ZERO, Vec3::X, Vec3::Y],
@@ -17,7 +25,7 @@ fn unit_triangle() -> Scene {
     )
     .unwrap();
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::new(&device).unwrap();
+    let mut b = SceneBuilder::with_options(&device, BuildQuality::default(), ROBUST).unwrap();
     b.attach_triangles(Arc::new(mesh)).unwrap();
     b.commit().unwrap()
 }
@@ -43,19 +51,23 @@ fn grid_mesh(n: u32) -> TriangleMesh {
     TriangleMesh::new(p, idx, None, m).unwrap()
 }
 
+/// `mesh` built with quality `q`, robust.
 fn commit(mesh: TriangleMesh, q: BuildQuality) -> Scene {
     let device = Device::new().unwrap();
-    let mut b = SceneBuilder::with_options(&device, q, SceneFlags::default()).unwrap();
+    let mut b = SceneBuilder::with_options(&device, q, ROBUST).unwrap();
     b.attach_triangles(Arc::new(mesh)).unwrap();
     b.commit().unwrap()
 }
 
 #[test]
-fn hit_has_exact_t_barycentrics_ids_and_normal() {
+fn hit_has_t_to_the_ulp_barycentrics_ids_and_normal() {
     let s = unit_triangle();
     let ray = Ray::new(Vec3::new(0.25, 0.5, 2.0), Vec3::new(0.0, 0.0, -1.0));
     let h = s.intersect(&ray).expect("the ray hits the triangle");
-    assert_eq!(h.t, 2.0);
+    // Embree divides by the determinant through a refined reciprocal, so t is exact on some
+    // ISAs (AVX-512) and one ulp low on others (AVX2, robust or not: 1.9999999).
+    let ulp = 2.0 * f32::EPSILON;
+    assert!((h.t - 2.0).abs() <= 2.0 * ulp, "t = {}", h.t);
     assert!((h.u - 0.25).abs() < 1e-6, "u = {}", h.u);
     assert!((h.v - 0.5).abs() < 1e-6, "v = {}", h.v);
     assert_eq!((h.geom_id, h.prim_id), (0, 0));
