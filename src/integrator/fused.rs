@@ -193,7 +193,7 @@ fn camera_rays<const W: usize>(
             let dir = Vec3::new(d[0][k], d[1][k], d[2][k]);
             rays.set(k, &Ray::new(camera.eye(), dir));
         }
-        std::array::from_fn(|k| tile.stream(index[k], Vec2::new(ux[k], uy[k])))
+        std::array::from_fn(|k| tile.stream(packet.samples[k], index[k], Vec2::new(ux[k], uy[k])))
     } else {
         let mut streams: [SampleStream; W] =
             std::array::from_fn(|k| sampler.stream(packet.xs[k], packet.ys[k], packet.samples[k]));

@@ -61,6 +61,7 @@ pub use pending::{resolve_2d, Pending2d};
 use super::Rng;
 use glam::Vec2;
 use sobol_stream::SobolStream;
+use std::sync::Arc;
 
 /// Why a sampler cannot be made for a render.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -86,7 +87,14 @@ pub struct Sampler {
     /// Bits of a sample's index inside its batch: ⌈log2 ⌈spp / batches⌉⌉.
     sample_bits: u32,
     batches: u32,
+    /// zsobol's keys of each error batch's first block of samples, for the jitter kernel
+    /// ([`Sampler::pixel_jitters`]); empty for the other kinds and beyond [`MAX_KEYED_BATCHES`].
+    batch_keys: Arc<[lanes::BatchKeys]>,
 }
+
+/// The most error batches whose keys a zsobol sampler precomputes for the jitter kernel (the
+/// renderer takes at most 1 024; a sampler with more draws its camera samples one at a time).
+const MAX_KEYED_BATCHES: u32 = 1024;
 
 impl Sampler {
     /// The sampler of a `width × height` render of at most `spp` camera samples per pixel (the
@@ -107,7 +115,7 @@ impl Sampler {
             return Err(SamplerError::ImageTooLarge(width, height));
         }
         let per_batch = spp.max(1).div_ceil(batches);
-        Ok(Sampler {
+        let mut sampler = Sampler {
             kind,
             seed,
             width,
@@ -115,7 +123,14 @@ impl Sampler {
             pixel_bits: 2 * ceil_log2(side),
             sample_bits: ceil_log2(per_batch),
             batches,
-        })
+            batch_keys: Arc::new([]),
+        };
+        if kind == SamplerKind::ZSobol && batches <= MAX_KEYED_BATCHES {
+            sampler.batch_keys = (0..u64::from(batches))
+                .map(|b| lanes::BatchKeys::new(sampler.zsobol_stream_key(0, b)))
+                .collect();
+        }
+        Ok(sampler)
     }
 
     /// An independent sampler for one-off queries (tests, probes): pixel keys are plain indices.
@@ -128,6 +143,7 @@ impl Sampler {
             pixel_bits: 0,
             sample_bits: 0,
             batches: 1,
+            batch_keys: Arc::new([]),
         }
     }
 
@@ -143,7 +159,12 @@ impl Sampler {
     /// The error batch camera sample `sample` belongs to.
     #[inline]
     pub fn batch_of(&self, sample: u32) -> u32 {
-        sample % self.batches
+        // One batch (renders without an error estimate): no division.
+        if self.batches == 1 {
+            0
+        } else {
+            sample % self.batches
+        }
     }
 
     /// The stream of camera sample `sample` of pixel `(x, y)`.
@@ -179,15 +200,14 @@ impl Sampler {
 
     /// The pixel jitter of camera sample `samples[i]` of the pixels `(xs[i], ys[i])`, computed
     /// in lanes with `isa`: `(jx[i], jy[i])` is what [`SampleStream::get_pixel_2d`] of that
-    /// sample's stream returns, bit for bit, and [`TileStreams::stream`]`(index[i], (ux[i],
-    /// uy[i]))` is that stream, `(ux[i], uy[i])` its dimensions 0–1 of set 0, which the jitter's
-    /// scrambled index also gives. The lanes may be samples of one pixel or of several, and
-    /// different samples, as long as they all belong to one error batch (one scramble).
-    /// `None`, leaving the outputs alone, where there are no lanes: `isa` has none, the sampler is
-    /// not zsobol (independent and sobol streams have a key per pixel), the index has more than
-    /// 32 bits, the samples lie in different error batches, or one lies beyond the samples per
-    /// pixel the sampler was made for. The jitter needs no stream state, so callers that take
-    /// these values do not draw them again.
+    /// sample's stream returns, bit for bit, and [`TileStreams::stream`]`(samples[i], index[i],
+    /// (ux[i], uy[i]))` is that stream, `(ux[i], uy[i])` its dimensions 0–1 of set 0, which the
+    /// jitter's scrambled index also gives. The lanes may be samples of one pixel or of several,
+    /// of one error batch or of several. `None`, leaving the outputs alone, where there are no
+    /// lanes: `isa` has none, the sampler is not zsobol (independent and sobol streams have a key
+    /// per pixel) or has more than [`MAX_KEYED_BATCHES`], the index has more than 32 bits, or a
+    /// sample lies beyond the samples per pixel the sampler was made for. The jitter needs no
+    /// stream state, so callers that take these values do not draw them again.
     pub fn pixel_jitters(
         &self,
         isa: crate::simd::Isa,
@@ -195,35 +215,46 @@ impl Sampler {
         pixels: (&[u32], &[u32]),
         jitter: (&mut [f32], &mut [f32]),
         (index, ux, uy): (&mut [u32], &mut [f32], &mut [f32]),
-    ) -> Option<TileStreams> {
+    ) -> Option<TileStreams<'_>> {
         let bits = self.pixel_bits + self.sample_bits;
-        if !isa.has_lanes() || self.kind != SamplerKind::ZSobol || bits > 32 {
+        if !isa.has_lanes() || self.batch_keys.is_empty() || bits > 32 {
             return None;
         }
         let n = pixels.0.len();
         let samples = samples.get(..n)?;
-        let batch = self.batch_of(*samples.first()?);
-        if self.batches == 1 {
+        let in_block = |s: u32| {
             // One batch: the sample is its own index in the pixel's block (no division).
-            if samples.iter().any(|&s| s >> self.sample_bits != 0) {
-                return None;
-            }
-            index[..n].copy_from_slice(samples);
-        } else {
-            let shared = samples
-                .iter()
-                .all(|&s| self.batch_of(s) == batch && (s / self.batches) >> self.sample_bits == 0);
-            if !shared {
-                return None;
-            }
-            for (i, &s) in index[..n].iter_mut().zip(samples) {
-                *i = s / self.batches;
-            }
+            let j = if self.batches == 1 {
+                s
+            } else {
+                s / self.batches
+            };
+            (j >> self.sample_bits == 0).then_some(j)
+        };
+        for (i, &s) in index[..n].iter_mut().zip(samples) {
+            *i = in_block(s)?;
         }
-        let key = self.zsobol_stream_key(0, u64::from(batch));
-        let keys = lanes::JitterKeys::new(key, self.sample_bits, bits);
-        lanes::jitter(isa, keys, pixels, jitter, (index, ux, uy));
-        Some(TileStreams { key, bits })
+        let (jx, jy) = jitter;
+        let mut keys = lanes::LaneKeys::default();
+        for start in (0..n).step_by(lanes::CHUNK) {
+            let end = (start + lanes::CHUNK).min(n);
+            for (i, &s) in samples[start..end].iter().enumerate() {
+                keys.set(i, &self.batch_keys[self.batch_of(s) as usize]);
+            }
+            let c = start..end;
+            lanes::jitter(
+                isa,
+                &keys,
+                (self.sample_bits, bits),
+                (&pixels.0[c.clone()], &pixels.1[c.clone()]),
+                (&mut jx[c.clone()], &mut jy[c.clone()]),
+                (&mut index[c.clone()], &mut ux[c.clone()], &mut uy[c]),
+            );
+        }
+        Some(TileStreams {
+            sampler: self,
+            bits,
+        })
     }
 
     /// The key of zsobol's streams in block `block` of samples (each 2^sample_bits samples of a
@@ -246,27 +277,28 @@ impl Sampler {
     }
 }
 
-/// What the zsobol streams of the camera samples of one error batch share, from
-/// [`Sampler::pixel_jitters`].
+/// What the zsobol streams of a packet's camera samples share, from [`Sampler::pixel_jitters`].
 #[derive(Clone, Copy, Debug)]
-pub struct TileStreams {
-    key: u64,
+pub struct TileStreams<'a> {
+    sampler: &'a Sampler,
     bits: u32,
 }
 
-impl TileStreams {
-    /// The stream of the pixel whose sequence index `pixel_jitters` gave as `index`: the one
-    /// [`Sampler::stream`] makes; `first_pair` is `pixel_jitters`' value of its dimensions 0–1
-    /// of set 0.
+impl TileStreams<'_> {
+    /// The stream of camera sample `sample` whose sequence index `pixel_jitters` gave as
+    /// `index`: the one [`Sampler::stream`] makes; `first_pair` is `pixel_jitters`' value of its
+    /// dimensions 0–1 of set 0.
     #[inline]
-    pub fn stream(&self, index: u32, first_pair: Vec2) -> SampleStream {
-        let mut s = SampleStream::new(Source::Sobol(SobolStream::new(
-            self.key,
+    pub fn stream(&self, sample: u32, index: u32, first_pair: Vec2) -> SampleStream {
+        let s = self.sampler;
+        let key = s.batch_keys[s.batch_of(sample) as usize].stream;
+        let mut stream = SampleStream::new(Source::Sobol(SobolStream::new(
+            key,
             u64::from(index),
             self.bits,
         )));
-        s.first_pair = Some(first_pair);
-        s
+        stream.first_pair = Some(first_pair);
+        stream
     }
 }
 

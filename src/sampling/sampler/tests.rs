@@ -211,7 +211,7 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
                     assert_eq!((jx[i], jy[i]), (j.x, j.y), "{isa} pixel {i} sample {s}");
                     // The same stream: the same numbers after the jitter, the first pair from
                     // the kernel.
-                    let mut lane = tile.stream(index[i], Vec2::new(ux[i], uy[i]));
+                    let mut lane = tile.stream(s, index[i], Vec2::new(ux[i], uy[i]));
                     for _ in 0..3 {
                         assert_eq!(lane.get_2d(), stream.get_2d());
                         assert_eq!(lane.get_1d(), stream.get_1d());
@@ -247,18 +247,32 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
                     "{isa} pixel {i} sample {}",
                     samples[i]
                 );
-                let mut lane = tile.stream(index[i], Vec2::new(ux[i], uy[i]));
+                let mut lane = tile.stream(samples[i], index[i], Vec2::new(ux[i], uy[i]));
                 assert_eq!(lane.get_2d(), stream.get_2d());
             }
-            // Lanes in two error batches share no scramble: no lanes.
-            if batches > 1 {
-                let mixed: Vec<u32> = (0..n as u32).map(|i| i % 2).collect();
-                let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-                let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
-                let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-                assert!(sampler
-                    .pixel_jitters(isa, &mixed, (&xs, &ys), (&mut jx, &mut jy), first)
-                    .is_none());
+            // Lanes of consecutive samples, so of every error batch in turn (a packet of one
+            // pixel's samples): each lane is its own sample's stream, with its batch's scramble.
+            let mixed: Vec<u32> = (0..n as u32).map(|i| i % spp).collect();
+            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
+            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
+            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
+            let tile = sampler
+                .pixel_jitters(isa, &mixed, (&xs, &ys), (&mut jx, &mut jy), first)
+                .unwrap();
+            for i in 0..n {
+                let mut stream = sampler.stream(xs[i], ys[i], mixed[i]);
+                let j = stream.get_pixel_2d();
+                assert_eq!(
+                    (jx[i], jy[i]),
+                    (j.x, j.y),
+                    "{isa} pixel {i} sample {}",
+                    mixed[i]
+                );
+                let mut lane = tile.stream(mixed[i], index[i], Vec2::new(ux[i], uy[i]));
+                for _ in 0..3 {
+                    assert_eq!(lane.get_2d(), stream.get_2d());
+                    assert_eq!(lane.get_1d(), stream.get_1d());
+                }
             }
         }
         let independent = Sampler::new(SamplerKind::Independent, 1, (4, 4), 4, 1).unwrap();
