@@ -132,7 +132,6 @@ impl pulp::WithSimd for Jitter<'_> {
 /// Runs the jitter kernel with `isa` on at most [`CHUNK`] lanes, lane `i` with the keys
 /// `keys` gave it; `index[i]` holds lane `i`'s sample index inside its pixel's block of the
 /// sequence on entry (its sequence index on return). `bits` is the sequence index's width.
-#[allow(clippy::too_many_arguments)]
 pub(super) fn jitter(
     isa: Isa,
     keys: &LaneKeys,

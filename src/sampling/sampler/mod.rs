@@ -92,9 +92,9 @@ pub struct Sampler {
     batch_keys: Arc<[lanes::BatchKeys]>,
 }
 
-/// The most error batches whose keys a zsobol sampler precomputes for the jitter kernel (the
-/// renderer takes at most 1 024; a sampler with more draws its camera samples one at a time).
-const MAX_KEYED_BATCHES: u32 = 1024;
+/// The most error batches whose keys a zsobol sampler precomputes for the jitter kernel: the
+/// most a render takes (a sampler with more draws its camera samples one at a time).
+const MAX_KEYED_BATCHES: u32 = crate::film::part::MAX_ERROR_BATCHES;
 
 impl Sampler {
     /// The sampler of a `width × height` render of at most `spp` camera samples per pixel (the
@@ -238,8 +238,10 @@ impl Sampler {
         let mut keys = lanes::LaneKeys::default();
         for start in (0..n).step_by(lanes::CHUNK) {
             let end = (start + lanes::CHUNK).min(n);
-            for (i, &s) in samples[start..end].iter().enumerate() {
-                keys.set(i, &self.batch_keys[self.batch_of(s) as usize]);
+            let chunk = samples[start..end].iter().zip(&index[start..end]);
+            for (i, (&s, &j)) in chunk.enumerate() {
+                // The batch s mod B from the quotient j = s div B above, without a second division.
+                keys.set(i, &self.batch_keys[(s - j * self.batches) as usize]);
             }
             let c = start..end;
             lanes::jitter(

@@ -198,82 +198,46 @@ fn lane_jitter_is_each_streams_pixel_jitter() {
                 .filter(|(x, y)| (x * 7 + y * 3) % 5 != 0)
                 .unzip();
             let n = xs.len();
-            for s in [0, 1, spp / 2, spp - 1] {
+            // The kernel's lanes for one sample per pixel, with its outputs: the jitter, each
+            // lane's sequence index and its first pair.
+            let lanes = |samples: &[u32]| {
                 let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
                 let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
                 let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-                let tile = sampler
-                    .pixel_jitters(isa, &vec![s; n], (&xs, &ys), (&mut jx, &mut jy), first)
-                    .unwrap();
+                let tile =
+                    sampler.pixel_jitters(isa, samples, (&xs, &ys), (&mut jx, &mut jy), first);
+                tile.map(|tile| (tile, jx, jy, index, ux, uy))
+            };
+            // Every lane is its own sample's stream: the same jitter, then the same numbers
+            // after it, the first pair from the kernel.
+            let check = |samples: &[u32]| {
+                let (tile, jx, jy, index, ux, uy) = lanes(samples).expect("lanes");
                 for i in 0..n {
+                    let s = samples[i];
                     let mut stream = sampler.stream(xs[i], ys[i], s);
                     let j = stream.get_pixel_2d();
                     assert_eq!((jx[i], jy[i]), (j.x, j.y), "{isa} pixel {i} sample {s}");
-                    // The same stream: the same numbers after the jitter, the first pair from
-                    // the kernel.
                     let mut lane = tile.stream(s, index[i], Vec2::new(ux[i], uy[i]));
                     for _ in 0..3 {
                         assert_eq!(lane.get_2d(), stream.get_2d());
                         assert_eq!(lane.get_1d(), stream.get_1d());
                     }
                 }
+            };
+            for s in [0, 1, spp / 2, spp - 1] {
+                check(&vec![s; n]);
             }
             // Beyond the declared spp the streams change scramble: no lanes.
-            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
             let beyond = spp.next_power_of_two() * batches;
-            let jitter = (&mut jx[..], &mut jy[..]);
-            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-            assert!(sampler
-                .pixel_jitters(isa, &vec![beyond; n], (&xs, &ys), jitter, first)
-                .is_none());
-            // Lanes of different samples, one pixel's or several pixels', in one error batch:
-            // each lane is its own sample's stream.
+            assert!(lanes(&vec![beyond; n]).is_none());
+            // Lanes of different samples, one pixel's or several pixels', in one error batch.
             let samples: Vec<u32> = (0..n as u32)
                 .map(|i| (i % (spp / batches).max(1)) * batches + batches - 1)
                 .collect();
-            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
-            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-            let tile = sampler
-                .pixel_jitters(isa, &samples, (&xs, &ys), (&mut jx, &mut jy), first)
-                .unwrap();
-            for i in 0..n {
-                let mut stream = sampler.stream(xs[i], ys[i], samples[i]);
-                let j = stream.get_pixel_2d();
-                assert_eq!(
-                    (jx[i], jy[i]),
-                    (j.x, j.y),
-                    "{isa} pixel {i} sample {}",
-                    samples[i]
-                );
-                let mut lane = tile.stream(samples[i], index[i], Vec2::new(ux[i], uy[i]));
-                assert_eq!(lane.get_2d(), stream.get_2d());
-            }
+            check(&samples);
             // Lanes of consecutive samples, so of every error batch in turn (a packet of one
-            // pixel's samples): each lane is its own sample's stream, with its batch's scramble.
-            let mixed: Vec<u32> = (0..n as u32).map(|i| i % spp).collect();
-            let (mut jx, mut jy, mut index) = (vec![0.0; n], vec![0.0; n], vec![0; n]);
-            let (mut ux, mut uy) = (vec![0.0; n], vec![0.0; n]);
-            let first = (&mut index[..], &mut ux[..], &mut uy[..]);
-            let tile = sampler
-                .pixel_jitters(isa, &mixed, (&xs, &ys), (&mut jx, &mut jy), first)
-                .unwrap();
-            for i in 0..n {
-                let mut stream = sampler.stream(xs[i], ys[i], mixed[i]);
-                let j = stream.get_pixel_2d();
-                assert_eq!(
-                    (jx[i], jy[i]),
-                    (j.x, j.y),
-                    "{isa} pixel {i} sample {}",
-                    mixed[i]
-                );
-                let mut lane = tile.stream(mixed[i], index[i], Vec2::new(ux[i], uy[i]));
-                for _ in 0..3 {
-                    assert_eq!(lane.get_2d(), stream.get_2d());
-                    assert_eq!(lane.get_1d(), stream.get_1d());
-                }
-            }
+            // pixel's samples), each with its batch's scramble.
+            check(&(0..n as u32).map(|i| i % spp).collect::<Vec<_>>());
         }
         let independent = Sampler::new(SamplerKind::Independent, 1, (4, 4), 4, 1).unwrap();
         let (mut a, mut b, mut i) = ([0.0f32; 1], [0.0f32; 1], [0u32; 1]);
