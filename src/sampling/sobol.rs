@@ -133,7 +133,34 @@ const fn reversed_directions() -> [[u32; 32]; SOBOL_DIMENSIONS] {
 /// lookup, so that a loop of them over lanes vectorizes. The same values.
 #[inline(always)]
 pub fn sobol_reversed_32(index: u32, dim: usize) -> u32 {
-    sobol_reversed_32_in(index, directions_reversed(dim))
+    match dim {
+        0 => sobol_reversed_32_dim0(index),
+        1 => sobol_reversed_32_dim1(index),
+        _ => sobol_reversed_32_in(index, directions_reversed(dim)),
+    }
+}
+
+/// [`sobol_reversed_32`] of dimension 0, van der Corput's sequence: its generator matrix is the
+/// identity, so the reversed fraction is the index itself.
+#[inline(always)]
+pub fn sobol_reversed_32_dim0(index: u32) -> u32 {
+    index
+}
+
+/// [`sobol_reversed_32`] of dimension 1 in five shift-and-XOR steps instead of 32. Its generator
+/// matrix is Pascal's triangle mod 2: by Lucas' theorem C(k, j) is odd exactly when the bits of
+/// j are a subset of those of k, so bit j of the result is the parity of the set bits k of the
+/// index with k ⊇ j, a superset sum over the five bits of the bit position j (one step per bit
+/// b: every position without b takes in the position with it, 2^b above).
+#[inline(always)]
+pub fn sobol_reversed_32_dim1(index: u32) -> u32 {
+    let mut y = index;
+    y ^= (y >> 1) & 0x5555_5555;
+    y ^= (y >> 2) & 0x3333_3333;
+    y ^= (y >> 4) & 0x0F0F_0F0F;
+    y ^= (y >> 8) & 0x00FF_00FF;
+    y ^= (y >> 16) & 0x0000_FFFF;
+    y
 }
 
 /// The bit-reversed direction numbers of Sobol dimension `dim`: a lane loop over a dimension
@@ -230,6 +257,24 @@ pub fn to_unit_f32(x: u32) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The closed forms of dimensions 0 and 1 are the direction-number loop, on every single
+    /// bit (which fixes a linear map over GF(2)) and on pseudo-random indices.
+    #[test]
+    fn closed_forms_of_dimensions_0_and_1_are_the_direction_numbers() {
+        let mut x = 0x9E37_79B9u32;
+        let indices = (0..32).map(|b| 1u32 << b).chain((0..4096).map(|_| {
+            x ^= x << 13;
+            x ^= x >> 17;
+            x ^= x << 5;
+            x
+        }));
+        for i in indices {
+            assert_eq!(sobol_reversed_32_dim0(i), sobol_reversed_32_in(i, directions_reversed(0)));
+            assert_eq!(sobol_reversed_32_dim1(i), sobol_reversed_32_in(i, directions_reversed(1)));
+            assert_eq!(sobol_reversed_32(i, 1), sobol_reversed(u64::from(i), 1));
+        }
+    }
 
     /// Whether the points (x_i, y_i), i in `indices`, put exactly `2^t` points in every
     /// elementary interval [a 2^-p, (a+1) 2^-p) × [b 2^-q, (b+1) 2^-q) with p + q = m − t, for

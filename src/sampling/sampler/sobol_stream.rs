@@ -75,7 +75,10 @@ impl SobolStream {
         );
         for (l, (x, y)) in xs[..m].iter_mut().zip(&mut ys[..m]).enumerate() {
             let shuffled = scramble_index_32(base | (first + l as u32), set_key) & mask;
-            (*x, *y) = (point_32(shuffled, vx, kx), point_32(shuffled, vy, ky));
+            (*x, *y) = (
+                point_32(sobol_reversed_32_in(shuffled, vx), kx),
+                point_32(sobol_reversed_32_in(shuffled, vy), ky),
+            );
         }
     }
 
@@ -123,14 +126,12 @@ pub(super) fn pair_key(set_key: u64, d: u32) -> u64 {
     splitmix64(set_key.wrapping_add(u64::from(d / 2) + 1))
 }
 
-/// [`point`] of a scrambled index of at most 32 bits, with the dimension's direction numbers `v`
-/// looked up by the caller: no branch and no table lookup, for loops over lanes.
+/// [`point`] of a scrambled index of at most 32 bits from its Sobol value `reversed`
+/// ([`sobol_reversed_32`] and its closed forms): no branch and no table lookup, for loops over
+/// lanes.
 #[inline(always)]
-pub(super) fn point_32(shuffled: u32, v: &[u32; 32], key: u32) -> f32 {
-    to_unit_f32(owen_scramble_reversed(
-        sobol_reversed_32_in(shuffled, v),
-        key,
-    ))
+pub(super) fn point_32(reversed: u32, key: u32) -> f32 {
+    to_unit_f32(owen_scramble_reversed(reversed, key))
 }
 
 /// Sobol dimension `d` of the scrambled index, Owen-scrambled with the low 32 bits of `key`.
