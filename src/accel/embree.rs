@@ -258,6 +258,90 @@ macro_rules! occluded_query {
     }};
 }
 
+/// The packet queries, inlined into the lane code that calls them ([`Tracer::as_embree`]):
+/// the packet is filled from the lanes and read back into them in the caller's instruction set.
+impl EmbreeTracer {
+    #[inline(always)]
+    pub fn intersect_packet8_inline(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        hits: &mut HitLanes<8>,
+        coherent: bool,
+    ) {
+        packet_query!(
+            self,
+            rays,
+            active,
+            hits,
+            coherent,
+            RayHitPacket8,
+            Valid8,
+            intersect_packet8
+        );
+    }
+
+    #[inline(always)]
+    pub fn intersect_packet16_inline(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        hits: &mut HitLanes<16>,
+        coherent: bool,
+    ) {
+        packet_query!(
+            self,
+            rays,
+            active,
+            hits,
+            coherent,
+            RayHitPacket16,
+            Valid16,
+            intersect_packet16
+        );
+    }
+
+    #[inline(always)]
+    pub fn occluded_packet8_inline(
+        &self,
+        rays: &RayLanes<8>,
+        active: &[bool; 8],
+        occluded: &mut [bool; 8],
+        coherent: bool,
+    ) {
+        occluded_query!(
+            self,
+            rays,
+            active,
+            occluded,
+            coherent,
+            RayPacket8,
+            Valid8,
+            occluded_packet8
+        );
+    }
+
+    #[inline(always)]
+    pub fn occluded_packet16_inline(
+        &self,
+        rays: &RayLanes<16>,
+        active: &[bool; 16],
+        occluded: &mut [bool; 16],
+        coherent: bool,
+    ) {
+        occluded_query!(
+            self,
+            rays,
+            active,
+            occluded,
+            coherent,
+            RayPacket16,
+            Valid16,
+            occluded_packet16
+        );
+    }
+}
+
 impl Tracer for EmbreeTracer {
     #[inline]
     fn intersect(&self, ray: &Ray) -> Option<Hit> {
@@ -292,16 +376,7 @@ impl Tracer for EmbreeTracer {
         hits: &mut HitLanes<8>,
         coherent: bool,
     ) {
-        packet_query!(
-            self,
-            rays,
-            active,
-            hits,
-            coherent,
-            RayHitPacket8,
-            Valid8,
-            intersect_packet8
-        );
+        self.intersect_packet8_inline(rays, active, hits, coherent);
     }
 
     fn intersect_packet16(
@@ -311,16 +386,7 @@ impl Tracer for EmbreeTracer {
         hits: &mut HitLanes<16>,
         coherent: bool,
     ) {
-        packet_query!(
-            self,
-            rays,
-            active,
-            hits,
-            coherent,
-            RayHitPacket16,
-            Valid16,
-            intersect_packet16
-        );
+        self.intersect_packet16_inline(rays, active, hits, coherent);
     }
 
     fn occluded_packet8(
@@ -330,16 +396,7 @@ impl Tracer for EmbreeTracer {
         occluded: &mut [bool; 8],
         coherent: bool,
     ) {
-        occluded_query!(
-            self,
-            rays,
-            active,
-            occluded,
-            coherent,
-            RayPacket8,
-            Valid8,
-            occluded_packet8
-        );
+        self.occluded_packet8_inline(rays, active, occluded, coherent);
     }
 
     fn occluded_packet16(
@@ -349,20 +406,15 @@ impl Tracer for EmbreeTracer {
         occluded: &mut [bool; 16],
         coherent: bool,
     ) {
-        occluded_query!(
-            self,
-            rays,
-            active,
-            occluded,
-            coherent,
-            RayPacket16,
-            Valid16,
-            occluded_packet16
-        );
+        self.occluded_packet16_inline(rays, active, occluded, coherent);
     }
 
     fn memory_bytes(&self) -> Option<usize> {
         Some(EmbreeTracer::memory_bytes(self))
+    }
+
+    fn as_embree(&self) -> Option<&EmbreeTracer> {
+        Some(self)
     }
 
     fn name(&self) -> String {

@@ -232,4 +232,12 @@ pub trait Tracer: Send + Sync {
 
     /// A short name for logs and stats ("embree 3.13.5", "obvhs (cwbvh, medium)").
     fn name(&self) -> String;
+
+    /// The Embree tracer this is, if it is one: [`PacketQuery`] then fills and reads Embree's
+    /// packets in the caller's own code, compiled for the caller's instruction set and inlined
+    /// into its lane loop, instead of through a call to [`Tracer::intersect_packet8`] (whose
+    /// body is compiled for the baseline instruction set).
+    fn as_embree(&self) -> Option<&EmbreeTracer> {
+        None
+    }
 }

@@ -195,7 +195,10 @@ impl PacketQuery<8> for Width<8> {
         hits: &mut HitLanes<8>,
         coherent: bool,
     ) {
-        tracer.intersect_packet8(rays, active, hits, coherent);
+        match tracer.as_embree() {
+            Some(e) => e.intersect_packet8_inline(rays, active, hits, coherent),
+            None => tracer.intersect_packet8(rays, active, hits, coherent),
+        }
     }
 
     #[inline(always)]
@@ -206,7 +209,10 @@ impl PacketQuery<8> for Width<8> {
         occluded: &mut [bool; 8],
         coherent: bool,
     ) {
-        tracer.occluded_packet8(rays, active, occluded, coherent);
+        match tracer.as_embree() {
+            Some(e) => e.occluded_packet8_inline(rays, active, occluded, coherent),
+            None => tracer.occluded_packet8(rays, active, occluded, coherent),
+        }
     }
 }
 
@@ -219,7 +225,10 @@ impl PacketQuery<16> for Width<16> {
         hits: &mut HitLanes<16>,
         coherent: bool,
     ) {
-        tracer.intersect_packet16(rays, active, hits, coherent);
+        match tracer.as_embree() {
+            Some(e) => e.intersect_packet16_inline(rays, active, hits, coherent),
+            None => tracer.intersect_packet16(rays, active, hits, coherent),
+        }
     }
 
     #[inline(always)]
@@ -230,6 +239,9 @@ impl PacketQuery<16> for Width<16> {
         occluded: &mut [bool; 16],
         coherent: bool,
     ) {
-        tracer.occluded_packet16(rays, active, occluded, coherent);
+        match tracer.as_embree() {
+            Some(e) => e.occluded_packet16_inline(rays, active, occluded, coherent),
+            None => tracer.occluded_packet16(rays, active, occluded, coherent),
+        }
     }
 }
