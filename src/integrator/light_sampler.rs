@@ -102,6 +102,12 @@ impl LightSampler {
         (corner - p).dot(n) > ABOVE_TOLERANCE * scale
     }
 
+    /// The lights' bounding box `(lo, hi)`, which [`LightSampler::any_above`] tests.
+    #[inline]
+    pub fn bounds(&self) -> (Vec3, Vec3) {
+        self.bounds
+    }
+
     /// The probability of choosing emitter triangle `emitter`.
     #[inline]
     pub fn emitter_pmf(&self, emitter: usize) -> f32 {

@@ -21,9 +21,18 @@ pub struct F32s<const W: usize>(pub [f32; W]);
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct U32s<const W: usize>(pub [u32; W]);
 
-/// W lanes of `bool`: what a comparison gives and what [`F32s::select`] takes.
+/// W lanes of a condition, each -1 (every bit set) where it holds and 0 where it does not: what
+/// a comparison gives and what [`F32s::select`] takes, in the form vector compares produce and
+/// blends read (a lane of `bool` would be packed to bytes after each compare and widened again
+/// before each blend), and the form of Embree's `valid` arrays.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Mask<const W: usize>(pub [bool; W]);
+pub struct Mask<const W: usize>(pub [i32; W]);
+
+/// The mask lane of `b`.
+#[inline(always)]
+const fn lane_of(b: bool) -> i32 {
+    -(b as i32)
+}
 
 /// W three-vectors, by component.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,6 +95,7 @@ impl<const W: usize> Not for Mask<W> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
+        // -1 and 0 swap: every bit flips.
         Self(map_lanes!(W, self.0, |a| !a))
     }
 }
@@ -101,7 +111,7 @@ impl<const W: usize> F32s<W> {
     pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
         let mut out = [0.0; W];
         for l in 0..W {
-            out[l] = if mask.0[l] { a.0[l] } else { b.0[l] };
+            out[l] = if mask.0[l] < 0 { a.0[l] } else { b.0[l] };
         }
         Self(out)
     }
@@ -138,27 +148,27 @@ impl<const W: usize> F32s<W> {
 
     #[inline(always)]
     pub fn lt(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a < b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a < b)))
     }
 
     #[inline(always)]
     pub fn le(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a <= b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a <= b)))
     }
 
     #[inline(always)]
     pub fn gt(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a > b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a > b)))
     }
 
     #[inline(always)]
     pub fn ge(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a >= b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a >= b)))
     }
 
     #[inline(always)]
     pub fn eq(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a == b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a == b)))
     }
 }
 
@@ -179,39 +189,71 @@ impl<const W: usize> U32s<W> {
     pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
         let mut out = [0; W];
         for l in 0..W {
-            out[l] = if mask.0[l] { a.0[l] } else { b.0[l] };
+            out[l] = if mask.0[l] < 0 { a.0[l] } else { b.0[l] };
         }
         Self(out)
     }
 
     #[inline(always)]
     pub fn eq(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| a == b))
+        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a == b)))
     }
 }
 
 impl<const W: usize> Mask<W> {
     #[inline(always)]
     pub fn splat(v: bool) -> Self {
-        Self([v; W])
+        Self([lane_of(v); W])
+    }
+
+    /// The mask set where `b` is.
+    #[inline(always)]
+    pub fn from_bools(b: [bool; W]) -> Self {
+        Self(b.map(lane_of))
+    }
+
+    /// Lane `l` as a `bool`.
+    #[inline(always)]
+    pub fn get(self, l: usize) -> bool {
+        self.0[l] != 0
+    }
+
+    /// Sets lane `l` to `v`.
+    #[inline(always)]
+    pub fn set(&mut self, l: usize, v: bool) {
+        self.0[l] = lane_of(v);
+    }
+
+    /// Every lane as a `bool`.
+    #[inline(always)]
+    pub fn bools(self) -> [bool; W] {
+        self.0.map(|m| m != 0)
+    }
+
+    /// The first `n` lanes set, the others clear.
+    #[inline(always)]
+    pub fn first(n: usize) -> Self {
+        Self(std::array::from_fn(|l| lane_of(l < n)))
     }
 
     /// Whether some lane is set.
     #[inline(always)]
     pub fn any(self) -> bool {
-        self.0.iter().fold(false, |a, &b| a | b)
+        self.0.iter().fold(0, |a, &b| a | b) != 0
     }
 
     /// Whether every lane is set.
     #[inline(always)]
     pub fn all(self) -> bool {
-        self.0.iter().fold(true, |a, &b| a & b)
+        self.0.iter().fold(-1, |a, &b| a & b) != 0
     }
 
     /// How many lanes are set.
     #[inline(always)]
     pub fn count(self) -> u64 {
-        self.0.iter().fold(0, |a, &b| a + u64::from(b))
+        // Each set lane is -1: the negated sum counts them.
+        let sum = self.0.iter().fold(0i32, |a, &b| a.wrapping_add(b));
+        u64::from(sum.unsigned_abs())
     }
 }
 
@@ -297,7 +339,7 @@ impl<const W: usize> Default for F32s<W> {
 /// No lane set.
 impl<const W: usize> Default for Mask<W> {
     fn default() -> Self {
-        Self([false; W])
+        Self([0; W])
     }
 }
 
@@ -385,7 +427,17 @@ mod tests {
             assert!(s.0[l] == want || (s.0[l].is_nan() && want.is_nan()));
         }
         let m = a.gt(F32s::splat(0.5));
-        assert_eq!(m.0, [true, false, true, false, false, true, false, true]);
+        assert_eq!(
+            m.bools(),
+            [true, false, true, false, false, true, false, true]
+        );
+        assert_eq!(m.count(), 4);
+        assert_eq!((!m).count(), 4);
+        assert_eq!(
+            Mask::<8>::first(3).bools(),
+            [true, true, true, false, false, false, false, false]
+        );
+        assert!(!Mask::<8>::splat(false).any() && Mask::<8>::splat(true).all());
         assert!(m.any() && !m.all() && (m | !m).all());
         let sel = F32s::select(m, a, b);
         assert_eq!(sel.0[1], 2.0);

@@ -38,7 +38,7 @@ impl<const W: usize> BsdfLanes<W> {
         let redo = on & self.glossy;
         if redo.any() {
             for l in 0..W {
-                if redo.0[l] {
+                if redo.get(l) {
                     let (b, wo, wi) = (self.lane(l), wo.lane(l), wi.lane(l));
                     f.set_lane(l, b.f(wo, wi));
                     if pdf {
@@ -73,15 +73,16 @@ impl<const W: usize> BsdfLanes<W> {
             let (bs, valid) = diffuse.sample_diffuse(wo.lane(l), u, onb);
             out.wi.set_lane(l, bs.wi);
             out.f.set_lane(l, bs.f);
-            (out.pdf.0[l], out.valid.0[l]) = (bs.pdf, valid);
+            out.pdf.0[l] = bs.pdf;
+            out.valid.set(l, valid);
         }
         let redo = on & self.glossy;
         if redo.any() {
             for l in 0..W {
-                if redo.0[l] {
+                if redo.get(l) {
                     let u = Vec2::new(ux.0[l], uy.0[l]);
                     let bs = self.lane(l).sample(wo.lane(l), u, onb);
-                    out.valid.0[l] = bs.is_some();
+                    out.valid.set(l, bs.is_some());
                     if let Some(bs) = bs {
                         out.wi.set_lane(l, bs.wi);
                         out.f.set_lane(l, bs.f);

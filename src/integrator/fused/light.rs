@@ -58,7 +58,7 @@ pub(super) fn choose<const W: usize>(
         ..LightLanes::default()
     };
     for l in 0..W {
-        if !on.0[l] {
+        if !on.get(l) {
             continue;
         }
         let Some((light, pmf, u)) = ctx.lights.sample_2d(Vec2::new(ux.0[l], uy.0[l])) else {
@@ -68,8 +68,9 @@ pub(super) fn choose<const W: usize>(
         match light {
             LightRef::Emitter(i) => {
                 let e = &ctx.scene.emitters[i as usize];
-                c.emitter.0[l] = true;
-                c.on_self.0[l] = (e.instance, e.prim) == (s.inst.0[l], s.prim.0[l]);
+                c.emitter.set(l, true);
+                c.on_self
+                    .set(l, (e.instance, e.prim) == (s.inst.0[l], s.prim.0[l]));
                 c.a.set_lane(l, e.p[0]);
                 c.b.set_lane(l, e.p[1]);
                 c.c.set_lane(l, e.p[2]);
@@ -111,14 +112,17 @@ pub fn area_shadow_ray(
     rays.set(0, ray);
     let mut hits = HitLanes::<1>::default();
     hits.set(0, Some(*hit));
-    let on = Mask([true]);
+    let on = Mask::splat(true);
     let (s, bsdf) = shading::set_up(ctx.scene, &rays, &hits, on);
     let lights = choose(ctx, &s, on, (F32s([u.x]), F32s([u.y])));
     let origin = shading::spawn_origin(&s);
     let beta = V3s::splat(Vec3::ONE);
     let sample = area(&lights, &s, &bsdf, (origin, beta, 1), on, stats);
     let (o, d) = (origin.lane(0), sample.d.lane(0));
-    sample.carries.0[0].then(|| Ray::segment(o, d, 0.0, 1.0 - SHADOW_MARGIN))
+    sample
+        .carries
+        .get(0)
+        .then(|| Ray::segment(o, d, 0.0, 1.0 - SHADOW_MARGIN))
 }
 
 /// A light point y seen from the shading points: the checks that need no ray (y on the
@@ -150,7 +154,7 @@ fn connect<const W: usize>(
     let wi = v.divided_by(dist2.sqrt());
     let cos_light = F32s::select(lights.emitter, -lights.n.dot(wi), F32s::splat(1.0));
     let cos_theta = wi.dot(s.ns);
-    let finite = Mask(dist2.0.map(|d| d.is_finite()));
+    let finite = Mask::from_bools(dist2.0.map(|d| d.is_finite()));
     let on_self = lights.on_self | !(dist2.gt(zero) & finite);
     let away = !on_self & cos_light.le(zero);
     let below = !on_self & !away & (cos_theta.le(zero) | wi.dot(s.ng).le(zero));
@@ -221,7 +225,7 @@ pub(super) fn area<const W: usize>(
 ) -> ShadowLanes<W> {
     let mut y = lights.a;
     for l in 0..W {
-        if lights.emitter.0[l] {
+        if lights.emitter.get(l) {
             let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
             let (b, g) = sample_uniform_triangle(u);
             let (pa, pb, pc) = (lights.a.lane(l), lights.b.lane(l), lights.c.lane(l));
@@ -263,20 +267,22 @@ pub(super) fn solid_angle<const W: usize>(
     let mut pdf = lights.pmf;
     let mut valid = on;
     for l in 0..W {
-        if on.0[l] && lights.emitter.0[l] {
+        if on.get(l) && lights.emitter.get(l) {
             let corners = [lights.a.lane(l), lights.b.lane(l), lights.c.lane(l)];
             let (ne, p) = (lights.n.lane(l), s.p.lane(l));
             let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
             let sp = spherical_point(&corners, ne, p, u);
             if sp.applies {
                 y.set_lane(l, sp.y);
-                (pdf.0[l], valid.0[l]) = (lights.pmf.0[l] * sp.pdf, sp.valid);
+                pdf.0[l] = lights.pmf.0[l] * sp.pdf;
+                valid.set(l, sp.valid);
             } else {
                 let (b, g) = sample_uniform_triangle(u);
                 let q = triangle_point(corners[0], corners[1], corners[2], b, g);
                 let p_area = area_to_solid_angle(lights.pmf.0[l] / lights.area.0[l], ne, p, q);
                 y.set_lane(l, q);
-                (pdf.0[l], valid.0[l]) = (p_area, p_area.is_finite() && p_area > 0.0);
+                pdf.0[l] = p_area;
+                valid.set(l, p_area.is_finite() && p_area > 0.0);
             }
         }
     }

@@ -37,7 +37,7 @@ pub(super) fn emitter_reached<const W: usize>(
     let mut l_e = V3s::<W>::default();
     let n = ctx.settings.samples;
     for l in 0..W {
-        if !(live.0[l] && shared.on.0[l]) {
+        if !(live.get(l) && shared.on.get(l)) {
             continue;
         }
         let Some(index) = ctx.scene.emitter_index_at(s.inst.0[l], s.prim.0[l]) else {
@@ -82,9 +82,9 @@ where
     }
     let rays = shading::rays(origin, bs.wi, f32::INFINITY);
     let mut hits = HitLanes::<W>::default();
-    Width::<W>::intersect(ctx.tracer, &rays, &traced.0, &mut hits, false);
+    Width::<W>::intersect(ctx.tracer, &rays, &traced.bools(), &mut hits, false);
     for l in 0..W {
-        if !(traced.0[l] && hits.hit[l]) {
+        if !(traced.get(l) && hits.hit[l]) {
             continue;
         }
         let Some(index) = ctx.scene.emitter_index_at(hits.inst[l], hits.prim[l]) else {

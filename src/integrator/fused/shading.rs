@@ -9,6 +9,7 @@
 use crate::accel::{HitLanes, RayLanes};
 use crate::geometry::offset_ray_origin_lanes;
 use crate::geometry::{Hit, Ray};
+use crate::integrator::light_sampler::ABOVE_TOLERANCE;
 use crate::integrator::{Bsdf, Context, Surface};
 use crate::scene::{geometric_normal_f64, Scene};
 use crate::simd::lanes::{F32s, Mask, U32s, V3s};
@@ -40,7 +41,7 @@ impl<const W: usize> SurfaceLanes<W> {
             prim: self.prim.0[l],
             inst: self.inst.0[l],
             scale: self.scale.0[l],
-            front: self.front.0[l],
+            front: self.front.get(l),
             albedo: None,
         }
     }
@@ -90,13 +91,13 @@ pub(super) fn set_up<const W: usize>(
     let (mut a, mut b, mut c) = (zero, zero, zero);
     let mut mirrored = Mask::<W>::splat(false);
     for l in 0..W {
-        if live.0[l] {
+        if live.get(l) {
             let (inst, prim) = (hits.inst[l], hits.prim[l]);
             let t = scene.geometry.world_triangle(inst, prim);
             a.set_lane(l, t[0]);
             b.set_lane(l, t[1]);
             c.set_lane(l, t[2]);
-            mirrored.0[l] = scene.geometry.get(inst).1.is_mirrored();
+            mirrored.set(l, scene.geometry.get(inst).1.is_mirrored());
         }
     }
     let (u, v) = (F32s(hits.u), F32s(hits.v));
@@ -109,18 +110,18 @@ pub(super) fn set_up<const W: usize>(
     let n = cross(b - a, c - a);
     let len2 = n.dot(n);
     let mut ng_raw = n.scale(one / len2.sqrt());
-    let ok = Mask(len2.0.map(|x| x > f32::MIN_POSITIVE && x.is_finite()));
+    let ok = Mask::from_bools(len2.0.map(|x| x > f32::MIN_POSITIVE && x.is_finite()));
     let redo = live & !ok;
     if redo.any() {
         for l in 0..W {
-            if redo.0[l] {
+            if redo.get(l) {
                 let t = [a.lane(l), b.lane(l), c.lane(l)];
                 ng_raw.set_lane(l, geometric_normal_f64(t));
             }
         }
     }
     let facing = ng_raw.dot(wo).ge(F32s::splat(0.0));
-    let front = Mask(std::array::from_fn(|l| facing.0[l] != mirrored.0[l]));
+    let front = Mask(std::array::from_fn(|l| facing.0[l] ^ mirrored.0[l]));
     let flip = F32s::select(facing, one, -one);
     let ng = ng_raw.scale(flip);
     // The triangle's scale: its largest |coordinate| ([`crate::geometry::triangle_scale`]).
@@ -133,7 +134,7 @@ pub(super) fn set_up<const W: usize>(
     let mut ns = ng;
     let mut bsdf = BsdfLanes::default();
     for l in 0..W {
-        if !live.0[l] {
+        if !live.get(l) {
             continue;
         }
         let (inst, prim) = (hits.inst[l], hits.prim[l]);
@@ -154,8 +155,8 @@ pub(super) fn set_up<const W: usize>(
         bsdf.kd.set_lane(l, kd);
         bsdf.ks.set_lane(l, m.ks);
         bsdf.exponent.0[l] = m.ns.max(0.0);
-        bsdf.glossy.0[l] = m.ks != Vec3::ZERO;
-        bsdf.black.0[l] = kd == Vec3::ZERO && m.ks == Vec3::ZERO;
+        bsdf.glossy.set(l, m.ks != Vec3::ZERO);
+        bsdf.black.set(l, kd == Vec3::ZERO && m.ks == Vec3::ZERO);
     }
     bsdf.n = ns;
     let s = SurfaceLanes {
@@ -179,7 +180,7 @@ pub(crate) fn surface(scene: &Scene, ray: &Ray, hit: &Hit) -> Surface {
     rays.set(0, ray);
     let mut hits = HitLanes::<1>::default();
     hits.set(0, Some(*hit));
-    let (s, bsdf) = set_up(scene, &rays, &hits, Mask([true]));
+    let (s, bsdf) = set_up(scene, &rays, &hits, Mask::splat(true));
     let colored = scene.geometry.get(hit.inst_id).0.colors().is_some();
     Surface {
         albedo: colored.then(|| bsdf.kd.lane(0)),
@@ -207,7 +208,7 @@ pub(super) fn emission<const W: usize>(
 ) -> V3s<W> {
     let mut le = V3s::<W>::default();
     for l in 0..W {
-        if live.0[l] && s.front.0[l] {
+        if live.get(l) && s.front.get(l) {
             if let Some(e) = ctx.scene.emitter_at(s.inst.0[l], s.prim.0[l]) {
                 le.set_lane(l, e.le);
             }
@@ -241,18 +242,23 @@ pub(super) fn offset_lanes<const W: usize>(p: V3s<W>, n: V3s<W>, scale: F32s<W>)
     V3s::new(F32s(x), F32s(y), F32s(z))
 }
 
-/// The lanes `live` above whose horizon some light may lie ([`crate::integrator::LightSampler::any_above`]).
+/// The lanes `live` above whose horizon some light may lie ([`crate::integrator::LightSampler::any_above`]
+/// in lanes, the same comparison).
 #[inline(always)]
 pub(super) fn lit<const W: usize>(ctx: &Context, s: &SurfaceLanes<W>, live: Mask<W>) -> Mask<W> {
-    let mut lit = Mask::splat(false);
     if ctx.lights.is_empty() {
-        return lit;
+        return Mask::splat(false);
     }
-    for l in 0..W {
-        lit.0[l] = live.0[l]
-            && ctx
-                .lights
-                .any_above(s.p.lane(l), s.ng.lane(l), s.scale.0[l]);
-    }
-    lit
+    // The corner of the lights' box farthest along each lane's normal, as `any_above` picks it.
+    let (lo, hi) = ctx.lights.bounds();
+    let zero = F32s::splat(0.0);
+    let corner =
+        |n: F32s<W>, lo: f32, hi: f32| F32s::select(n.gt(zero), F32s::splat(hi), F32s::splat(lo));
+    let c = V3s::new(
+        corner(s.ng.x, lo.x, hi.x),
+        corner(s.ng.y, lo.y, hi.y),
+        corner(s.ng.z, lo.z, hi.z),
+    );
+    let tolerance = F32s::splat(ABOVE_TOLERANCE) * s.scale;
+    live & (c - s.p).dot(s.ng).gt(tolerance)
 }

@@ -57,10 +57,9 @@ where
     let settings = &ctx.settings;
     let max_depth = settings.max_depth;
     let mis = settings.direct == DirectMethod::Mis;
-    let mut active = Mask::splat(false);
-    active.0[..n].fill(true);
+    let mut active = Mask::first(n);
     let mut hits = HitLanes::<W>::default();
-    Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, true);
+    Width::<W>::intersect(ctx.tracer, &rays, &active.bools(), &mut hits, true);
     stats.camera_rays += n as u64;
     let mut l = V3s::<W>::default();
     let mut beta = V3s::<W>::splat(Vec3::ONE);
@@ -68,7 +67,7 @@ where
     let zero = F32s::splat(0.0);
     let mut depth = 0;
     loop {
-        let live = active & Mask(hits.hit);
+        let live = active & Mask::from_bools(hits.hit);
         if depth == 0 {
             stats.camera_misses += (active & !live).count();
         }
@@ -80,7 +79,7 @@ where
         // The camera hits go to the first-hit layers: shading normal and diffuse albedo.
         if let Some((layers, (xs, ys))) = first_hits.take() {
             for k in 0..n {
-                if active.0[k] {
+                if active.get(k) {
                     let (ns, kd) = (s.ns.lane(k), bsdf.kd.lane(k));
                     layers.add_hit(xs[k], ys[k], ns, kd);
                 }
@@ -139,8 +138,8 @@ where
             let q = beta.max_element().min(F32s::splat(1.0));
             let mut survive = go;
             for k in 0..W {
-                if go.0[k] {
-                    survive.0[k] = streams[k].get_1d() < q.0[k];
+                if go.get(k) {
+                    survive.set(k, streams[k].get_1d() < q.0[k]);
                 }
             }
             stats.paths_ended_roulette += (go & !survive).count();
@@ -159,7 +158,7 @@ where
         if !active.any() {
             break;
         }
-        Width::<W>::intersect(ctx.tracer, &rays, &active.0, &mut hits, false);
+        Width::<W>::intersect(ctx.tracer, &rays, &active.bools(), &mut hits, false);
     }
     std::array::from_fn(|k| l.lane(k))
 }
@@ -174,7 +173,7 @@ fn continuation<const W: usize>(
 ) -> (F32s<W>, F32s<W>) {
     let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
     for k in 0..W {
-        if next.0[k] {
+        if next.get(k) {
             pending[k] = streams[k].get_2d_later();
         }
     }
@@ -226,7 +225,7 @@ where
             // The lecture's direction estimators: each lit lane's N rays from its shading point,
             // W at a time.
             for k in 0..W {
-                if lit.0[k] {
+                if lit.get(k) {
                     let (s, bsdf) = (self.s.lane(k), self.bsdf.lane(k));
                     let l = estimate_directions::<W>(ctx, &s, &bsdf, n, &mut streams[k], stats);
                     ld.set_lane(k, self.beta.lane(k) * l);
@@ -242,7 +241,7 @@ where
             let mut m = 0;
             for k in 0..W {
                 for (j, on) in [lit, own_bsdf, next].iter().enumerate() {
-                    if on.0[k] {
+                    if on.get(k) {
                         at[j][k] = m;
                         pending[m / W][m % W] = streams[k].get_2d_later();
                         m += 1;
@@ -275,10 +274,10 @@ where
         let mut light_batch: [Option<Batch>; W] = [None; W];
         let mut bsdf_batch: [Option<Batch>; W] = [None; W];
         for k in 0..W {
-            if lit.0[k] {
+            if lit.get(k) {
                 light_batch[k] = Some(streams[k].batch(n));
             }
-            if own_bsdf.0[k] {
+            if own_bsdf.get(k) {
                 bsdf_batch[k] = Some(streams[k].batch(n));
             }
         }
@@ -334,11 +333,11 @@ where
         Width::<W>::occluded(
             self.ctx.tracer,
             &rays,
-            &shadow.carries.0,
+            &shadow.carries.bools(),
             &mut occluded,
             false,
         );
-        let seen = shadow.carries & !Mask(occluded);
+        let seen = shadow.carries & !Mask::from_bools(occluded);
         V3s::select(seen, shadow.value, V3s::default())
     }
 
