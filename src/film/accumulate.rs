@@ -74,12 +74,16 @@ impl Buffers<'_> {
         if is_valid_sample(l) {
             let d = l.as_dvec3();
             self.sums[i] += d;
-            let k = self.model.stride();
-            self.model.accumulate(
-                &mut self.moments[i * k..(i + 1) * k],
-                channel_sum(d.x, d.y, d.z),
-                batch,
-            );
+            let y = channel_sum(d.x, d.y, d.z);
+            // ErrorModel::accumulate on the pixel's statistics, indexed once.
+            match self.model {
+                ErrorModel::Iid => self.moments[i] += y * y,
+                ErrorModel::Batches(b) => {
+                    let b = b.max(1);
+                    let k = if batch < b { batch } else { batch % b };
+                    self.moments[i * b as usize + k as usize] += y;
+                }
+            }
             false
         } else {
             true
@@ -464,7 +468,7 @@ impl FilmTile {
     }
 
     /// [`FilmTile::add_sample`] for a sample of error batch `batch`.
-    #[inline]
+    #[inline(always)]
     pub fn add_sample_in_batch(&mut self, x: u32, y: u32, l: Vec3, batch: u32) {
         let inside = (self.x0..self.x1).contains(&x) && (self.y0..self.y1).contains(&y);
         if !inside {

@@ -270,8 +270,14 @@ mod tests {
             x
         }));
         for i in indices {
-            assert_eq!(sobol_reversed_32_dim0(i), sobol_reversed_32_in(i, directions_reversed(0)));
-            assert_eq!(sobol_reversed_32_dim1(i), sobol_reversed_32_in(i, directions_reversed(1)));
+            assert_eq!(
+                sobol_reversed_32_dim0(i),
+                sobol_reversed_32_in(i, directions_reversed(0))
+            );
+            assert_eq!(
+                sobol_reversed_32_dim1(i),
+                sobol_reversed_32_in(i, directions_reversed(1))
+            );
             assert_eq!(sobol_reversed_32(i, 1), sobol_reversed(u64::from(i), 1));
         }
     }

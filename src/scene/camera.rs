@@ -264,11 +264,27 @@ impl pulp::WithSimd for Directions<'_> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let c = self.camera;
         let n = self.xs.len();
-        let (ys, jx, jy) = (&self.ys[..n], &self.jx[..n], &self.jy[..n]);
+        let (xs, ys, jx, jy) = (&self.xs[..n], &self.ys[..n], &self.jx[..n], &self.jy[..n]);
         let (dx, dy, dz) = (&mut self.dx[..n], &mut self.dy[..n], &mut self.dz[..n]);
-        for i in 0..n {
-            let [x, y, z] = c.direction(self.xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
-            (dx[i], dy[i], dz[i]) = (x, y, z);
+        // Blocks of a constant number of lanes, copied in and out: a loop of `0..n` lanes
+        // (n = 8 for a packet) stays scalar, as LLVM's vector loop wants more iterations.
+        const B: usize = 8;
+        let mut start = 0;
+        while start < n {
+            let m = (n - start).min(B);
+            let r = start..start + m;
+            let (mut x, mut y) = ([0f32; B], [0f32; B]);
+            for (k, i) in r.clone().enumerate() {
+                (x[k], y[k]) = (xs[i] as f32 + jx[i], ys[i] as f32 + jy[i]);
+            }
+            let mut d = [[0f32; B]; 3];
+            for k in 0..B {
+                [d[0][k], d[1][k], d[2][k]] = c.direction(x[k], y[k]);
+            }
+            dx[r.clone()].copy_from_slice(&d[0][..m]);
+            dy[r.clone()].copy_from_slice(&d[1][..m]);
+            dz[r].copy_from_slice(&d[2][..m]);
+            start += m;
         }
     }
 }

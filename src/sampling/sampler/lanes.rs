@@ -57,6 +57,15 @@ pub(super) struct LaneKeys {
 }
 
 impl LaneKeys {
+    /// Every lane takes `keys`.
+    #[inline(always)]
+    pub fn splat(keys: &BatchKeys) -> LaneKeys {
+        LaneKeys {
+            set: keys.set.map(|k| [k; CHUNK]),
+            dims: keys.dims.map(|k| [k; CHUNK]),
+        }
+    }
+
     /// Lane `i` takes `keys`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, keys: &BatchKeys) {

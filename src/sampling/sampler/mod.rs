@@ -235,13 +235,20 @@ impl Sampler {
             *i = in_block(s)?;
         }
         let (jx, jy) = jitter;
-        let mut keys = lanes::LaneKeys::default();
+        // One batch: every lane's keys are the same.
+        let mut keys = match &*self.batch_keys {
+            [one] => lanes::LaneKeys::splat(one),
+            _ => lanes::LaneKeys::default(),
+        };
         for start in (0..n).step_by(lanes::CHUNK) {
             let end = (start + lanes::CHUNK).min(n);
             let chunk = samples[start..end].iter().zip(&index[start..end]);
-            for (i, (&s, &j)) in chunk.enumerate() {
-                // The batch s mod B from the quotient j = s div B above, without a second division.
-                keys.set(i, &self.batch_keys[(s - j * self.batches) as usize]);
+            if self.batches > 1 {
+                for (i, (&s, &j)) in chunk.enumerate() {
+                    // The batch s mod B from the quotient j = s div B above, without a second
+                    // division.
+                    keys.set(i, &self.batch_keys[(s - j * self.batches) as usize]);
+                }
             }
             let c = start..end;
             lanes::jitter(
