@@ -1,10 +1,10 @@
 //! Lane types for code written once over W lanes: [`F32s`], [`U32s`], their comparisons'
 //! [`Mask`] and the vector [`V3s`] (x, y, z lanes apart, structure of arrays). Every operation
-//! is an `#[inline(always)]` loop over `[f32; W]` (or `[u32; W]`, `[bool; W]`) with no branch,
-//! so that inside a function compiled for an instruction set by [`super::Isa::run`] LLVM turns
-//! each loop into vector instructions (one AVX-512 register for W = 16, one AVX2 register for
-//! W = 8), and W = 1 is plain scalar code. Each lane computes the IEEE operation the scalar code
-//! would, so results do not depend on W or on the instruction set (`mul_add` is the one
+//! is an `#[inline(always)]` loop over `[f32; W]` (or `[u32; W]`, `[i32; W]` for masks) with no
+//! branch, so that inside a function compiled for an instruction set by [`super::Isa::run`] LLVM
+//! turns each loop into vector instructions (one AVX-512 register for W = 16, one AVX2 register
+//! for W = 8), and W = 1 is plain scalar code. Each lane computes the IEEE operation the scalar
+//! code would, so results do not depend on W or on the instruction set (`mul_add` is the one
 //! exception: fused where the target has FMA, as `f32::mul_add` is everywhere).
 
 // Loops over lane indices are the form these kernels are written in (one index into several
