@@ -75,15 +75,7 @@ impl Buffers<'_> {
             let d = l.as_dvec3();
             self.sums[i] += d;
             let y = channel_sum(d.x, d.y, d.z);
-            // ErrorModel::accumulate on the pixel's statistics, indexed once.
-            match self.model {
-                ErrorModel::Iid => self.moments[i] += y * y,
-                ErrorModel::Batches(b) => {
-                    let b = b.max(1);
-                    let k = if batch < b { batch } else { batch % b };
-                    self.moments[i * b as usize + k as usize] += y;
-                }
-            }
+            self.model.accumulate_pixel(self.moments, i, y, batch);
             false
         } else {
             true

@@ -67,9 +67,21 @@ impl ErrorModel {
     /// Adds one sample of channel sum `y` from batch `batch` to a pixel's statistics `m`.
     #[inline]
     pub fn accumulate(self, m: &mut [f64], y: f64, batch: u32) {
+        self.accumulate_pixel(m, 0, y, batch);
+    }
+
+    /// [`ErrorModel::accumulate`] on pixel `pixel` of a buffer of every pixel's statistics
+    /// ([`ErrorModel::stride`] values each), indexed once; the sampler's batch is below the
+    /// batch count already, so no division is taken for it.
+    #[inline(always)]
+    pub fn accumulate_pixel(self, moments: &mut [f64], pixel: usize, y: f64, batch: u32) {
         match self {
-            ErrorModel::Iid => m[0] += y * y,
-            ErrorModel::Batches(b) => m[(batch % b.max(1)) as usize] += y,
+            ErrorModel::Iid => moments[pixel] += y * y,
+            ErrorModel::Batches(b) => {
+                let b = b.max(1);
+                let k = if batch < b { batch } else { batch % b };
+                moments[pixel * b as usize + k as usize] += y;
+            }
         }
     }
 

@@ -4,6 +4,7 @@
 
 use crate::sampling::AliasTable;
 use crate::scene::Scene;
+use crate::simd::lanes::{F32s, Mask, V3s};
 use glam::Vec3;
 
 /// The plane test of [`LightSampler::any_above`] counts a corner within this fraction of the
@@ -86,26 +87,29 @@ impl LightSampler {
         Some((self.lights[i], pmf, glam::Vec2::new(rest, u.y)))
     }
 
-    /// Whether any light can lie above the plane through `p` with normal `n`: false when every
-    /// corner of the lights' bounding box is on or below it, so no light sample or light-seeking
-    /// direction can carry light there. Only the corner farthest along `n` needs testing.
+    /// The lanes whose plane through `p` with normal `n` may have a light above it: false where
+    /// every corner of the lights' bounding box is on or below it, so no light sample or
+    /// light-seeking direction can carry light there. Only the corner farthest along `n` needs
+    /// testing.
     ///
     /// "On" has the width of `p`'s rounding error: `scale` is the magnitude of the coordinates `p`
     /// was computed from ([`Surface::scale`](crate::integrator::Surface::scale)), and a corner
     /// within [`ABOVE_TOLERANCE`]` · scale` of the plane counts as on it. A shading point on a
     /// light itself then decides the same way whichever backend's barycentrics (which differ in
     /// the last bits) placed it, instead of by the sign of a rounding error.
-    #[inline]
-    pub fn any_above(&self, p: Vec3, n: Vec3, scale: f32) -> bool {
+    #[inline(always)]
+    pub fn any_above<const W: usize>(&self, p: V3s<W>, n: V3s<W>, scale: F32s<W>) -> Mask<W> {
         let (lo, hi) = self.bounds;
-        let corner = Vec3::select(n.cmpgt(Vec3::ZERO), hi, lo);
-        (corner - p).dot(n) > ABOVE_TOLERANCE * scale
-    }
-
-    /// The lights' bounding box `(lo, hi)`, which [`LightSampler::any_above`] tests.
-    #[inline]
-    pub fn bounds(&self) -> (Vec3, Vec3) {
-        self.bounds
+        let zero = F32s::splat(0.0);
+        let corner = |n: F32s<W>, lo: f32, hi: f32| {
+            F32s::select(n.gt(zero), F32s::splat(hi), F32s::splat(lo))
+        };
+        let c = V3s::new(
+            corner(n.x, lo.x, hi.x),
+            corner(n.y, lo.y, hi.y),
+            corner(n.z, lo.z, hi.z),
+        );
+        (c - p).dot(n).gt(F32s::splat(ABOVE_TOLERANCE) * scale)
     }
 
     /// The probability of choosing emitter triangle `emitter`.

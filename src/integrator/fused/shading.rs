@@ -9,7 +9,6 @@
 use crate::accel::{HitLanes, RayLanes};
 use crate::geometry::offset_ray_origin_lanes;
 use crate::geometry::{Hit, Ray};
-use crate::integrator::light_sampler::ABOVE_TOLERANCE;
 use crate::integrator::{Bsdf, Context, Surface};
 use crate::scene::{geometric_normal_f64, Scene};
 use crate::simd::lanes::{F32s, Mask, U32s, V3s};
@@ -242,23 +241,12 @@ pub(super) fn offset_lanes<const W: usize>(p: V3s<W>, n: V3s<W>, scale: F32s<W>)
     V3s::new(F32s(x), F32s(y), F32s(z))
 }
 
-/// The lanes `live` above whose horizon some light may lie ([`crate::integrator::LightSampler::any_above`]
-/// in lanes, the same comparison).
+/// The lanes `live` above whose horizon some light may lie
+/// ([`crate::integrator::LightSampler::any_above`]).
 #[inline(always)]
 pub(super) fn lit<const W: usize>(ctx: &Context, s: &SurfaceLanes<W>, live: Mask<W>) -> Mask<W> {
     if ctx.lights.is_empty() {
         return Mask::splat(false);
     }
-    // The corner of the lights' box farthest along each lane's normal, as `any_above` picks it.
-    let (lo, hi) = ctx.lights.bounds();
-    let zero = F32s::splat(0.0);
-    let corner =
-        |n: F32s<W>, lo: f32, hi: f32| F32s::select(n.gt(zero), F32s::splat(hi), F32s::splat(lo));
-    let c = V3s::new(
-        corner(s.ng.x, lo.x, hi.x),
-        corner(s.ng.y, lo.y, hi.y),
-        corner(s.ng.z, lo.z, hi.z),
-    );
-    let tolerance = F32s::splat(ABOVE_TOLERANCE) * s.scale;
-    live & (c - s.p).dot(s.ng).gt(tolerance)
+    live & ctx.lights.any_above(s.p, s.ng, s.scale)
 }

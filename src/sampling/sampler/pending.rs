@@ -2,8 +2,8 @@
 //! path, each from its own stream. The request itself (which set, which dimensions) is taken in
 //! draw order ([`SampleStream::get_2d_later`]); a Sobol stream's values depend on that and on the
 //! stream's key and index alone, so [`resolve_2d`] computes them afterwards in lanes: for indices
-//! of at most 32 bits with no branch and no table lookup (dimensions 0 and 1 in closed form). The values are [`SampleStream::get_2d`]'s, bit for
-//! bit (a test compares them).
+//! of at most 32 bits with no branch and no table lookup (dimensions 0 and 1 in closed form).
+//! The values are [`SampleStream::get_2d`]'s, bit for bit (a test compares them).
 //!
 //! [`SampleStream::get_2d_later`]: super::SampleStream::get_2d_later
 //! [`SampleStream::get_2d`]: super::SampleStream::get_2d
