@@ -54,8 +54,8 @@ pub use spherical_triangle::{
     sample_spherical_triangle, spherical_triangle_solid_angle, SphericalTriangle, MIN_SOLID_ANGLE,
 };
 pub use triangle::{
-    invert_uniform_triangle, sample_uniform_triangle, triangle_area, triangle_point,
-    uniform_triangle_pdf,
+    invert_uniform_triangle, sample_uniform_triangle, sample_uniform_triangle_lanes, triangle_area,
+    triangle_point, triangle_point_lanes, uniform_triangle_pdf,
 };
 pub use uniform_hemisphere::{
     invert_uniform_hemisphere, sample_uniform_hemisphere, uniform_hemisphere_pdf,

@@ -21,10 +21,12 @@
 //! 1 − cos c = |a − b|²/2, and 1 − q = (v (1 − cos Â) + u′ sin Â) / ((v s + u′ t) sin α) (the
 //! numerator is denominator − numerator of q, simplified with angle-sum identities). Products
 //! with small results (the determinant, sin α, cos α) are formed from the edge vectors b − a, c − a.
-//! The one atan2 and the one sin_cos are [`super::trig`]'s polynomials, and sampling has no
-//! branch ([`SphericalTriangle::direction`]), so the light-sample lanes run this code per lane.
+//! The one atan2 and the one sin_cos are [`super::trig`]'s polynomials, and the code has no
+//! branch: [`SphericalTriangle`] holds W triangles in lanes, the light-sample lanes' form, and
+//! one triangle at W = 1.
 
 use super::trig;
+use crate::simd::lanes::{DV3s, F32s, F64s, Mask, V3s};
 use glam::{DVec3, Vec2, Vec3};
 
 /// Triangles subtending less than this (sr) are degenerate for sampling: their sides are below
@@ -41,13 +43,30 @@ pub fn spherical_triangle_solid_angle(a: Vec3, b: Vec3, c: Vec3) -> f32 {
 /// a · (b × c), computed as a · ((b − a) × (c − a)) so small triangles keep their digits.
 #[inline(always)]
 fn triple(a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    triple_lanes(DV3s::<1>::splat(a), DV3s::splat(b), DV3s::splat(c)).0[0]
+}
+
+#[inline(always)]
+fn triple_lanes<const W: usize>(a: DV3s<W>, b: DV3s<W>, c: DV3s<W>) -> F64s<W> {
     a.dot((b - a).cross(c - a))
 }
 
 /// Van Oosterom–Strackee, given |det|.
 #[inline(always)]
 fn solid_angle(a: DVec3, b: DVec3, c: DVec3, abs_det: f64) -> f64 {
-    2.0 * trig::atan2(abs_det, 1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+    let (a, b, c) = (DV3s::<1>::splat(a), DV3s::splat(b), DV3s::splat(c));
+    solid_angle_lanes(a, b, c, F64s([abs_det])).0[0]
+}
+
+#[inline(always)]
+fn solid_angle_lanes<const W: usize>(
+    a: DV3s<W>,
+    b: DV3s<W>,
+    c: DV3s<W>,
+    abs_det: F64s<W>,
+) -> F64s<W> {
+    let one = F64s::splat(1.0);
+    F64s::splat(2.0) * trig::atan2_lanes(abs_det, one + a.dot(b) + b.dot(c) + c.dot(a))
 }
 
 /// A direction uniformly distributed (in solid angle) inside the spherical triangle with unit
@@ -57,29 +76,53 @@ pub fn sample_spherical_triangle(a: Vec3, b: Vec3, c: Vec3, u: Vec2) -> Option<(
     SphericalTriangle::new(a, b, c).sample(u)
 }
 
-/// The spherical triangle spanned by three directions, with what sampling needs computed once:
-/// unit f64 vertices, |a · (b × c)| and Ω. A light sampler can test Ω and then sample without
-/// recomputing it.
+/// W spherical triangles, each spanned by three directions, with what sampling needs computed
+/// once: unit f64 vertices, |a · (b × c)| and Ω. A light sampler can test Ω and then sample
+/// without recomputing it. Every lane runs the same operations, so lane l's bits are those of
+/// the one triangle at W = 1.
 #[derive(Clone, Copy, Debug)]
-pub struct SphericalTriangle {
-    a: DVec3,
-    b: DVec3,
-    c: DVec3,
-    abs_det: f64,
-    omega: f64,
+pub struct SphericalTriangle<const W: usize> {
+    a: DV3s<W>,
+    b: DV3s<W>,
+    c: DV3s<W>,
+    abs_det: F64s<W>,
+    omega: F64s<W>,
 }
 
-impl SphericalTriangle {
+impl SphericalTriangle<1> {
     /// The triangle of the directions `a`, `b`, `c` (any length; normalized here in f64).
     #[inline(always)]
     pub fn new(a: Vec3, b: Vec3, c: Vec3) -> Self {
+        Self::lanes(V3s::splat(a), V3s::splat(b), V3s::splat(c))
+    }
+
+    /// Ω in steradians (NaN for non-finite input).
+    #[inline(always)]
+    pub fn solid_angle(&self) -> f64 {
+        self.omega.0[0]
+    }
+
+    /// [`sample_spherical_triangle`] for this triangle.
+    #[inline(always)]
+    pub fn sample(&self, u: Vec2) -> Option<(Vec3, f32)> {
+        let w = self.direction((F32s([u.x]), F32s([u.y])));
+        let pdf = (1.0 / self.omega.0[0]) as f32;
+        let valid = self.valid(w, F32s([pdf])).get(0);
+        valid.then_some((w.lane(0), pdf))
+    }
+}
+
+impl<const W: usize> SphericalTriangle<W> {
+    /// The triangles of the directions `a`, `b`, `c` of each lane.
+    #[inline(always)]
+    pub fn lanes(a: V3s<W>, b: V3s<W>, c: V3s<W>) -> Self {
         let (a, b, c) = (
-            a.as_dvec3().normalize(),
-            b.as_dvec3().normalize(),
-            c.as_dvec3().normalize(),
+            DV3s::from_f32(a).normalize(),
+            DV3s::from_f32(b).normalize(),
+            DV3s::from_f32(c).normalize(),
         );
-        let abs_det = triple(a, b, c).abs();
-        let omega = solid_angle(a, b, c, abs_det);
+        let abs_det = triple_lanes(a, b, c).abs();
+        let omega = solid_angle_lanes(a, b, c, abs_det);
         Self {
             a,
             b,
@@ -89,34 +132,28 @@ impl SphericalTriangle {
         }
     }
 
-    /// Ω in steradians (NaN for non-finite input).
+    /// Ω of each lane in steradians (NaN for non-finite input).
     #[inline(always)]
-    pub fn solid_angle(&self) -> f64 {
+    pub fn solid_angles(&self) -> F64s<W> {
         self.omega
     }
 
-    /// [`sample_spherical_triangle`] for this triangle.
+    /// The lanes where [`Self::direction`]'s `w` and the density `pdf` = 1/Ω form a sample: Ω
+    /// between [`MIN_SOLID_ANGLE`] and 2π less that (which also rejects NaN) and both finite.
     #[inline(always)]
-    pub fn sample(&self, u: Vec2) -> Option<(Vec3, f32)> {
-        let w = self.direction(u);
-        let pdf = (1.0 / self.omega) as f32;
-        self.valid(w, pdf).then_some((w, pdf))
+    pub fn valid(&self, w: V3s<W>, pdf: F32s<W>) -> Mask<W> {
+        let (lo, hi) = (
+            MIN_SOLID_ANGLE,
+            2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE,
+        );
+        let range = self.omega.ge(F64s::splat(lo)) & self.omega.le(F64s::splat(hi));
+        range & w.is_finite() & pdf.is_finite()
     }
 
-    /// Whether [`Self::direction`]'s `w` and the density `pdf` = 1/Ω form a sample: Ω between
-    /// [`MIN_SOLID_ANGLE`] and 2π less that (which also rejects NaN) and both finite.
+    /// The unit direction `u` picks in each lane's triangle, without the checks of
+    /// [`Self::valid`] (meaningless where they fail).
     #[inline(always)]
-    pub fn valid(&self, w: Vec3, pdf: f32) -> bool {
-        (MIN_SOLID_ANGLE..=2.0 * std::f64::consts::PI - MIN_SOLID_ANGLE).contains(&self.omega)
-            && w.is_finite()
-            && pdf.is_finite()
-    }
-
-    /// The unit direction `u` picks in the triangle, without the checks of [`Self::sample`] and
-    /// without a branch, so that a loop over lanes vectorizes (meaningless where
-    /// [`Self::valid`] fails).
-    #[inline(always)]
-    pub fn direction(&self, u: Vec2) -> Vec3 {
+    pub fn direction(&self, u: (F32s<W>, F32s<W>)) -> V3s<W> {
         let Self {
             a,
             b,
@@ -124,50 +161,51 @@ impl SphericalTriangle {
             abs_det,
             omega,
         } = *self;
+        let k = F64s::splat;
         let (ab, ac) = (b - a, c - a);
         // α, the angle at a: sin α and cos α from the tangent directions of the arcs a b and a c
         // (|a × (b − a)| |a × (c − a)| sin α = |det|, and the same product times cos α).
         let cos_num = a.cross(ab).dot(a.cross(ac));
         let r = (abs_det * abs_det + cos_num * cos_num).sqrt();
         let (sin_alpha, cos_alpha) = (abs_det / r, cos_num / r);
-        let one_minus_cos_c = 0.5 * ab.length_squared();
+        let one_minus_cos_c = k(0.5) * ab.length_squared();
 
         // Step 1: the sub-triangle area Â = u.x Ω. Every angle below is Â/2, Â or α combined by
         // the angle-sum identities, so a single sin_cos serves (no atan2 for α).
-        let area = f64::from(u.x) * omega;
-        let (sin_half, cos_half) = trig::sin_cos(0.5 * area);
-        let sin_area = 2.0 * sin_half * cos_half;
-        let one_minus_cos_area = 2.0 * sin_half * sin_half;
-        let cos_area = 1.0 - one_minus_cos_area;
+        let area = F64s::from_f32(u.0) * omega;
+        let (sin_half, cos_half) = trig::sin_cos_lanes(k(0.5) * area);
+        let sin_area = k(2.0) * sin_half * cos_half;
+        let one_minus_cos_area = k(2.0) * sin_half * sin_half;
+        let cos_area = k(1.0) - one_minus_cos_area;
         // s = sin(Â − α), t = cos(Â − α); sin_d, cos_d of α − Â/2.
         let s = sin_area * cos_alpha - cos_area * sin_alpha;
         let t = cos_area * cos_alpha + sin_area * sin_alpha;
         let sin_d = sin_alpha * cos_half - cos_alpha * sin_half;
         let cos_d = cos_alpha * cos_half + sin_alpha * sin_half;
-        let uu = 2.0 * sin_half * sin_d;
-        let v = 2.0 * sin_half * cos_d - sin_alpha * one_minus_cos_c;
+        let uu = k(2.0) * sin_half * sin_d;
+        let v = k(2.0) * sin_half * cos_d - sin_alpha * one_minus_cos_c;
         let den = (v * s + uu * t) * sin_alpha;
         let ratio = ((v * one_minus_cos_area + uu * sin_area) / den).clamp(0.0, 2.0);
         // Â = 0: c′ = a.
-        let one_minus_q = if den != 0.0 { ratio } else { 0.0 };
-        let q = 1.0 - one_minus_q;
-        let sin_b = (one_minus_q * (2.0 - one_minus_q)).max(0.0).sqrt();
+        let one_minus_q = F64s::select(den.eq(k(0.0)), k(0.0), ratio);
+        let q = k(1.0) - one_minus_q;
+        let sin_b = (one_minus_q * (k(2.0) - one_minus_q)).max(k(0.0)).sqrt();
         // Unit vector ⊥ a in the plane of a and c, towards c.
-        let c_perp = (ac - ac.dot(a) * a).normalize();
-        let c_hat = q * a + sin_b * c_perp;
+        let c_perp = (ac - a.scale(ac.dot(a))).normalize();
+        let c_hat = a.scale(q) + c_perp.scale(sin_b);
 
         // Step 2: the point on the arc b c′ at 1 − cos = u.y (1 − c′ · b).
         let d = c_hat - b;
-        let one_minus_cb = 0.5 * d.length_squared();
-        let one_minus_z = f64::from(u.y) * one_minus_cb;
-        let z = 1.0 - one_minus_z;
-        let sin_z = (one_minus_z * (2.0 - one_minus_z)).max(0.0).sqrt();
+        let one_minus_cb = k(0.5) * d.length_squared();
+        let one_minus_z = F64s::from_f32(u.1) * one_minus_cb;
+        let z = k(1.0) - one_minus_z;
+        let sin_z = (one_minus_z * (k(2.0) - one_minus_z)).max(k(0.0)).sqrt();
         // c′ − (c′·b) b = (c′ − b) + (1 − c′·b) b, without cancellation.
-        let towards = d + one_minus_cb * b;
+        let towards = d + b.scale(one_minus_cb);
         let len = towards.length();
-        let along = z * b + sin_z * (towards / len);
-        let w = if len > 0.0 { along } else { b };
-        w.normalize().as_vec3()
+        let along = b.scale(z) + towards.divided_by(len).scale(sin_z);
+        let w = DV3s::select(len.gt(k(0.0)), along, b);
+        w.normalize().to_f32()
     }
 }
 

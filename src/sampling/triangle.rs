@@ -11,11 +11,21 @@
 use glam::{Vec2, Vec3};
 
 use super::ONE_MINUS_EPSILON;
+use crate::simd::lanes::{F32s, V3s};
 
 /// Barycentrics (β, γ) of a uniform point; the weight of a is 1 − β − γ.
 pub fn sample_uniform_triangle(u: Vec2) -> (f32, f32) {
-    let s = u.x.sqrt();
-    ((1.0 - u.y) * s, u.y * s)
+    let (b, g) = sample_uniform_triangle_lanes((F32s([u.x]), F32s([u.y])));
+    (b.0[0], g.0[0])
+}
+
+/// [`sample_uniform_triangle`] of each lane.
+#[inline(always)]
+pub fn sample_uniform_triangle_lanes<const W: usize>(
+    (ux, uy): (F32s<W>, F32s<W>),
+) -> (F32s<W>, F32s<W>) {
+    let s = ux.sqrt();
+    ((F32s::splat(1.0) - uy) * s, uy * s)
 }
 
 /// Inverse of [`sample_uniform_triangle`]; the apex β = γ = 0 maps to u = (0, 0).
@@ -32,7 +42,17 @@ pub fn invert_uniform_triangle(beta: f32, gamma: f32) -> Vec2 {
 
 /// The point (1 − β − γ) a + β b + γ c.
 pub fn triangle_point(a: Vec3, b: Vec3, c: Vec3, beta: f32, gamma: f32) -> Vec3 {
-    (1.0 - beta - gamma) * a + beta * b + gamma * c
+    let one = |v| V3s::<1>::splat(v);
+    triangle_point_lanes([one(a), one(b), one(c)], (F32s([beta]), F32s([gamma]))).lane(0)
+}
+
+/// [`triangle_point`] of each lane.
+#[inline(always)]
+pub fn triangle_point_lanes<const W: usize>(
+    [a, b, c]: [V3s<W>; 3],
+    (beta, gamma): (F32s<W>, F32s<W>),
+) -> V3s<W> {
+    a.scale(F32s::splat(1.0) - beta - gamma) + b.scale(beta) + c.scale(gamma)
 }
 
 /// Area ½ |(b − a) × (c − a)|.

@@ -1,7 +1,6 @@
-//! sin, cos and atan2 in f64 as straight-line polynomial code, so that a loop over lanes that
-//! calls them vectorizes (the C library's functions are calls with branches, which keep such a
-//! loop scalar). The one-sample code calls the same functions, so a lane and a lone sample give
-//! the same bits.
+//! sin, cos and atan2 in f64 as straight-line polynomial code over lanes ([`F64s`]), so that
+//! they vectorize (the C library's functions are calls with branches). The one-sample code
+//! calls the same functions at one lane, so a lane and a lone sample give the same bits.
 //!
 //! - [`sin_cos`]: Cody–Waite reduction by π/2 (π/2 split in two so that k · π/2's first part is
 //!   exact), then the minimax polynomials of fdlibm's `__kernel_sin`/`__kernel_cos` (Sun
@@ -17,6 +16,7 @@
 // The constants are written with the digits their sources publish them with.
 #![allow(clippy::excessive_precision)]
 
+use crate::simd::lanes::F64s;
 use std::f64::consts::{FRAC_2_PI, FRAC_PI_2, FRAC_PI_4, PI};
 
 /// π/2's first 33 bits: k · this is exact for |k| < 2²⁰.
@@ -39,21 +39,35 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// (sin x, cos x) for |x| ≤ 2²⁰, without branches.
+/// (sin x, cos x) for |x| ≤ 2²⁰, without branches: [`sin_cos_lanes`] at one lane.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    let k = (x * FRAC_2_PI).round();
-    let r = (x - k * PIO2_HI) - k * PIO2_LO;
+    let (s, c) = sin_cos_lanes(F64s([x]));
+    (s.0[0], c.0[0])
+}
+
+/// (sin x, cos x) of each lane for |x| ≤ 2²⁰.
+#[inline(always)]
+pub fn sin_cos_lanes<const W: usize>(x: F64s<W>) -> (F64s<W>, F64s<W>) {
+    let c = F64s::splat;
+    let k = (x * c(FRAC_2_PI)).round();
+    let r = (x - k * c(PIO2_HI)) - k * c(PIO2_LO);
     let z = r * r;
-    let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    let cos_r = 1.0 - (0.5 * z - z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
+    let sin_poly = c(S1) + z * (c(S2) + z * (c(S3) + z * (c(S4) + z * (c(S5) + z * c(S6)))));
+    let sin_r = r + r * z * sin_poly;
+    let cos_poly = c(C1) + z * (c(C2) + z * (c(C3) + z * (c(C4) + z * (c(C5) + z * c(C6)))));
+    let cos_r = c(1.0) - (c(0.5) * z - z * z * cos_poly);
     // The quadrant k mod 4, as a float in {0, 1, 2, 3}.
-    let q = k - 4.0 * (0.25 * k).floor();
-    let odd = q == 1.0 || q == 3.0;
-    let (s, c) = if odd { (cos_r, sin_r) } else { (sin_r, cos_r) };
-    let s = if q >= 2.0 { -s } else { s };
-    let c = if q == 1.0 || q == 2.0 { -c } else { c };
-    (s, c)
+    let q = k - c(4.0) * (c(0.25) * k).floor();
+    let (q1, q2, q3) = (q.eq(c(1.0)), q.eq(c(2.0)), q.eq(c(3.0)));
+    let odd = q1 | q3;
+    let (s, co) = (
+        F64s::select(odd, cos_r, sin_r),
+        F64s::select(odd, sin_r, cos_r),
+    );
+    let s = F64s::select(q.ge(c(2.0)), -s, s);
+    let co = F64s::select(q1 | q2, -co, co);
+    (s, co)
 }
 
 /// π/2 in three parts (Cephes): k times the first two is exact for |k| < 2¹⁵.
@@ -100,33 +114,35 @@ const Q4: f64 = 1.945_506_571_482_613_964_425e2;
 /// π/4's rounding error in f64 (π/4 − f64 π/4).
 const PIO4_LO: f64 = 3.061_616_997_868_382_943_065e-17;
 
-/// atan2(y, x) in (−π, π] for finite y, x (0 for y = x = 0), without branches.
+/// atan2(y, x) in (−π, π] for finite y, x (0 for y = x = 0), without branches:
+/// [`atan2_lanes`] at one lane.
 #[inline(always)]
 pub fn atan2(y: f64, x: f64) -> f64 {
+    atan2_lanes(F64s([y]), F64s([x])).0[0]
+}
+
+/// atan2(y, x) of each lane.
+#[inline(always)]
+pub fn atan2_lanes<const W: usize>(y: F64s<W>, x: F64s<W>) -> F64s<W> {
+    let c = F64s::splat;
     let (ax, ay) = (x.abs(), y.abs());
     let (lo, hi) = (ax.min(ay), ax.max(ay));
-    let t = if hi > 0.0 { lo / hi } else { 0.0 };
+    let t = F64s::select(hi.gt(c(0.0)), lo / hi, c(0.0));
     // atan t for t ∈ [0, 1].
-    let big = t > 0.66;
-    let (base, extra, v) = if big {
-        (FRAC_PI_4, PIO4_LO, (t - 1.0) / (t + 1.0))
-    } else {
-        (0.0, 0.0, t)
-    };
+    let big = t.gt(c(0.66));
+    let base = F64s::select(big, c(FRAC_PI_4), c(0.0));
+    let extra = F64s::select(big, c(PIO4_LO), c(0.0));
+    let v = F64s::select(big, (t - c(1.0)) / (t + c(1.0)), t);
     let z = v * v;
-    let p = (((P0 * z + P1) * z + P2) * z + P3) * z + P4;
-    let q = ((((z + Q0) * z + Q1) * z + Q2) * z + Q3) * z + Q4;
+    let p = (((c(P0) * z + c(P1)) * z + c(P2)) * z + c(P3)) * z + c(P4);
+    let q = ((((z + c(Q0)) * z + c(Q1)) * z + c(Q2)) * z + c(Q3)) * z + c(Q4);
     let a = base + (v + (v * z * p / q + extra));
     // The octant: atan(ay/ax) = π/2 − atan(ax/ay), then the side of x and the sign of y.
-    let a = if ay > ax { FRAC_PI_2 - a } else { a };
-    let a = if x < 0.0 { PI - a } else { a };
+    let a = F64s::select(ay.gt(ax), c(FRAC_PI_2) - a, a);
+    let a = F64s::select(x.lt(c(0.0)), c(PI) - a, a);
     // min and max drop a NaN operand: (x + y) · 0 brings it back (and is 0 otherwise).
-    let a = a + (x + y) * 0.0;
-    if y < 0.0 {
-        -a
-    } else {
-        a
-    }
+    let a = a + (x + y) * c(0.0);
+    F64s::select(y.lt(c(0.0)), -a, a)
 }
 
 #[cfg(test)]

@@ -1,11 +1,12 @@
-//! Lane types for code written once over W lanes: [`F32s`], [`U32s`], their comparisons'
-//! [`Mask`] and the vector [`V3s`] (x, y, z lanes apart, structure of arrays). Every operation
-//! is an `#[inline(always)]` loop over `[f32; W]` (or `[u32; W]`, `[i32; W]` for masks) with no
-//! branch, so that inside a function compiled for an instruction set by [`super::Isa::run`] LLVM
-//! turns each loop into vector instructions (one AVX-512 register for W = 16, one AVX2 register
-//! for W = 8), and W = 1 is plain scalar code. Each lane computes the IEEE operation the scalar
-//! code would, so results do not depend on W or on the instruction set (`mul_add` is the one
-//! exception: fused where the target has FMA, as `f32::mul_add` is everywhere).
+//! Lane types for code written once over W lanes: [`F32s`], [`F64s`], [`U32s`], their
+//! comparisons' [`Mask`] and the vectors [`V3s`] and [`DV3s`] (x, y, z lanes apart, structure of
+//! arrays). Every operation is an `#[inline(always)]` loop over `[f32; W]` (or `[f64; W]`,
+//! `[u32; W]`, `[i32; W]` for masks) with no branch, so that inside a function compiled for an
+//! instruction set by [`super::Isa::run`] LLVM turns each loop into vector instructions (one
+//! AVX-512 register of f32 for W = 16, one AVX2 register for W = 8, two of f64), and W = 1 is
+//! plain scalar code. Each lane computes the IEEE operation the scalar code would, so results do
+//! not depend on W or on the instruction set (`mul_add` is the one exception: fused where the
+//! target has FMA, as `f32::mul_add` is everywhere).
 
 // Loops over lane indices are the form these kernels are written in (one index into several
 // arrays of lanes), the form LLVM vectorizes.
@@ -16,6 +17,10 @@ use std::ops::{Add, BitAnd, BitOr, Div, Mul, Neg, Not, Sub};
 /// W lanes of `f32`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct F32s<const W: usize>(pub [f32; W]);
+
+/// W lanes of `f64`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct F64s<const W: usize>(pub [f64; W]);
 
 /// W lanes of `u32`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -40,6 +45,14 @@ pub struct V3s<const W: usize> {
     pub x: F32s<W>,
     pub y: F32s<W>,
     pub z: F32s<W>,
+}
+
+/// W three-vectors of `f64`, by component.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DV3s<const W: usize> {
+    pub x: F64s<W>,
+    pub y: F64s<W>,
+    pub z: F64s<W>,
 }
 
 /// `[$a[l] op $b[l]; W]` as a loop the vectorizer sees.
@@ -80,16 +93,9 @@ macro_rules! binary_ops {
     )*};
 }
 binary_ops!(F32s, Add add +, Sub sub -, Mul mul *, Div div /);
+binary_ops!(F64s, Add add +, Sub sub -, Mul mul *, Div div /);
 binary_ops!(U32s, BitAnd bitand &, BitOr bitor |);
 binary_ops!(Mask, BitAnd bitand &, BitOr bitor |);
-
-impl<const W: usize> Neg for F32s<W> {
-    type Output = Self;
-    #[inline(always)]
-    fn neg(self) -> Self {
-        Self(map_lanes!(W, self.0, |a| -a))
-    }
-}
 
 impl<const W: usize> Not for Mask<W> {
     type Output = Self;
@@ -100,75 +106,135 @@ impl<const W: usize> Not for Mask<W> {
     }
 }
 
-impl<const W: usize> F32s<W> {
-    #[inline(always)]
-    pub fn splat(v: f32) -> Self {
-        Self([v; W])
-    }
-
-    /// `mask[l] ? a[l] : b[l]`.
-    #[inline(always)]
-    pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
-        let mut out = [0.0; W];
-        for l in 0..W {
-            out[l] = if mask.0[l] < 0 { a.0[l] } else { b.0[l] };
+/// The arithmetic, selects and comparisons of a lane type of floats `$ty` over `$f`.
+macro_rules! float_lanes {
+    ($ty:ident, $f:ty) => {
+        impl<const W: usize> Neg for $ty<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn neg(self) -> Self {
+                Self(map_lanes!(W, self.0, |a| -a))
+            }
         }
-        Self(out)
-    }
 
-    #[inline(always)]
-    pub fn min(self, o: Self) -> Self {
-        Self(zip_lanes!(W, self.0, o.0, |a, b| a.min(b)))
-    }
+        impl<const W: usize> $ty<W> {
+            #[inline(always)]
+            pub fn splat(v: $f) -> Self {
+                Self([v; W])
+            }
 
-    #[inline(always)]
-    pub fn max(self, o: Self) -> Self {
-        Self(zip_lanes!(W, self.0, o.0, |a, b| a.max(b)))
-    }
+            /// `mask[l] ? a[l] : b[l]`.
+            #[inline(always)]
+            pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
+                let mut out = [0.0; W];
+                for l in 0..W {
+                    out[l] = if mask.0[l] < 0 { a.0[l] } else { b.0[l] };
+                }
+                Self(out)
+            }
 
-    #[inline(always)]
-    pub fn sqrt(self) -> Self {
-        Self(map_lanes!(W, self.0, |a| a.sqrt()))
-    }
+            #[inline(always)]
+            pub fn min(self, o: Self) -> Self {
+                Self(zip_lanes!(W, self.0, o.0, |a, b| a.min(b)))
+            }
 
-    #[inline(always)]
-    pub fn abs(self) -> Self {
-        Self(map_lanes!(W, self.0, |a| a.abs()))
-    }
+            #[inline(always)]
+            pub fn max(self, o: Self) -> Self {
+                Self(zip_lanes!(W, self.0, o.0, |a, b| a.max(b)))
+            }
 
-    /// `self · a + b`, fused (one rounding).
-    #[inline(always)]
-    pub fn mul_add(self, a: Self, b: Self) -> Self {
-        let mut out = [0.0; W];
-        for l in 0..W {
-            out[l] = self.0[l].mul_add(a.0[l], b.0[l]);
+            #[inline(always)]
+            pub fn sqrt(self) -> Self {
+                Self(map_lanes!(W, self.0, |a| a.sqrt()))
+            }
+
+            #[inline(always)]
+            pub fn abs(self) -> Self {
+                Self(map_lanes!(W, self.0, |a| a.abs()))
+            }
+
+            /// `self · a + b`, fused (one rounding).
+            #[inline(always)]
+            pub fn mul_add(self, a: Self, b: Self) -> Self {
+                let mut out = [0.0; W];
+                for l in 0..W {
+                    out[l] = self.0[l].mul_add(a.0[l], b.0[l]);
+                }
+                Self(out)
+            }
+
+            #[inline(always)]
+            pub fn lt(self, o: Self) -> Mask<W> {
+                Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a < b)))
+            }
+
+            #[inline(always)]
+            pub fn le(self, o: Self) -> Mask<W> {
+                Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a <= b)))
+            }
+
+            #[inline(always)]
+            pub fn gt(self, o: Self) -> Mask<W> {
+                Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a > b)))
+            }
+
+            #[inline(always)]
+            pub fn ge(self, o: Self) -> Mask<W> {
+                Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a >= b)))
+            }
+
+            #[inline(always)]
+            pub fn eq(self, o: Self) -> Mask<W> {
+                Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a == b)))
+            }
+
+            /// The lanes that hold neither an infinity nor a NaN.
+            #[inline(always)]
+            pub fn is_finite(self) -> Mask<W> {
+                Mask(map_lanes!(W, self.0, |a| lane_of(a.is_finite())))
+            }
+
+            /// `self` held in `[lo, hi]` (the float's `clamp`: a NaN stays NaN).
+            #[inline(always)]
+            pub fn clamp(self, lo: $f, hi: $f) -> Self {
+                Self(map_lanes!(W, self.0, |a| a.clamp(lo, hi)))
+            }
         }
-        Self(out)
+
+        /// Zero in every lane.
+        impl<const W: usize> Default for $ty<W> {
+            fn default() -> Self {
+                Self([0.0; W])
+            }
+        }
+    };
+}
+float_lanes!(F32s, f32);
+float_lanes!(F64s, f64);
+
+impl<const W: usize> F64s<W> {
+    /// Each lane rounded to the nearest integer, halves away from zero (`f64::round`).
+    #[inline(always)]
+    pub fn round(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| a.round()))
     }
 
+    /// Each lane rounded down (`f64::floor`).
     #[inline(always)]
-    pub fn lt(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a < b)))
+    pub fn floor(self) -> Self {
+        Self(map_lanes!(W, self.0, |a| a.floor()))
     }
 
+    /// `f32` lanes widened (exact).
     #[inline(always)]
-    pub fn le(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a <= b)))
+    pub fn from_f32(v: F32s<W>) -> Self {
+        Self(map_lanes!(W, v.0, |a| f64::from(a)))
     }
 
+    /// Each lane rounded to the nearest `f32` (`as f32`).
     #[inline(always)]
-    pub fn gt(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a > b)))
-    }
-
-    #[inline(always)]
-    pub fn ge(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a >= b)))
-    }
-
-    #[inline(always)]
-    pub fn eq(self, o: Self) -> Mask<W> {
-        Mask(zip_lanes!(W, self.0, o.0, |a, b| lane_of(a == b)))
+    pub fn to_f32(self) -> F32s<W> {
+        F32s(map_lanes!(W, self.0, |a| a as f32))
     }
 }
 
@@ -257,48 +323,98 @@ impl<const W: usize> Mask<W> {
     }
 }
 
+/// The vector operations of `$v`, three lanes of `$ty` (glam's `$g` per lane).
+macro_rules! vec3_lanes {
+    ($v:ident, $ty:ident, $g:ty) => {
+        impl<const W: usize> $v<W> {
+            #[inline(always)]
+            pub fn new(x: $ty<W>, y: $ty<W>, z: $ty<W>) -> Self {
+                Self { x, y, z }
+            }
+
+            /// Every lane `v`.
+            #[inline(always)]
+            pub fn splat(v: $g) -> Self {
+                Self::new($ty::splat(v.x), $ty::splat(v.y), $ty::splat(v.z))
+            }
+
+            /// Lane `l` as a vector.
+            #[inline(always)]
+            pub fn lane(&self, l: usize) -> $g {
+                <$g>::new(self.x.0[l], self.y.0[l], self.z.0[l])
+            }
+
+            /// Stores `v` in lane `l`.
+            #[inline(always)]
+            pub fn set_lane(&mut self, l: usize, v: $g) {
+                (self.x.0[l], self.y.0[l], self.z.0[l]) = (v.x, v.y, v.z);
+            }
+
+            /// The dot product, summed x, y, z in order (glam's order).
+            #[inline(always)]
+            pub fn dot(self, o: Self) -> $ty<W> {
+                self.x * o.x + self.y * o.y + self.z * o.z
+            }
+
+            /// Each component divided by the lane's `s` (a division, as glam's `Vec3 / f32`).
+            #[inline(always)]
+            pub fn divided_by(self, s: $ty<W>) -> Self {
+                Self::new(self.x / s, self.y / s, self.z / s)
+            }
+
+            /// Each component times the lane's scale.
+            #[inline(always)]
+            pub fn scale(self, s: $ty<W>) -> Self {
+                Self::new(self.x * s, self.y * s, self.z * s)
+            }
+
+            /// `mask[l] ? a[l] : b[l]`.
+            #[inline(always)]
+            pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
+                Self::new(
+                    $ty::select(mask, a.x, b.x),
+                    $ty::select(mask, a.y, b.y),
+                    $ty::select(mask, a.z, b.z),
+                )
+            }
+        }
+
+        impl<const W: usize> Default for $v<W> {
+            fn default() -> Self {
+                Self::splat(<$g>::ZERO)
+            }
+        }
+
+        impl<const W: usize> Add for $v<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn add(self, o: Self) -> Self {
+                Self::new(self.x + o.x, self.y + o.y, self.z + o.z)
+            }
+        }
+
+        impl<const W: usize> Sub for $v<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn sub(self, o: Self) -> Self {
+                Self::new(self.x - o.x, self.y - o.y, self.z - o.z)
+            }
+        }
+
+        /// Component-wise product.
+        impl<const W: usize> Mul for $v<W> {
+            type Output = Self;
+            #[inline(always)]
+            fn mul(self, o: Self) -> Self {
+                Self::new(self.x * o.x, self.y * o.y, self.z * o.z)
+            }
+        }
+    };
+}
+vec3_lanes!(V3s, F32s, glam::Vec3);
+vec3_lanes!(DV3s, F64s, glam::DVec3);
+
 impl<const W: usize> V3s<W> {
-    #[inline(always)]
-    pub fn new(x: F32s<W>, y: F32s<W>, z: F32s<W>) -> Self {
-        Self { x, y, z }
-    }
-
-    /// Every lane `v`.
-    #[inline(always)]
-    pub fn splat(v: glam::Vec3) -> Self {
-        Self::new(F32s::splat(v.x), F32s::splat(v.y), F32s::splat(v.z))
-    }
-
-    /// Lane `l` as a vector.
-    #[inline(always)]
-    pub fn lane(&self, l: usize) -> glam::Vec3 {
-        glam::Vec3::new(self.x.0[l], self.y.0[l], self.z.0[l])
-    }
-
-    /// Stores `v` in lane `l`.
-    #[inline(always)]
-    pub fn set_lane(&mut self, l: usize, v: glam::Vec3) {
-        (self.x.0[l], self.y.0[l], self.z.0[l]) = (v.x, v.y, v.z);
-    }
-
-    /// The dot product, summed x, y, z in order (glam's order).
-    #[inline(always)]
-    pub fn dot(self, o: Self) -> F32s<W> {
-        self.x * o.x + self.y * o.y + self.z * o.z
-    }
-
-    /// Each component divided by the lane's `s` (a division, as glam's `Vec3 / f32`).
-    #[inline(always)]
-    pub fn divided_by(self, s: F32s<W>) -> Self {
-        Self::new(self.x / s, self.y / s, self.z / s)
-    }
-
-    /// Each component times the lane's scale.
-    #[inline(always)]
-    pub fn scale(self, s: F32s<W>) -> Self {
-        Self::new(self.x * s, self.y * s, self.z * s)
-    }
-
     /// The lanes whose three components are all zero.
     #[inline(always)]
     pub fn is_zero(self) -> Mask<W> {
@@ -312,27 +428,10 @@ impl<const W: usize> V3s<W> {
         self.x.max(self.y).max(self.z)
     }
 
-    /// `mask[l] ? a[l] : b[l]`.
+    /// The lanes whose three components are finite (glam's `is_finite`).
     #[inline(always)]
-    pub fn select(mask: Mask<W>, a: Self, b: Self) -> Self {
-        Self::new(
-            F32s::select(mask, a.x, b.x),
-            F32s::select(mask, a.y, b.y),
-            F32s::select(mask, a.z, b.z),
-        )
-    }
-}
-
-impl<const W: usize> Default for V3s<W> {
-    fn default() -> Self {
-        Self::splat(glam::Vec3::ZERO)
-    }
-}
-
-/// Zero in every lane.
-impl<const W: usize> Default for F32s<W> {
-    fn default() -> Self {
-        Self([0.0; W])
+    pub fn is_finite(self) -> Mask<W> {
+        self.x.is_finite() & self.y.is_finite() & self.z.is_finite()
     }
 }
 
@@ -343,28 +442,47 @@ impl<const W: usize> Default for Mask<W> {
     }
 }
 
-impl<const W: usize> Add for V3s<W> {
-    type Output = Self;
+impl<const W: usize> DV3s<W> {
+    /// `f32` lanes widened (glam's `as_dvec3`).
     #[inline(always)]
-    fn add(self, o: Self) -> Self {
-        Self::new(self.x + o.x, self.y + o.y, self.z + o.z)
+    pub fn from_f32(v: V3s<W>) -> Self {
+        Self::new(
+            F64s::from_f32(v.x),
+            F64s::from_f32(v.y),
+            F64s::from_f32(v.z),
+        )
     }
-}
 
-impl<const W: usize> Sub for V3s<W> {
-    type Output = Self;
+    /// Each component rounded to `f32` (glam's `as_vec3`).
     #[inline(always)]
-    fn sub(self, o: Self) -> Self {
-        Self::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    pub fn to_f32(self) -> V3s<W> {
+        V3s::new(self.x.to_f32(), self.y.to_f32(), self.z.to_f32())
     }
-}
 
-/// Component-wise product.
-impl<const W: usize> Mul for V3s<W> {
-    type Output = Self;
+    /// The cross product (glam's `cross`, term for term).
     #[inline(always)]
-    fn mul(self, o: Self) -> Self {
-        Self::new(self.x * o.x, self.y * o.y, self.z * o.z)
+    pub fn cross(self, o: Self) -> Self {
+        Self::new(
+            self.y * o.z - o.y * self.z,
+            self.z * o.x - o.z * self.x,
+            self.x * o.y - o.x * self.y,
+        )
+    }
+
+    #[inline(always)]
+    pub fn length_squared(self) -> F64s<W> {
+        self.dot(self)
+    }
+
+    #[inline(always)]
+    pub fn length(self) -> F64s<W> {
+        self.dot(self).sqrt()
+    }
+
+    /// The unit vector, `self · (1 / |self|)` as glam's `normalize` (NaN for a zero vector).
+    #[inline(always)]
+    pub fn normalize(self) -> Self {
+        self.scale(F64s::splat(1.0) / self.length())
     }
 }
 

@@ -15,10 +15,10 @@
 use super::shading::{self, offset_lanes, BsdfLanes, SurfaceLanes};
 use crate::accel::{HitLanes, RayLanes};
 use crate::geometry::{Hit, Ray};
-use crate::integrator::direct::light_sample::{area_to_solid_angle, spherical_point};
+use crate::integrator::direct::light_sample::{area_to_solid_angle_lanes, spherical_points};
 use crate::integrator::direct::{geometry_weight, mean_radiance};
 use crate::integrator::{Context, LightRef, Stats};
-use crate::sampling::{power_heuristic, sample_uniform_triangle, triangle_point};
+use crate::sampling::{power_heuristic, sample_uniform_triangle_lanes, triangle_point_lanes};
 use crate::simd::lanes::{F32s, Mask, V3s};
 use glam::{Vec2, Vec3};
 
@@ -211,8 +211,16 @@ fn towards<const W: usize>(origin: V3s<W>, y: V3s<W>, lights: &LightLanes<W>) ->
     V3s::select(lights.emitter, off, y) - origin
 }
 
-/// The area estimator's sample at each lane `on` (the lecture's method 5): y
-/// uniform on the triangle (β = (1 − u₂)√u₁, γ = u₂√u₁), or the point light's position.
+/// The point of each lane's emitter triangle that its numbers pick, uniform in area
+/// (β = (1 − u₂)√u₁, γ = u₂√u₁).
+#[inline(always)]
+fn area_point<const W: usize>(lights: &LightLanes<W>) -> V3s<W> {
+    let corners = [lights.a, lights.b, lights.c];
+    triangle_point_lanes(corners, sample_uniform_triangle_lanes(lights.u))
+}
+
+/// The area estimator's sample at each lane `on` (the lecture's method 5): y uniform on the
+/// triangle ([`area_point`]), or the point light's position.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn area<const W: usize>(
@@ -223,15 +231,7 @@ pub(super) fn area<const W: usize>(
     on: Mask<W>,
     stats: &mut Stats,
 ) -> ShadowLanes<W> {
-    let mut y = lights.a;
-    for l in 0..W {
-        if lights.emitter.get(l) {
-            let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
-            let (b, g) = sample_uniform_triangle(u);
-            let (pa, pb, pc) = (lights.a.lane(l), lights.b.lane(l), lights.c.lane(l));
-            y.set_lane(l, triangle_point(pa, pb, pc, b, g));
-        }
-    }
+    let y = V3s::select(lights.emitter, area_point(lights), lights.a);
     let k = connect(s, y, lights);
     let (f, _) = bsdf.f_pdf(s.wo, k.wi, on & !k.on_self & !k.away & !k.below, false);
     let le_f = lights.le * f;
@@ -263,28 +263,18 @@ pub(super) fn solid_angle<const W: usize>(
     mis: bool,
     stats: &mut Stats,
 ) -> ShadowLanes<W> {
-    let mut y = lights.a;
-    let mut pdf = lights.pmf;
-    let mut valid = on;
-    for l in 0..W {
-        if on.get(l) && lights.emitter.get(l) {
-            let corners = [lights.a.lane(l), lights.b.lane(l), lights.c.lane(l)];
-            let (ne, p) = (lights.n.lane(l), s.p.lane(l));
-            let u = Vec2::new(lights.u.0 .0[l], lights.u.1 .0[l]);
-            let sp = spherical_point(&corners, ne, p, u);
-            if sp.applies {
-                y.set_lane(l, sp.y);
-                pdf.0[l] = lights.pmf.0[l] * sp.pdf;
-                valid.set(l, sp.valid);
-            } else {
-                let (b, g) = sample_uniform_triangle(u);
-                let q = triangle_point(corners[0], corners[1], corners[2], b, g);
-                let p_area = area_to_solid_angle(lights.pmf.0[l] / lights.area.0[l], ne, p, q);
-                y.set_lane(l, q);
-                pdf.0[l] = p_area;
-                valid.set(l, p_area.is_finite() && p_area > 0.0);
-            }
-        }
+    let (mut y, mut pdf, mut valid) = (lights.a, lights.pmf, on);
+    let em = on & lights.emitter;
+    if em.any() {
+        let corners = [lights.a, lights.b, lights.c];
+        let sp = spherical_points(corners, lights.n, s.p, lights.u);
+        let q = area_point(lights);
+        let p_area = area_to_solid_angle_lanes(lights.pmf / lights.area, lights.n, s.p, q);
+        let area_ok = p_area.is_finite() & p_area.gt(F32s::splat(0.0));
+        let (sph, by_area) = (em & sp.applies, em & !sp.applies);
+        y = V3s::select(sph, sp.y, V3s::select(by_area, q, y));
+        pdf = F32s::select(sph, lights.pmf * sp.pdf, F32s::select(by_area, p_area, pdf));
+        valid = (sph & sp.valid) | (by_area & area_ok) | (!em & valid);
     }
     let k = connect(s, y, lights);
     let checked = valid & !k.on_self & !k.away & !k.below;
