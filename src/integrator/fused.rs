@@ -27,8 +27,9 @@ use crate::film::FilmTile;
 use crate::geometry::Ray;
 use crate::sampling::{SampleStream, Sampler};
 use crate::scene::Camera;
-use crate::simd::Isa;
+use crate::simd::{Isa, LaneIsa, Lanes};
 use glam::{Vec2, Vec3};
+use pulp::Simd;
 
 /// The pixel block of one packet: 4 × 4 pixels for 16 lanes, 4 × 2 for 8, one pixel for 1.
 pub const fn block(w: usize) -> (u32, u32) {
@@ -81,7 +82,21 @@ pub fn render_tile<const W: usize>(
     stats: &mut Stats,
 ) where
     Width<W>: PacketQuery<W>,
+    Lanes<W>: LaneIsa,
 {
+    let Some(arch) = Lanes::<W>::arch(isa) else {
+        // W lanes run under their instruction set only ([`width`]); with another, one at a time.
+        return render_tile::<1>(
+            Isa::Scalar,
+            ctx,
+            camera,
+            sampler,
+            samples,
+            tile,
+            layers,
+            stats,
+        );
+    };
     let (x0, y0, x1, y1) = tile.bounds();
     let (bw, bh) = block(W);
     let mut pixels = Vec::with_capacity(((x1 - x0) * (y1 - y0)) as usize);
@@ -106,7 +121,7 @@ pub fn render_tile<const W: usize>(
     };
     let mut trace = |p: &Packet<W>, stats: &mut Stats, layers: Option<&mut LayerTile>| {
         stats.camera_packets += 1;
-        let l = isa.run(Fused {
+        let l = arch.vectorize(Fused {
             isa,
             ctx,
             camera,

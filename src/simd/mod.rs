@@ -79,6 +79,53 @@ impl Isa {
     }
 }
 
+/// The lane count W as a type, for [`LaneIsa`].
+pub struct Lanes<const W: usize>;
+
+/// The one instruction set that runs kernels of W lanes: AVX-512 for 16, AVX2 for 8, baseline
+/// x86-64 for 1. A kernel run through it is compiled for that instruction set alone ([`Isa::run`]
+/// compiles one copy per instruction set, and the path loop's baseline copies at 8 and 16 lanes
+/// were its largest functions, unrolled f64 lanes and all).
+pub trait LaneIsa {
+    /// The instruction set's token (held only where the CPU has it).
+    type Arch: pulp::Simd;
+
+    /// `isa`'s token if `isa` is this width's instruction set.
+    fn arch(isa: Isa) -> Option<Self::Arch>;
+}
+
+impl LaneIsa for Lanes<1> {
+    type Arch = pulp::Scalar;
+
+    fn arch(_: Isa) -> Option<pulp::Scalar> {
+        Some(pulp::Scalar::new())
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneIsa for Lanes<8> {
+    type Arch = pulp::x86::V3;
+
+    fn arch(isa: Isa) -> Option<pulp::x86::V3> {
+        match isa {
+            Isa::Avx2(pulp::Arch::V3(v3)) => Some(v3),
+            _ => None,
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl LaneIsa for Lanes<16> {
+    type Arch = pulp::x86::V4;
+
+    fn arch(isa: Isa) -> Option<pulp::x86::V4> {
+        match isa {
+            Isa::Avx512(pulp::Arch::V4(v4)) => Some(v4),
+            _ => None,
+        }
+    }
+}
+
 impl Default for Isa {
     fn default() -> Isa {
         Isa::detect()
