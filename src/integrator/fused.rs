@@ -151,7 +151,8 @@ pub fn render_tile<const W: usize>(
 }
 
 /// The radiance of each camera sample of `packet` (lanes `0..packet.n`), traced by the fused
-/// loop inside a function compiled for `isa` (the camera hits added to `layers`).
+/// loop inside a function compiled for the instruction set of W lanes ([`LaneIsa`]; `isa` is
+/// that one) (the camera hits added to `layers`).
 struct Fused<'a, const W: usize> {
     isa: Isa,
     ctx: &'a Context<'a>,
