@@ -11,6 +11,7 @@
 use super::{HitLanes, RayLanes, Tracer};
 use crate::embree::{self as rtc, BuildQuality, Device, Scene, SceneBuilder, SceneFlags};
 use crate::geometry::{Hit, Instances, Ray, TriangleMesh, NO_INSTANCE};
+use crate::simd::lanes::{F32s, Mask};
 use std::sync::Arc;
 
 /// How to build the Embree scene.
@@ -174,6 +175,9 @@ impl EmbreeTracer {
     }
 }
 
+/// Embree's `FLT_LARGE`: the largest ray component it accepts.
+const FLT_LARGE: f32 = 1.844e18;
+
 /// Whether Embree accepts `ray` (its `RayK::valid`): origin and direction components within
 /// `FLT_LARGE` (1.844e18), `tnear` and `tfar` not NaN. Debian's Embree asserts this in its packet
 /// kernels and aborts the process on an invalid ray, so such rays never reach it: they miss, as
@@ -181,7 +185,6 @@ impl EmbreeTracer {
 /// its comparison (a maximum over the components would skip it, as `f32::max` ignores NaN).
 #[inline(always)]
 fn embree_valid(ray: &Ray) -> bool {
-    const FLT_LARGE: f32 = 1.844e18;
     let large = glam::Vec3::splat(FLT_LARGE);
     ray.o.abs().cmple(large).all()
         && ray.d.abs().cmple(large).all()
@@ -189,22 +192,19 @@ fn embree_valid(ray: &Ray) -> bool {
         && !ray.tfar.is_nan()
 }
 
-/// The lanes `active` whose rays Embree accepts ([`embree_valid`] of each lane), in one loop
-/// over the lanes with no branch (every comparison made, `&` in place of `&&`), so that it
-/// vectorizes.
+/// The lanes `active` whose rays Embree accepts ([`embree_valid`] of each lane), as lane
+/// comparisons with no branch, so that they vectorize.
 #[inline(always)]
 fn valid_lanes<const W: usize>(rays: &RayLanes<W>, active: &[bool; W]) -> [bool; W] {
-    const FLT_LARGE: f32 = 1.844e18;
-    let mut on = *active;
-    for l in 0..W {
-        let small = |v: &[f32; W]| v[l].abs() <= FLT_LARGE;
-        let (o, d) = (&rays.o, &rays.d);
-        let finite = small(&o[0]) & small(&o[1]) & small(&o[2]);
-        let finite = finite & small(&d[0]) & small(&d[1]) & small(&d[2]);
-        let t = (rays.tnear[l], rays.tfar[l]);
-        on[l] &= finite & !t.0.is_nan() & !t.1.is_nan();
-    }
-    on
+    let large = F32s::splat(FLT_LARGE);
+    let small = |v: &[f32; W]| F32s(*v).abs().le(large);
+    let (o, d) = (&rays.o, &rays.d);
+    let finite = small(&o[0]) & small(&o[1]) & small(&o[2]);
+    let finite = finite & small(&d[0]) & small(&d[1]) & small(&d[2]);
+    // A NaN is the one value not equal to itself.
+    let (tnear, tfar) = (F32s(rays.tnear), F32s(rays.tfar));
+    let ranges = tnear.eq(tnear) & tfar.eq(tfar);
+    (Mask::from_bools(*active) & finite & ranges).bools()
 }
 
 /// A valid ray with an empty range, in place of an invalid one in a packet: Embree misses it.

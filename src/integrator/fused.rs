@@ -176,7 +176,7 @@ where
         let mut streams = camera_rays(isa, self.camera, self.sampler, packet, &mut rays);
         let px = (&packet.xs[..packet.n], &packet.ys[..packet.n]);
         let io = (self.stats, self.layers.map(|l| (l, px)));
-        vertex::paths(isa, self.ctx, rays, &mut streams, packet.n, io)
+        vertex::paths(self.ctx, rays, &mut streams, packet.n, io)
     }
 }
 

@@ -25,7 +25,6 @@ pub use surface::Surface;
 use crate::accel::RayLanes;
 use crate::geometry::Ray;
 use crate::sampling::SampleStream;
-use crate::simd::Isa;
 use glam::Vec3;
 
 /// Radiance arriving along a camera ray: L_e of what it hits plus the reflected light, direct
@@ -36,5 +35,5 @@ pub fn li(ctx: &Context, ray: &Ray, stream: &mut SampleStream, stats: &mut Stats
     let mut rays = RayLanes::<1>::default();
     rays.set(0, ray);
     let streams = std::array::from_mut(stream);
-    fused::vertex::paths(Isa::Scalar, ctx, rays, streams, 1, (stats, None))[0]
+    fused::vertex::paths(ctx, rays, streams, 1, (stats, None))[0]
 }

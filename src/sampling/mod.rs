@@ -43,7 +43,7 @@ pub use onb::{Frame, OnbKind, ParseOnbKindError};
 pub use phong_lobe::{invert_phong_lobe, phong_lobe_pdf, sample_phong_lobe};
 pub use rng::{splitmix64, Rng};
 pub use sampler::{
-    morton_2d, resolve_2d, Batch, ParseSamplerError, Pending2d, SampleStream, Sampler,
+    get_1d_lanes, get_2d_lanes, morton_2d, Batch, ParseSamplerError, SampleStream, Sampler,
     SamplerError, SamplerKind, TileStreams, ALL_SAMPLERS, DEFAULT_SAMPLER,
 };
 pub use sobol::{

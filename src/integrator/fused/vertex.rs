@@ -17,7 +17,8 @@
 //!    unbiased), and the next ray written into the packet's lanes for one closest-hit query.
 //!
 //! Each lane draws its numbers from its own stream in a fixed order (its estimator's, then the
-//! continuation's; 2D requests taken in draw order and computed together by [`resolve_2d`]), and
+//! continuation's; each request computed for all lanes together by [`get_2d_lanes`] and
+//! [`get_1d_lanes`]), and
 //! every lane's arithmetic is the same for any W, so the image does not depend on W.
 
 #![allow(clippy::needless_range_loop)]
@@ -29,10 +30,9 @@ use crate::accel::{HitLanes, PacketQuery, RayLanes, Width};
 use crate::dataset::LayerTile;
 use crate::integrator::direct::estimate_directions;
 use crate::integrator::{Context, DirectMethod, Stats};
-use crate::sampling::{resolve_2d, Batch, Pending2d, SampleStream};
+use crate::sampling::{get_1d_lanes, get_2d_lanes, Batch, SampleStream};
 use crate::simd::lanes::{F32s, Mask, V3s};
-use crate::simd::Isa;
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 /// Bounces before Russian roulette may end a path: early vertices carry most of the light.
 pub const RR_START_DEPTH: u32 = 3;
@@ -44,7 +44,6 @@ pub type FirstHits<'a, const W: usize> = (&'a mut LayerTile, (&'a [u32], &'a [u3
 /// its stream; with `first_hits`, the camera hits are added to the layers at the pixels given.
 #[inline(always)]
 pub fn paths<const W: usize>(
-    isa: Isa,
     ctx: &Context,
     mut rays: RayLanes<W>,
     streams: &mut [SampleStream; W],
@@ -116,7 +115,6 @@ where
         let origin = shading::spawn_origin(&s);
         let vertex = Vertex {
             ctx,
-            isa,
             s: &s,
             bsdf: &bsdf,
             origin,
@@ -136,12 +134,7 @@ where
         beta = V3s::select(go, beta * bs.f.scale(cos / bs.pdf), beta);
         if depth + 1 >= RR_START_DEPTH && settings.russian_roulette {
             let q = beta.max_element().min(F32s::splat(1.0));
-            let mut survive = go;
-            for k in 0..W {
-                if go.get(k) {
-                    survive.set(k, streams[k].get_1d() < q.0[k]);
-                }
-            }
+            let survive = go & get_1d_lanes(streams, go).lt(q);
             stats.paths_ended_roulette += (go & !survive).count();
             go = survive;
             beta = V3s::select(go, beta.divided_by(q), beta);
@@ -163,31 +156,9 @@ where
     std::array::from_fn(|k| l.lane(k))
 }
 
-/// The numbers of the continuation's BSDF sample at the lanes `next`, drawn from each lane's
-/// stream and computed together.
-#[inline(always)]
-fn continuation<const W: usize>(
-    isa: Isa,
-    streams: &mut [SampleStream; W],
-    next: Mask<W>,
-) -> (F32s<W>, F32s<W>) {
-    let mut pending = [Pending2d::Ready(Vec2::ZERO); W];
-    for k in 0..W {
-        if next.get(k) {
-            pending[k] = streams[k].get_2d_later();
-        }
-    }
-    let mut u = [Vec2::ZERO; W];
-    resolve_2d(isa, &pending, &mut u);
-    let ux = F32s(std::array::from_fn(|k| u[k].x));
-    let uy = F32s(std::array::from_fn(|k| u[k].y));
-    (ux, uy)
-}
-
 /// What the direct light of one vertex reads.
 struct Vertex<'a, const W: usize> {
     ctx: &'a Context<'a>,
-    isa: Isa,
     s: &'a SurfaceLanes<W>,
     bsdf: &'a BsdfLanes<W>,
     origin: V3s<W>,
@@ -231,45 +202,21 @@ where
                     ld.set_lane(k, self.beta.lane(k) * l);
                 }
             }
-            return (ld, continuation(self.isa, streams, next));
+            return (ld, get_2d_lanes(streams, next));
         }
         if n == 1 {
             // One 2D request each for the light sample, the BSDF strategy's and the
-            // continuation's, taken in draw order and computed together.
-            let mut pending = [[Pending2d::Ready(Vec2::ZERO); W]; 3];
-            let mut at = [[usize::MAX; W]; 3];
-            let mut m = 0;
-            for k in 0..W {
-                for (j, on) in [lit, own_bsdf, next].iter().enumerate() {
-                    if on.get(k) {
-                        at[j][k] = m;
-                        pending[m / W][m % W] = streams[k].get_2d_later();
-                        m += 1;
-                    }
-                }
-            }
-            let mut u = [[Vec2::ZERO; W]; 3];
-            let u = {
-                let u = u.as_flattened_mut();
-                resolve_2d(self.isa, &pending.as_flattened()[..m], &mut u[..m]);
-                u
-            };
-            let pick = |j: usize| -> (F32s<W>, F32s<W>) {
-                let (mut x, mut y) = (F32s::splat(0.0), F32s::splat(0.0));
-                for k in 0..W {
-                    if at[j][k] != usize::MAX {
-                        (x.0[k], y.0[k]) = (u[at[j][k]].x, u[at[j][k]].y);
-                    }
-                }
-                (x, y)
-            };
+            // continuation's, in each lane's draw order.
+            let u = get_2d_lanes(streams, lit);
+            let ub = get_2d_lanes(streams, own_bsdf);
+            let next = get_2d_lanes(streams, next);
             if lit.any() {
-                ld = ld + self.light_sample(pick(0), lit, stats);
+                ld = ld + self.light_sample(u, lit, stats);
             }
             if own_bsdf.any() {
-                ld = ld + self.bsdf_sample(pick(1), own_bsdf, stats);
+                ld = ld + self.bsdf_sample(ub, own_bsdf, stats);
             }
-            return (ld, pick(2));
+            return (ld, next);
         }
         let mut light_batch: [Option<Batch>; W] = [None; W];
         let mut bsdf_batch: [Option<Batch>; W] = [None; W];
@@ -303,7 +250,7 @@ where
                 ld = ld + self.bsdf_sample(u, own_bsdf, stats);
             }
         }
-        (ld, continuation(self.isa, streams, next))
+        (ld, get_2d_lanes(streams, next))
     }
 
     /// One light sample at each lane `on` from its numbers `u`, by the settings' estimator, and

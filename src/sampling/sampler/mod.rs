@@ -51,12 +51,12 @@
 mod kind;
 mod lanes;
 mod morton;
-mod pending;
+mod requests;
 mod sobol_stream;
 
 pub use kind::{ParseSamplerError, SamplerKind, ALL_SAMPLERS, DEFAULT_SAMPLER};
 pub use morton::morton_2d;
-pub use pending::{resolve_2d, Pending2d};
+pub use requests::{get_1d_lanes, get_2d_lanes};
 
 use super::Rng;
 use glam::Vec2;
@@ -387,6 +387,16 @@ impl SampleStream {
     /// jointly with the pair drawn there), else dimension 0 of a new set.
     #[inline]
     pub fn get_1d(&mut self) -> f32 {
+        let (set, d) = self.take_1d();
+        match &mut self.source {
+            Source::Independent(rng) => rng.next_f32(),
+            Source::Sobol(s) => s.get(4 * set + d, None),
+        }
+    }
+
+    /// The set and dimension of the next 1D request, taken.
+    #[inline]
+    fn take_1d(&mut self) -> (u32, u32) {
         let d = match (0..4).find(|&d| d >= 2 && self.used & (1 << d) == 0) {
             Some(d) => d,
             None => {
@@ -395,11 +405,7 @@ impl SampleStream {
             }
         };
         self.used |= 1 << d;
-        let dim = 4 * self.set + d;
-        match &mut self.source {
-            Source::Independent(rng) => rng.next_f32(),
-            Source::Sobol(s) => s.get(dim, None),
-        }
+        (self.set, d)
     }
 
     /// The next 2D request, in [0, 1)²: dimensions 0–1 of the current set if free, else of a
@@ -408,20 +414,6 @@ impl SampleStream {
     pub fn get_2d(&mut self) -> Vec2 {
         let dim = self.take_pair();
         self.pair(dim, None)
-    }
-
-    /// [`SampleStream::get_2d`] with a Sobol stream's values left to be computed later, with
-    /// other streams' ([`resolve_2d`]): the same dimensions taken, the same values.
-    #[inline]
-    pub fn get_2d_later(&mut self) -> Pending2d {
-        let dim = self.take_pair();
-        if let (0, Some(u)) = (dim, self.first_pair) {
-            return Pending2d::Ready(u);
-        }
-        match &mut self.source {
-            Source::Independent(rng) => Pending2d::Ready(rng.next_2d()),
-            Source::Sobol(s) => Pending2d::Sobol(*s, dim / 4),
-        }
     }
 
     /// Dimensions 0–1 of the current set, or of a new one when taken.

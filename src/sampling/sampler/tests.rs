@@ -299,42 +299,69 @@ fn batch_points_are_the_batch_2d_points() {
     }
 }
 
-#[test]
-fn pairs_resolved_later_are_the_pairs_drawn_now() {
-    // Many streams' third, fourth and fifth 2D requests (after the jitter and other requests),
-    // resolved together in lanes for every instruction set this CPU has and one at a time, against
-    // get_2d. Small and large sequences: the last needs more than 32 index bits, the path that
-    // resolves one request at a time.
-    let isas = [crate::simd::Isa::detect(), crate::simd::Isa::Scalar];
+/// Lane `k` of `lanes`: `lanes.0[k]`.
+fn lane<const W: usize>(lanes: crate::simd::lanes::F32s<W>, k: usize) -> f32 {
+    lanes.0[k]
+}
+
+/// `get_2d_lanes` and `get_1d_lanes` against `get_2d` and `get_1d` of clones of the same
+/// streams, W lanes at a time, each lane on or off by a fixed pseudo-random pattern, through a
+/// mix of 2D and 1D requests that puts 1D requests at dimensions 2, 3 and 0 of a set. Small and
+/// large sequences (the last needs more than 32 index bits, which the lanes compute one at a
+/// time), and streams whose first pair the jitter kernel gave.
+fn requests_in_lanes_are_the_scalar_requests<const W: usize>() {
+    use crate::simd::lanes::Mask;
+    let mut bits = 0x2545_F491u32;
+    let mut coin = move || {
+        bits ^= bits << 13;
+        bits ^= bits >> 17;
+        bits ^= bits << 5;
+        bits & 3 != 0
+    };
     for kind in ALL_SAMPLERS {
         for spp in [4, 64, 1 << 22] {
             let s = sampler(kind, spp, 1);
-            let mut expected = vec![];
-            let mut pending = vec![];
-            for (x, y) in [(0, 0), (17, 5), (63, 47), (30, 2)] {
-                for sample in [0, 3, spp - 1] {
-                    let mut now = s.stream(x, y, sample);
-                    now.get_pixel_2d();
-                    now.get_2d();
-                    now.get_1d();
-                    let mut later = now.clone();
-                    for _ in 0..3 {
-                        expected.push(now.get_2d());
-                        pending.push(later.get_2d_later());
-                        now.get_1d();
-                        later.get_1d();
+            let pixels = [(0, 0), (17, 5), (63, 47), (30, 2), (5, 40)];
+            let mut k = 0;
+            let mut lanes: [SampleStream; W] = std::array::from_fn(|_| {
+                let (x, y) = pixels[k % pixels.len()];
+                let sample = [0, 3, spp - 1][k % 3];
+                k += 1;
+                let mut stream = s.stream(x, y, sample);
+                if k % 2 == 0 {
+                    stream.first_pair = Some(Vec2::new(0.25, 0.75));
+                } else {
+                    stream.get_pixel_2d();
+                }
+                stream
+            });
+            let mut scalar = lanes.clone();
+            for request in [2, 2, 1, 1, 2, 1, 2, 1, 1, 1, 2, 2] {
+                let on = Mask(std::array::from_fn(|_| -i32::from(coin())));
+                if request == 2 {
+                    let (x, y) = get_2d_lanes(&mut lanes, on);
+                    for k in (0..W).filter(|&k| on.get(k)) {
+                        let u = scalar[k].get_2d();
+                        assert_eq!((lane(x, k), lane(y, k)), (u.x, u.y), "{kind} spp {spp}");
                     }
-                    // Both streams are left at the same place.
-                    assert_eq!(now.get_2d(), later.get_2d(), "{kind}");
+                } else {
+                    let x = get_1d_lanes(&mut lanes, on);
+                    for k in (0..W).filter(|&k| on.get(k)) {
+                        assert_eq!(lane(x, k), scalar[k].get_1d(), "{kind} spp {spp}");
+                    }
                 }
             }
-            for isa in isas {
-                let mut got = vec![Vec2::ZERO; pending.len()];
-                resolve_2d(isa, &pending, &mut got);
-                assert_eq!(got, expected, "{kind} spp {spp} {isa}");
+            // Every stream is left where its scalar twin is.
+            for (a, b) in lanes.iter_mut().zip(&mut scalar) {
+                assert_eq!(a.get_2d(), b.get_2d(), "{kind} spp {spp}");
             }
-            let alone: Vec<Vec2> = pending.iter().map(|p| p.resolve()).collect();
-            assert_eq!(alone, expected, "{kind} spp {spp}");
         }
     }
+}
+
+#[test]
+fn requests_in_lanes_are_the_scalar_requests_at_1_8_and_16_lanes() {
+    requests_in_lanes_are_the_scalar_requests::<1>();
+    requests_in_lanes_are_the_scalar_requests::<8>();
+    requests_in_lanes_are_the_scalar_requests::<16>();
 }
