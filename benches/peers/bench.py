@@ -57,12 +57,14 @@ def read_ecs(path):
 
 def lumiere_rows():
     """lumiere's scene and integrator arguments for each row: direct light (area, one light sample,
-    depth 1), MIS path tracing to depth 5, and the point-light box of Embree's tutorial (its OBJ,
-    light and camera from cornell_box.ecs) to path length 5."""
+    depth 1); MIS path tracing to depth 5, its light samples by solid angle (`mis`) and by area
+    (`mis-area`, Mitsuba's light strategy for mesh lights); and the point-light box of Embree's
+    tutorial (its OBJ, light and camera from cornell_box.ecs) to path length 5."""
     ecs = read_ecs(ECS)
     return {
         "direct": [SCENE, "--direct", "area", "--samples", "1", "--max-depth", "1"],
         "path": [SCENE, "--direct", "mis", "--samples", "1", "--max-depth", "5"],
+        "path-area": [SCENE, "--direct", "mis-area", "--samples", "1", "--max-depth", "5"],
         "embree": [ecs["obj"], "--point-light", csv(ecs["light"]), "--eye", csv(ecs["vp"]),
                    "--look-at", csv(ecs["vi"]), "--up", csv(ecs["vu"]), "--fov",
                    repr(ecs["fov"]), "--direct", "area", "--samples", "1", "--max-depth", "5",
@@ -122,7 +124,7 @@ def main():
     ap.add_argument("--threads", type=int, default=2)
     ap.add_argument("--spp", type=int, default=64)
     ap.add_argument("--size", type=int, default=512)
-    ap.add_argument("--only", help="comma-separated subset: direct,path,embree")
+    ap.add_argument("--only", help="comma-separated subset: direct,path,path-area,embree")
     ap.add_argument("--no-scalar", action="store_true", help="skip Mitsuba's scalar_rgb rows")
     ap.add_argument("--no-floor", action="store_true",
                     help="skip the runs that time the bare tracer over each row's rays")
@@ -187,6 +189,9 @@ def main():
                  lum("path", rows["path"]),
                  [("Mitsuba llvm_ad_rgb path", mitsuba("llvm_ad_rgb", "path"), True),
                   ("Mitsuba scalar_rgb path", mitsuba("scalar_rgb", "path"), False)]),
+        "path-area": ("Path tracing, depth 5, light samples by area (mis-area)", 1.0,
+                      lum("path-area", rows["path-area"]),
+                      [("Mitsuba llvm_ad_rgb path", mitsuba("llvm_ad_rgb", "path"), True)]),
         "embree": ("Point-light Cornell box, path length 5", 0.8,
                    lum("embree", rows["embree"]),
                    [("Embree pathtracer", embree(), True)]),

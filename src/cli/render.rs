@@ -74,7 +74,7 @@ pub(crate) struct RenderArgs {
     /// Vertical field of view in degrees.
     #[arg(long)]
     pub(crate) fov: Option<f32>,
-    /// Direct-light estimator: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis.
+    /// Direct-light estimator: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis, mis-area.
     #[arg(long)]
     pub(crate) direct: Option<String>,
     /// Directions or light points per shading point (N; default: the scene file's, else 1).

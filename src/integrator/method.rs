@@ -20,12 +20,17 @@ pub enum DirectMethod {
     Area,
     /// Directions inside each emitter's spherical triangle (Arvo 1995).
     SolidAngle,
-    /// Light and BSDF sampling combined by the power heuristic (Veach 1997).
+    /// Light and BSDF sampling combined by the power heuristic (Veach 1997), the light
+    /// strategy's directions by [`DirectMethod::SolidAngle`].
     Mis,
+    /// [`DirectMethod::Mis`] with the light strategy's points drawn uniformly by area
+    /// ([`DirectMethod::Area`], its density converted to solid angle): no spherical triangle,
+    /// the light strategy Mitsuba 3 uses for mesh emitters.
+    MisArea,
 }
 
 /// Every method, in the order the lecture introduces them, then ours.
-pub const ALL_METHODS: [DirectMethod; 8] = [
+pub const ALL_METHODS: [DirectMethod; 9] = [
     DirectMethod::Grid,
     DirectMethod::Fibonacci,
     DirectMethod::FibonacciRotated,
@@ -34,6 +39,7 @@ pub const ALL_METHODS: [DirectMethod; 8] = [
     DirectMethod::Area,
     DirectMethod::SolidAngle,
     DirectMethod::Mis,
+    DirectMethod::MisArea,
 ];
 
 impl DirectMethod {
@@ -47,7 +53,13 @@ impl DirectMethod {
             Self::Area => "area",
             Self::SolidAngle => "solid-angle",
             Self::Mis => "mis",
+            Self::MisArea => "mis-area",
         }
+    }
+
+    /// The estimators that weigh light and BSDF samples by multiple importance sampling.
+    pub fn is_mis(self) -> bool {
+        matches!(self, Self::Mis | Self::MisArea)
     }
 
     /// Estimators that only shoot directions and see light only where a ray hits an emitter:
@@ -73,7 +85,7 @@ impl fmt::Display for DirectMethod {
 
 /// An estimator name that is not one of [`ALL_METHODS`].
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("unknown direct-light estimator {0:?} (expected one of: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis)")]
+#[error("unknown direct-light estimator {0:?} (expected one of: grid, fibonacci, fibonacci-rotated, uniform, cosine, area, solid-angle, mis, mis-area)")]
 pub struct ParseMethodError(pub String);
 
 impl FromStr for DirectMethod {

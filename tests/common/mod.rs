@@ -20,7 +20,7 @@ pub const PLANE_HALF: f32 = 50.0;
 pub const EYE_HEIGHT: f32 = 0.01;
 
 /// Every estimator, by the names the command line uses (the library's own list).
-pub fn all() -> [&'static str; 8] {
+pub fn all() -> [&'static str; 9] {
     ALL_METHODS.map(DirectMethod::name)
 }
 

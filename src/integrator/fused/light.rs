@@ -251,7 +251,10 @@ pub(super) fn area<const W: usize>(
 /// on an emitter, the direction uniform in its spherical triangle where that applies (else the
 /// area point, p_ω = p_A d²/|cos θ_y|); a point light's position with density P. With `mis`,
 /// weighed by the power heuristic against the BSDF's density (a point light's weight is 1),
-/// MIS's light strategy; else the solid-angle estimator's.
+/// MIS's light strategy; else the solid-angle estimator's. Without `spherical`, every emitter's
+/// sample is the area point (the light strategy of [`DirectMethod::MisArea`]).
+///
+/// [`DirectMethod::MisArea`]: crate::integrator::DirectMethod::MisArea
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn solid_angle<const W: usize>(
@@ -260,21 +263,26 @@ pub(super) fn solid_angle<const W: usize>(
     bsdf: &BsdfLanes<W>,
     (origin, beta, n): (V3s<W>, V3s<W>, u32),
     on: Mask<W>,
-    mis: bool,
+    (mis, spherical): (bool, bool),
     stats: &mut Stats,
 ) -> ShadowLanes<W> {
     let (mut y, mut pdf, mut valid) = (lights.a, lights.pmf, on);
     let em = on & lights.emitter;
     if em.any() {
-        let corners = [lights.a, lights.b, lights.c];
-        let sp = spherical_points(corners, lights.n, s.p, lights.u);
         let q = area_point(lights);
         let p_area = area_to_solid_angle_lanes(lights.pmf / lights.area, lights.n, s.p, q);
         let area_ok = p_area.is_finite() & p_area.gt(F32s::splat(0.0));
-        let (sph, by_area) = (em & sp.applies, em & !sp.applies);
-        y = V3s::select(sph, sp.y, V3s::select(by_area, q, y));
-        pdf = F32s::select(sph, lights.pmf * sp.pdf, F32s::select(by_area, p_area, pdf));
-        valid = (sph & sp.valid) | (by_area & area_ok) | (!em & valid);
+        y = V3s::select(em, q, y);
+        pdf = F32s::select(em, p_area, pdf);
+        valid = (em & area_ok) | (!em & valid);
+        if spherical {
+            let corners = [lights.a, lights.b, lights.c];
+            let sp = spherical_points(corners, lights.n, s.p, lights.u);
+            let sph = em & sp.applies;
+            y = V3s::select(sph, sp.y, y);
+            pdf = F32s::select(sph, lights.pmf * sp.pdf, pdf);
+            valid = (sph & sp.valid) | (!sph & valid);
+        }
     }
     let k = connect(s, y, lights);
     let checked = valid & !k.on_self & !k.away & !k.below;

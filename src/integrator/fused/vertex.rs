@@ -55,7 +55,7 @@ where
 {
     let settings = &ctx.settings;
     let max_depth = settings.max_depth;
-    let mis = settings.direct == DirectMethod::Mis;
+    let mis = settings.direct.is_mis();
     let mut active = Mask::first(n);
     let mut hits = HitLanes::<W>::default();
     Width::<W>::intersect(ctx.tracer, &rays, &active.bools(), &mut hits, true);
@@ -183,7 +183,7 @@ where
     ) -> (V3s<W>, (F32s<W>, F32s<W>)) {
         let ctx = self.ctx;
         let n = ctx.settings.samples;
-        let mis = ctx.settings.direct == DirectMethod::Mis;
+        let mis = ctx.settings.direct.is_mis();
         // The lanes whose BSDF strategy has samples of its own, from the first it keeps.
         let own_bsdf = if mis && (!share || n > 1) {
             lit
@@ -263,8 +263,11 @@ where
         let at = (self.origin, self.beta, ctx.settings.samples);
         let shadow = match ctx.settings.direct {
             DirectMethod::Area => light::area(&lights, s, bsdf, at, on, stats),
-            DirectMethod::Mis => light::solid_angle(&lights, s, bsdf, at, on, true, stats),
-            _ => light::solid_angle(&lights, s, bsdf, at, on, false, stats),
+            DirectMethod::Mis => light::solid_angle(&lights, s, bsdf, at, on, (true, true), stats),
+            DirectMethod::MisArea => {
+                light::solid_angle(&lights, s, bsdf, at, on, (true, false), stats)
+            }
+            _ => light::solid_angle(&lights, s, bsdf, at, on, (false, true), stats),
         };
         self.unoccluded(&shadow)
     }
