@@ -18,8 +18,8 @@
 //!
 //! Each lane draws its numbers from its own stream in a fixed order (its estimator's, then the
 //! continuation's; each request computed for all lanes together by [`get_2d_lanes`] and
-//! [`get_1d_lanes`]), and
-//! every lane's arithmetic is the same for any W, so the image does not depend on W.
+//! [`get_1d_lanes`]), and every lane's arithmetic is the same for any W, so the image does not
+//! depend on W.
 
 #![allow(clippy::needless_range_loop)]
 
