@@ -62,6 +62,12 @@ impl DirectMethod {
         matches!(self, Self::Mis | Self::MisArea)
     }
 
+    /// Whether the estimator's light samples on an emitter are directions in its spherical
+    /// triangle where that applies (solid-angle, MIS), not points by area (area, MIS-area).
+    pub fn spherical_light_samples(self) -> bool {
+        !matches!(self, Self::Area | Self::MisArea)
+    }
+
     /// Estimators that only shoot directions and see light only where a ray hits an emitter:
     /// they cannot see point lights.
     pub fn is_direction_only(self) -> bool {

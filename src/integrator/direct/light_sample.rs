@@ -9,7 +9,7 @@
 //! spherical triangle is within 1% of a hemisphere, its edges approach a great circle and the
 //! inversion in Arvo's method loses precision, so area sampling is the safer choice.
 
-use crate::integrator::{Context, DirectMethod};
+use crate::integrator::Context;
 use crate::sampling::SphericalTriangle;
 use crate::scene::Emitter;
 use crate::simd::lanes::{F32s, F64s, Mask, V3s};
@@ -97,12 +97,12 @@ pub(crate) fn area_to_solid_angle_lanes<const W: usize>(
 }
 
 /// The density with which the light strategy (spherical triangle with the area fallback, or by
-/// area alone for [`DirectMethod::MisArea`]) would produce the point `y` on emitter `index` from
+/// area alone for `mis-area`) would produce the point `y` on emitter `index` from
 /// `p` (used to weigh a BSDF-sampled ray that hit that emitter).
 pub fn pdf(ctx: &Context, p: Vec3, index: usize, y: Vec3) -> f32 {
     let e = &ctx.scene.emitters[index];
     let pmf = ctx.lights.emitter_pmf(index);
-    let spherical = ctx.settings.direct != DirectMethod::MisArea;
+    let spherical = ctx.settings.direct.spherical_light_samples();
     match spherical.then(|| spherical_triangle(e, p)).flatten() {
         Some(st) => pmf / st.solid_angle() as f32,
         None => area_to_solid_angle(pmf / e.area, e.n, p, y),

@@ -263,11 +263,10 @@ where
         let at = (self.origin, self.beta, ctx.settings.samples);
         let shadow = match ctx.settings.direct {
             DirectMethod::Area => light::area(&lights, s, bsdf, at, on, stats),
-            DirectMethod::Mis => light::solid_angle(&lights, s, bsdf, at, on, (true, true), stats),
-            DirectMethod::MisArea => {
-                light::solid_angle(&lights, s, bsdf, at, on, (true, false), stats)
+            m => {
+                let strategy = (m.is_mis(), m.spherical_light_samples());
+                light::solid_angle(&lights, s, bsdf, at, on, strategy, stats)
             }
-            _ => light::solid_angle(&lights, s, bsdf, at, on, (false, true), stats),
         };
         self.unoccluded(&shadow)
     }

@@ -11,8 +11,7 @@
 use super::sobol_stream::{low_mask_32, pair_key, point_32, set_key};
 use super::{SampleStream, Source};
 use crate::sampling::sobol::{
-    directions_reversed, scramble_index_32, sobol_reversed_32_dim0, sobol_reversed_32_dim1,
-    sobol_reversed_32_in,
+    scramble_index_32, sobol_reversed_32, sobol_reversed_32_dim0, sobol_reversed_32_dim1,
 };
 use crate::simd::lanes::{F32s, Mask};
 
@@ -131,20 +130,15 @@ pub fn get_1d_lanes<const W: usize>(streams: &mut [SampleStream; W], on: Mask<W>
         return F32s(x);
     }
     // SobolStream::get: Sobol dimension d of the scrambled index, each dimension any lane takes
-    // computed for all lanes (dimensions 2 and 3 from their direction numbers).
+    // computed for all lanes.
     let (keys, shuffled) = sobol.set_indices();
     let mut reversed = [0u32; W];
     for d in 0..4u32 {
         if taken & (1 << d) == 0 {
             continue;
         }
-        let v = directions_reversed(d as usize);
         for l in 0..W {
-            let r = match d {
-                0 => sobol_reversed_32_dim0(shuffled[l]),
-                1 => sobol_reversed_32_dim1(shuffled[l]),
-                _ => sobol_reversed_32_in(shuffled[l], v),
-            };
+            let r = sobol_reversed_32(shuffled[l], d as usize);
             reversed[l] = if dims[l] == d { r } else { reversed[l] };
         }
     }

@@ -299,11 +299,6 @@ fn batch_points_are_the_batch_2d_points() {
     }
 }
 
-/// Lane `k` of `lanes`: `lanes.0[k]`.
-fn lane<const W: usize>(lanes: crate::simd::lanes::F32s<W>, k: usize) -> f32 {
-    lanes.0[k]
-}
-
 /// `get_2d_lanes` and `get_1d_lanes` against `get_2d` and `get_1d` of clones of the same
 /// streams, W lanes at a time, each lane on or off by a fixed pseudo-random pattern, through a
 /// mix of 2D and 1D requests that puts 1D requests at dimensions 2, 3 and 0 of a set. Small and
@@ -342,12 +337,12 @@ fn requests_in_lanes_are_the_scalar_requests<const W: usize>() {
                     let (x, y) = get_2d_lanes(&mut lanes, on);
                     for k in (0..W).filter(|&k| on.get(k)) {
                         let u = scalar[k].get_2d();
-                        assert_eq!((lane(x, k), lane(y, k)), (u.x, u.y), "{kind} spp {spp}");
+                        assert_eq!((x.0[k], y.0[k]), (u.x, u.y), "{kind} spp {spp}");
                     }
                 } else {
                     let x = get_1d_lanes(&mut lanes, on);
                     for k in (0..W).filter(|&k| on.get(k)) {
-                        assert_eq!(lane(x, k), scalar[k].get_1d(), "{kind} spp {spp}");
+                        assert_eq!(x.0[k], scalar[k].get_1d(), "{kind} spp {spp}");
                     }
                 }
             }
